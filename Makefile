@@ -1,0 +1,32 @@
+# Two commands on a fresh machine:  make demo   (set-up + the main job)   and   make test
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+PIP    := $(VENV)/bin/pip
+STAMP  := $(VENV)/.installed
+
+.PHONY: setup test demo bench-latency clean
+
+setup: $(STAMP)
+
+# libLLVM 19 is what Mitsuba's llvm_ad_rgb variant loads (Debian's default LLVM crashes or is refused).
+$(STAMP): pyproject.toml
+	@command -v apt-get >/dev/null && ! ldconfig -p | grep -q libLLVM.so.19 && \
+		(apt-get install -y -q libllvm19 >/dev/null || echo "warning: could not install libllvm19; rendering will not work") || true
+	python3.11 -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+	$(PIP) install -q torch==2.14.1 torchvision==0.29.1
+	$(PIP) install -q -e ".[all]"
+	touch $(STAMP)
+
+test: setup
+	$(PY) -m pytest -q
+
+demo: setup
+	$(PY) -m aispo.demo --out demo_out
+
+bench-latency: setup
+	$(PY) benchmarks/latency.py --preset tiny
+	$(PY) benchmarks/latency.py --preset paper
+
+clean:
+	rm -rf $(VENV) demo_out .pytest_cache

@@ -1,0 +1,211 @@
+"""Typed configuration: presets as YAML files, read into dataclasses with strict key and type checks.
+
+A config file has two sections, ``model`` and ``train``. Every key is declared below; an unknown key or a
+value of the wrong type is an error naming the key, so a typo never silently falls back to a default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+PRESET_DIR = Path(__file__).parent / "configs"
+
+
+@dataclass
+class ViTConfig:
+    """A plain ViT (the DINOv2 RGB encoder and the shape-prior encoder/decoder)."""
+
+    embed_dim: int = 768
+    depth: int = 12
+    num_heads: int = 12
+    patch_size: int = 16
+    out_indices: tuple[int, ...] = (2, 5, 8, 11)
+
+
+@dataclass
+class SwinConfig:
+    embed_dim: int = 128
+    depths: tuple[int, ...] = (2, 2, 18, 2)
+    num_heads: tuple[int, ...] = (4, 8, 16, 32)
+    window_size: int = 16
+    patch_size: int = 4
+    drop_path_rate: float = 0.1
+
+
+@dataclass
+class FusionConfig:
+    dim: int = 1024
+    num_heads: int = 8
+    mlp_ratio: float = 4.0
+    # Every stream is resampled to this token grid before the cross-attention (the shape-prior grid).
+    grid: int = 16
+
+
+@dataclass
+class DPTConfig:
+    branch_channels: tuple[int, int, int, int] = (256, 512, 1024, 1024)
+    features: int = 192
+
+
+@dataclass
+class ModelConfig:
+    resolution: int = 256
+    max_depth: float = 3.0
+    use_rgb: bool = True
+    use_shape_prior: bool = True
+    freeze_rgb: bool = True
+    # pretrained: ask timm for the public DINOv2 and Swin weights (needs network or a filled HF cache).
+    pretrained: bool = False
+    rgb_weights: str | None = None
+    depth_weights: str | None = None
+    rgb_encoder: ViTConfig = field(default_factory=lambda: ViTConfig(768, 12, 12, 14, (2, 5, 8, 11)))
+    shape_encoder: ViTConfig = field(default_factory=lambda: ViTConfig(768, 8, 8, 16, (1, 3, 5, 7)))
+    shape_decoder_depth: int = 8
+    depth_encoder: SwinConfig = field(default_factory=SwinConfig)
+    fusion: FusionConfig = field(default_factory=FusionConfig)
+    decoder: DPTConfig = field(default_factory=DPTConfig)
+
+
+@dataclass
+class TrainConfig:
+    lr: float = 8e-5
+    weight_decay: float = 0.05
+    batch_size: int = 64
+    epochs: int = 300
+    warmup_steps: int = 500
+    grad_clip: float = 1.0
+    prior_batch_size: int = 128
+    prior_epochs: int = 300
+    # stage-1 loss weights (alpha) and stage-2 loss weights (beta), as in the paper
+    alpha_full: float = 1.0
+    alpha_masked: float = 0.8
+    alpha_sobel: float = 0.5
+    beta_full: float = 1.0
+    beta_masked: float = 0.8
+    num_workers: int = 2
+    seed: int = 0
+
+
+@dataclass
+class Config:
+    model: ModelConfig = field(default_factory=ModelConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    name: str = "custom"
+
+    def to_dict(self) -> dict[str, Any]:
+        return _to_plain(dataclasses.asdict(self))
+
+
+class ConfigError(ValueError):
+    pass
+
+
+def _to_plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _to_plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_to_plain(v) for v in value]
+    return value
+
+
+def _convert(value: Any, annotation: Any, key: str) -> Any:
+    """Check `value` against a (resolved) type annotation and convert lists to tuples."""
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(annotation)
+        if value is None and type(None) in options:
+            return None
+        for option in options:
+            if option is type(None):
+                continue
+            try:
+                return _convert(value, option, key)
+            except ConfigError:
+                pass
+        raise ConfigError(f"config key '{key}': expected {annotation}, got {value!r}")
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"config key '{key}': expected a list, got {value!r}")
+        args = typing.get_args(annotation)
+        if len(args) == 2 and args[1] is Ellipsis:
+            args = (args[0],) * len(value)
+        if len(args) != len(value):
+            raise ConfigError(f"config key '{key}': expected {len(args)} values, got {len(value)}")
+        return tuple(_convert(v, a, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if dataclasses.is_dataclass(annotation):
+        if not isinstance(value, dict):
+            raise ConfigError(f"config key '{key}': expected a mapping, got {value!r}")
+        return _build(annotation, value, key)
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"config key '{key}': expected a number, got {value!r}")
+        return float(value)
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"config key '{key}': expected an integer, got {value!r}")
+        return value
+    if annotation in (bool, str):
+        if not isinstance(value, annotation):
+            raise ConfigError(f"config key '{key}': expected {annotation.__name__}, got {value!r}")
+        return value
+    raise ConfigError(f"config key '{key}': unsupported type {annotation}")
+
+
+def _build(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None) -> Any:
+    """Build `cls` from `values`, each key merged over `base` (the defaults), so a file may set only some keys."""
+    base = cls() if base is None else base
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    changes = {}
+    for key, value in values.items():
+        where = f"{prefix}.{key}" if prefix else key
+        if key not in names:
+            raise ConfigError(f"unknown config key '{where}' (known: {', '.join(sorted(names))})")
+        if dataclasses.is_dataclass(hints[key]) and isinstance(value, dict):
+            changes[key] = _build(hints[key], value, where, getattr(base, key))
+        else:
+            changes[key] = _convert(value, hints[key], where)
+    return dataclasses.replace(base, **changes)
+
+
+def config_from_dict(values: dict[str, Any], source: str = "<dict>") -> Config:
+    """A config from a mapping; a `base: <preset or path>` key starts from that config instead of defaults."""
+    if not isinstance(values, dict):
+        raise ConfigError(f"{source}: a config must be a mapping with 'model' and/or 'train' sections")
+    values = dict(values)
+    base = values.pop("base", None)
+    if base is not None and not isinstance(base, str):
+        raise ConfigError(f"{source}: config key 'base': expected a preset name or path, got {base!r}")
+    try:
+        return _build(Config, values, base=load_config(base) if base else None)
+    except ConfigError as err:
+        raise ConfigError(f"{source}: {err}") from None
+
+
+def load_config(preset_or_path: str | Path | Config) -> Config:
+    """Load a preset by name (``paper``, ``tiny``, ...) or a YAML/JSON file by path."""
+    if isinstance(preset_or_path, Config):
+        return preset_or_path
+    path = Path(preset_or_path)
+    if not path.suffix and not path.exists():
+        path = PRESET_DIR / f"{preset_or_path}.yaml"
+        if not path.exists():
+            known = ", ".join(sorted(p.stem for p in PRESET_DIR.glob("*.yaml")))
+            raise ConfigError(f"unknown preset '{preset_or_path}' (known presets: {known})")
+    if not path.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    try:
+        values = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML/JSON: {err}") from None
+    config = config_from_dict(values or {}, str(path))
+    if "name" not in (values or {}):
+        config.name = path.stem
+    return config

@@ -1,0 +1,78 @@
+"""φ: the DPT decoder (Ranftl et al.; the layout of Depth Anything V2's head), metric output.
+
+Four fused token maps on one grid g are reassembled to g*4, g*2, g, g/2 (1/4 ... 1/32 of a 256 px input at
+g = 16), refined coarse-to-fine by RefineNet fusion blocks, and a small conv head predicts
+`sigmoid(x) * max_depth` at the input resolution, so depth is always finite and in [0, max_depth].
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+class ResidualConvUnit(nn.Module):
+    def __init__(self, features: int):
+        super().__init__()
+        self.conv1 = nn.Conv2d(features, features, 3, padding=1)
+        self.conv2 = nn.Conv2d(features, features, 3, padding=1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x + self.conv2(F.relu(self.conv1(F.relu(x))))
+
+
+class FusionStage(nn.Module):
+    """RefineNet fusion: add the skip (after a residual unit), refine, upsample to `size`, 1x1 conv."""
+
+    def __init__(self, features: int):
+        super().__init__()
+        self.skip_unit = ResidualConvUnit(features)
+        self.refine_unit = ResidualConvUnit(features)
+        self.out_conv = nn.Conv2d(features, features, 1)
+
+    def forward(self, x: torch.Tensor, skip: torch.Tensor | None, size: tuple[int, int]) -> torch.Tensor:
+        if skip is not None:
+            x = x + self.skip_unit(skip)
+        x = self.refine_unit(x)
+        x = F.interpolate(x, size=size, mode="bilinear", align_corners=True)
+        return self.out_conv(x)
+
+
+def _reassemble(channels: int, level: int) -> nn.Module:
+    """Resample level 0..3 of the token grid by x4, x2, x1, x1/2."""
+    if level == 0:
+        return nn.ConvTranspose2d(channels, channels, kernel_size=4, stride=4)
+    if level == 1:
+        return nn.ConvTranspose2d(channels, channels, kernel_size=2, stride=2)
+    if level == 2:
+        return nn.Identity()
+    return nn.Conv2d(channels, channels, kernel_size=3, stride=2, padding=1)
+
+
+class DPTHead(nn.Module):
+    def __init__(self, in_dim: int, branch_channels: tuple[int, ...] = (256, 512, 1024, 1024),
+                 features: int = 192, max_depth: float = 3.0):
+        super().__init__()
+        self.max_depth = max_depth
+        self.project = nn.ModuleList(nn.Conv2d(in_dim, c, 1) for c in branch_channels)
+        self.reassemble = nn.ModuleList(_reassemble(c, i) for i, c in enumerate(branch_channels))
+        self.to_features = nn.ModuleList(nn.Conv2d(c, features, 3, padding=1, bias=False)
+                                         for c in branch_channels)
+        self.fusion = nn.ModuleList(FusionStage(features) for _ in branch_channels)
+        self.head_conv = nn.Conv2d(features, features // 2, 3, padding=1)
+        self.head = nn.Sequential(
+            nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(32, 1, 1)
+        )
+
+    def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int]) -> torch.Tensor:
+        """Four `(B, C, g, g)` maps -> `(B, 1, *out_size)` depth in metres."""
+        feats = [conv(resample(proj(x))) for x, proj, resample, conv
+                 in zip(levels, self.project, self.reassemble, self.to_features)]
+        # Coarse to fine: level 3 (1/32) up to level 0 (1/4), then x2 once more.
+        x = self.fusion[3](feats[3], None, feats[2].shape[-2:])
+        x = self.fusion[2](x, feats[2], feats[1].shape[-2:])
+        x = self.fusion[1](x, feats[1], feats[0].shape[-2:])
+        x = self.fusion[0](x, feats[0], tuple(2 * s for s in feats[0].shape[-2:]))
+        x = F.interpolate(self.head_conv(x), size=out_size, mode="bilinear", align_corners=True)
+        return torch.sigmoid(self.head(x)) * self.max_depth

@@ -1,0 +1,126 @@
+"""The two timm encoders of the full model: φ (DINOv2 ViT on RGB) and ψ (Swin on raw depth).
+
+Both are created through `timm.create_model`, so `pretrained=True` fetches the public weights and a local
+`.safetensors` file goes through timm's own loader (position-embedding resampling, 3 -> 1 input channel
+folding) exactly like a hub download.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import timm
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from ..config import SwinConfig, ViTConfig
+
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+
+
+def normalize_rgb(rgb: torch.Tensor) -> torch.Tensor:
+    """`(B, 3, H, W)` in [0, 1] -> ImageNet-normalised."""
+    mean = rgb.new_tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
+    std = rgb.new_tensor(IMAGENET_STD).view(1, 3, 1, 1)
+    return (rgb - mean) / std
+
+
+def _weights_overlay(weights: str | None) -> dict:
+    """Point timm's pretrained loader at a local file instead of the hub."""
+    if weights is None:
+        return {}
+    path = Path(weights)
+    if not path.is_file():
+        raise FileNotFoundError(f"encoder weights file not found: {path}")
+    if path.suffix != ".safetensors":
+        raise ValueError(f"encoder weights must be a .safetensors file (no pickles), got {path}")
+    return {"pretrained": True, "pretrained_cfg_overlay": {"file": str(path)}}
+
+
+class RGBEncoder(nn.Module):
+    """φ: DINOv2 (timm `vit_base_patch14_dinov2`), features of blocks `out_indices` as `(B, C, h, w)`."""
+
+    timm_name = "vit_base_patch14_dinov2.lvd142m"
+
+    def __init__(self, cfg: ViTConfig, resolution: int = 256, pretrained: bool = False,
+                 weights: str | None = None):
+        super().__init__()
+        self.out_indices = tuple(cfg.out_indices)
+        # Patch 14 does not divide 256: the image is resized to the nearest multiple of 14 below (252), since
+        # timm would otherwise silently drop the last pixels.
+        self.input_size = resolution // cfg.patch_size * cfg.patch_size
+        kwargs = dict(pretrained=pretrained, **_weights_overlay(weights))
+        self.vit = timm.create_model(
+            self.timm_name,
+            img_size=self.input_size,
+            patch_size=cfg.patch_size,
+            embed_dim=cfg.embed_dim,
+            depth=cfg.depth,
+            num_heads=cfg.num_heads,
+            num_classes=0,
+            **kwargs,
+        )
+        self.embed_dim = cfg.embed_dim
+        self.grid = self.input_size // cfg.patch_size
+
+    def _inputs(self, rgb: torch.Tensor) -> torch.Tensor:
+        if rgb.shape[-1] != self.input_size or rgb.shape[-2] != self.input_size:
+            rgb = F.interpolate(rgb, size=(self.input_size, self.input_size), mode="bilinear",
+                                align_corners=False)
+        return normalize_rgb(rgb)
+
+    def forward_features(self, rgb: torch.Tensor) -> torch.Tensor:
+        return self.vit.forward_features(self._inputs(rgb))
+
+    def forward_intermediates(self, rgb: torch.Tensor) -> list[torch.Tensor]:
+        return self.vit.forward_intermediates(
+            self._inputs(rgb), indices=list(self.out_indices), norm=True, output_fmt="NCHW",
+            intermediates_only=True,
+        )
+
+    def forward(self, rgb: torch.Tensor) -> list[torch.Tensor]:
+        return self.forward_intermediates(rgb)
+
+
+class DepthEncoder(nn.Module):
+    """ψ: Swin on one depth channel; the outputs of its four stages as `(B, C_i, H/4/2^i, W/4/2^i)`."""
+
+    timm_name = "swin_base_patch4_window7_224.ms_in22k_ft_in1k"
+
+    def __init__(self, cfg: SwinConfig, resolution: int = 256, max_depth: float = 3.0,
+                 pretrained: bool = False, weights: str | None = None):
+        super().__init__()
+        self.max_depth = max_depth
+        kwargs = dict(pretrained=pretrained, **_weights_overlay(weights))
+        self.swin = timm.create_model(
+            self.timm_name,
+            in_chans=1,
+            img_size=resolution,
+            patch_size=cfg.patch_size,
+            window_size=cfg.window_size,
+            embed_dim=cfg.embed_dim,
+            depths=tuple(cfg.depths),
+            num_heads=tuple(cfg.num_heads),
+            drop_path_rate=cfg.drop_path_rate,
+            num_classes=0,
+            **kwargs,
+        )
+        self.channels = [cfg.embed_dim * 2**i for i in range(len(cfg.depths))]
+
+    def _inputs(self, raw_depth: torch.Tensor) -> torch.Tensor:
+        # Metres scaled to about [0, 1]; missing pixels stay exactly 0.
+        return raw_depth / self.max_depth
+
+    def forward_features(self, raw_depth: torch.Tensor) -> torch.Tensor:
+        return self.swin.forward_features(self._inputs(raw_depth))
+
+    def forward_intermediates(self, raw_depth: torch.Tensor) -> list[torch.Tensor]:
+        return self.swin.forward_intermediates(
+            self._inputs(raw_depth), indices=len(self.channels), norm=False, output_fmt="NCHW",
+            intermediates_only=True,
+        )
+
+    def forward(self, raw_depth: torch.Tensor) -> list[torch.Tensor]:
+        return self.forward_intermediates(raw_depth)
