@@ -25,14 +25,15 @@ class ResidualConvUnit(nn.Module):
 class FusionStage(nn.Module):
     """RefineNet fusion: add the skip (after a residual unit), refine, upsample to `size`, 1x1 conv."""
 
-    def __init__(self, features: int):
+    def __init__(self, features: int, has_skip: bool = True):
         super().__init__()
-        self.skip_unit = ResidualConvUnit(features)
+        # The coarsest stage has nothing to fuse: it gets no skip unit (it would never see a gradient).
+        self.skip_unit = ResidualConvUnit(features) if has_skip else None
         self.refine_unit = ResidualConvUnit(features)
         self.out_conv = nn.Conv2d(features, features, 1)
 
     def forward(self, x: torch.Tensor, skip: torch.Tensor | None, size: tuple[int, int]) -> torch.Tensor:
-        if skip is not None:
+        if self.skip_unit is not None:
             x = x + self.skip_unit(skip)
         x = self.refine_unit(x)
         x = F.interpolate(x, size=size, mode="bilinear", align_corners=True)
@@ -59,7 +60,8 @@ class DPTHead(nn.Module):
         self.reassemble = nn.ModuleList(_reassemble(c, i) for i, c in enumerate(branch_channels))
         self.to_features = nn.ModuleList(nn.Conv2d(c, features, 3, padding=1, bias=False)
                                          for c in branch_channels)
-        self.fusion = nn.ModuleList(FusionStage(features) for _ in branch_channels)
+        n = len(branch_channels)
+        self.fusion = nn.ModuleList(FusionStage(features, has_skip=i < n - 1) for i in range(n))
         self.head_conv = nn.Conv2d(features, features // 2, 3, padding=1)
         self.head = nn.Sequential(
             nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(32, 1, 1)

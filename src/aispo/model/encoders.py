@@ -27,10 +27,10 @@ def normalize_rgb(rgb: torch.Tensor) -> torch.Tensor:
     return (rgb - mean) / std
 
 
-def _weights_overlay(weights: str | None) -> dict:
-    """Point timm's pretrained loader at a local file instead of the hub."""
+def _pretrained_kwargs(pretrained: bool, weights: str | None) -> dict:
+    """timm's pretrained loader, pointed at a local file instead of the hub when `weights` is given."""
     if weights is None:
-        return {}
+        return {"pretrained": pretrained}
     path = Path(weights)
     if not path.is_file():
         raise FileNotFoundError(f"encoder weights file not found: {path}")
@@ -51,7 +51,7 @@ class RGBEncoder(nn.Module):
         # Patch 14 does not divide 256: the image is resized to the nearest multiple of 14 below (252), since
         # timm would otherwise silently drop the last pixels.
         self.input_size = resolution // cfg.patch_size * cfg.patch_size
-        kwargs = dict(pretrained=pretrained, **_weights_overlay(weights))
+        kwargs = _pretrained_kwargs(pretrained, weights)
         self.vit = timm.create_model(
             self.timm_name,
             img_size=self.input_size,
@@ -93,7 +93,7 @@ class DepthEncoder(nn.Module):
                  pretrained: bool = False, weights: str | None = None):
         super().__init__()
         self.max_depth = max_depth
-        kwargs = dict(pretrained=pretrained, **_weights_overlay(weights))
+        kwargs = _pretrained_kwargs(pretrained, weights)
         self.swin = timm.create_model(
             self.timm_name,
             in_chans=1,
@@ -118,7 +118,8 @@ class DepthEncoder(nn.Module):
 
     def forward_intermediates(self, raw_depth: torch.Tensor) -> list[torch.Tensor]:
         return self.swin.forward_intermediates(
-            self._inputs(raw_depth), indices=len(self.channels), norm=False, output_fmt="NCHW",
+            # norm=True applies Swin's final LayerNorm to the last stage, as its classifier would see it.
+            self._inputs(raw_depth), indices=len(self.channels), norm=True, output_fmt="NCHW",
             intermediates_only=True,
         )
 

@@ -1,0 +1,63 @@
+"""The timm encoders: local weight files go through timm's pretrained loader."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from safetensors.torch import save_file
+
+import aispo
+from aispo.config import load_config
+from aispo.model import DepthEncoder, RGBEncoder
+
+
+def _tiny_cfg():
+    return load_config("tiny").model
+
+
+def test_rgb_encoder_resizes_to_a_multiple_of_the_patch():
+    enc = RGBEncoder(_tiny_cfg().rgb_encoder, resolution=256)
+    assert enc.input_size == 252
+    feats = enc(torch.rand(1, 3, 256, 256))
+    assert [f.shape[-1] for f in feats] == [18] * 4
+
+
+def test_local_rgb_weights_are_loaded(tmp_path):
+    cfg = _tiny_cfg()
+    torch.manual_seed(1)
+    source = RGBEncoder(cfg.rgb_encoder, 256)
+    path = tmp_path / "dinov2-tiny.safetensors"
+    save_file({k: v.contiguous() for k, v in source.vit.state_dict().items()}, str(path))
+    torch.manual_seed(2)
+    model = aispo.build_model("tiny", rgb_weights=str(path))
+    for key, value in source.vit.state_dict().items():
+        assert torch.equal(model.rgb_encoder.vit.state_dict()[key], value), key
+    # and a fresh build without the file differs
+    assert not torch.equal(aispo.build_model("tiny").rgb_encoder.vit.pos_embed, source.vit.pos_embed)
+
+
+def test_local_depth_weights_are_loaded(tmp_path):
+    cfg = _tiny_cfg()
+    torch.manual_seed(3)
+    source = DepthEncoder(cfg.depth_encoder, 256)
+    path = tmp_path / "swin-tiny.safetensors"
+    save_file({k: v.contiguous() for k, v in source.swin.state_dict().items()}, str(path))
+    model = aispo.build_model("tiny", depth_weights=str(path))
+    for key, value in source.swin.state_dict().items():
+        assert torch.equal(model.depth_encoder.swin.state_dict()[key], value), key
+
+
+def test_missing_or_pickled_weights_are_refused(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nowhere.safetensors"):
+        aispo.build_model("tiny", rgb_weights=str(tmp_path / "nowhere.safetensors"))
+    pth = tmp_path / "weights.pth"
+    pth.write_bytes(b"not a pickle we will open")
+    with pytest.raises(ValueError, match="no pickles"):
+        aispo.build_model("tiny", depth_weights=str(pth))
+
+
+def test_depth_encoder_stage_shapes():
+    enc = DepthEncoder(_tiny_cfg().depth_encoder, 256)
+    feats = enc(torch.rand(2, 1, 256, 256))
+    assert [tuple(f.shape) for f in feats] == [(2, 32, 64, 64), (2, 64, 32, 32), (2, 128, 16, 16),
+                                               (2, 256, 8, 8)]

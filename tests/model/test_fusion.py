@@ -1,0 +1,48 @@
+"""Cross-attention fusion: the paper's residual wiring, token grid, ablation wiring."""
+
+from __future__ import annotations
+
+import torch
+
+from aispo.model import CrossAttention, FusionBlock, HierarchicalFusion
+
+
+def test_cross_attention_matches_a_hand_computation():
+    torch.manual_seed(0)
+    attn = CrossAttention(8, num_heads=1)
+    q, ctx = torch.randn(1, 3, 8), torch.randn(1, 5, 8)
+    out = attn(q, ctx)
+    k, v = attn.kv(ctx).split(8, dim=-1)
+    weights = torch.softmax(attn.q(q) @ k.transpose(1, 2) / 8**0.5, dim=-1)
+    assert torch.allclose(out, attn.proj(weights @ v), atol=1e-6)
+
+
+def test_second_residual_adds_the_depth_stream():
+    # With the attention output forced to zero, H' = LN(F_d): the paper's residual uses the depth features.
+    torch.manual_seed(0)
+    block = FusionBlock(16, 2)
+    with torch.no_grad():
+        block.attn_depth.proj.weight.zero_()
+        block.attn_depth.proj.bias.zero_()
+        block.ffn[-1].weight.zero_()
+        block.ffn[-1].bias.zero_()
+    d, c, s = torch.randn(2, 4, 16), torch.randn(2, 4, 16), torch.randn(2, 4, 16)
+    out = block(d, rgb=c, shape=s)
+    expected = block.norm_ffn(block.norm_depth(d))
+    assert torch.allclose(out, expected, atol=1e-5)
+
+
+def test_fusion_resamples_every_stream_to_the_grid():
+    fusion = HierarchicalFusion([8, 16, 32, 64], rgb_channels=[12] * 4, shape_channels=[10] * 4, dim=16,
+                                num_heads=2, grid=4)
+    depth = [torch.randn(1, c, s, s) for c, s in zip([8, 16, 32, 64], [16, 8, 4, 2])]
+    rgb = [torch.randn(1, 12, 5, 5) for _ in range(4)]
+    shape = [torch.randn(1, 10, 4, 4) for _ in range(4)]
+    out = fusion(depth, rgb=rgb, shape=shape)
+    assert [tuple(o.shape) for o in out] == [(1, 16, 4, 4)] * 4
+
+
+def test_ablation_blocks_have_only_the_attention_they_use():
+    assert hasattr(FusionBlock(8, 2, use_rgb=True, use_shape_prior=True), "attn_rgb")
+    for use_rgb, use_shape in [(False, True), (True, False), (False, False)]:
+        assert not hasattr(FusionBlock(8, 2, use_rgb=use_rgb, use_shape_prior=use_shape), "attn_rgb")

@@ -1,0 +1,109 @@
+"""Losses: the affine-invariant target, the alignment, invariance and the stage-2 loss by hand."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from aispo.losses import (
+    affine_invariant_target,
+    align_scale_shift,
+    completion_loss,
+    shape_prior_loss,
+    sobel_magnitude,
+)
+
+
+def _scene(seed: int = 0):
+    g = torch.Generator().manual_seed(seed)
+    gt = 0.8 + 0.05 * torch.rand(2, 1, 32, 32, generator=g)
+    inst = torch.zeros(2, 1, 32, 32, dtype=torch.long)
+    inst[:, :, 4:14, 4:14] = 1
+    inst[:, :, 18:30, 16:28] = 2
+    gt[:, :, 18:30, 16:28] -= 0.1 + 0.02 * torch.arange(12.0).view(1, 1, 1, 12)  # a sloped object
+    return gt, inst
+
+
+def test_target_is_zero_median_unit_mad_per_instance():
+    gt, inst = _scene()
+    target, valid = affine_invariant_target(gt, inst)
+    assert valid.all()
+    assert (target[inst == 0] == 0).all()
+    for k in (1, 2):
+        values = target[0][inst[0] == k]
+        assert values.median().abs() < 1e-6
+        assert (values - values.median()).abs().mean() == pytest.approx(1.0, abs=1e-5)
+
+
+def test_missing_gt_inside_an_object_has_no_target():
+    gt, inst = _scene()
+    gt[0, 0, 5, 5] = 0.0
+    gt[0, 0, 6, 6] = float("nan")
+    _, valid = affine_invariant_target(gt, inst)
+    assert not valid[0, 0, 5, 5] and not valid[0, 0, 6, 6] and valid[0, 0, 7, 7]
+
+
+def test_alignment_recovers_scale_and_shift():
+    target = torch.randn(1, 1, 8, 8)
+    pred = (target - 0.3) / 2.5
+    mask = torch.ones_like(target, dtype=torch.bool)
+    assert torch.allclose(align_scale_shift(pred, target, mask), target, atol=1e-5)
+
+
+def test_alignment_with_an_empty_mask_is_identity():
+    pred = torch.randn(1, 1, 8, 8)
+    out = align_scale_shift(pred, torch.randn(1, 1, 8, 8), torch.zeros(1, 1, 8, 8, dtype=torch.bool))
+    assert torch.equal(out, pred)
+
+
+def test_stage1_loss_is_invariant_to_scaling_and_shifting_an_instance():
+    gt, inst = _scene()
+    pred = torch.randn(2, 1, 32, 32, generator=torch.Generator().manual_seed(1))
+    base = shape_prior_loss(pred, gt, inst)
+    moved = gt.clone()
+    moved[inst == 2] = moved[inst == 2] * 1.7 + 0.25
+    moved[inst == 1] = moved[inst == 1] * 0.6 - 0.1
+    again = shape_prior_loss(pred, moved, inst)
+    for key in ("loss", "full", "masked", "sobel"):
+        assert again[key].item() == pytest.approx(base[key].item(), abs=1e-5), key
+
+
+def test_stage1_loss_weights_are_the_papers():
+    gt, inst = _scene()
+    pred = torch.randn(2, 1, 32, 32)
+    out = shape_prior_loss(pred, gt, inst)
+    assert out["loss"] == pytest.approx((1.0 * out["full"] + 0.8 * out["masked"] + 0.5 * out["sobel"]).item())
+
+
+def test_stage1_loss_is_zero_for_a_perfect_prediction_and_has_gradients():
+    gt, inst = _scene()
+    target, _ = affine_invariant_target(gt, inst)
+    pred = (3.0 * target + 1.0).requires_grad_(True)
+    out = shape_prior_loss(pred, gt, inst)
+    assert out["full"].item() < 1e-4 and out["masked"].item() < 1e-4
+    noisy = (pred.detach() + 0.1 * torch.randn_like(pred)).requires_grad_(True)
+    shape_prior_loss(noisy, gt, inst)["loss"].backward()
+    assert torch.isfinite(noisy.grad).all() and noisy.grad.abs().sum() > 0
+
+
+def test_sobel_magnitude_of_a_ramp():
+    ramp = torch.arange(8.0).view(1, 1, 1, 8).expand(1, 1, 8, 8)
+    mag = sobel_magnitude(ramp, eps=0.0)
+    assert torch.allclose(mag[..., 1:-1, 1:-1], torch.full((1, 1, 6, 6), 8.0))  # 1 per pixel x Sobel gain 8
+
+
+def test_completion_loss_by_hand():
+    pred = torch.tensor([[[[1.0, 1.0], [1.0, 1.0]]]])
+    gt = torch.tensor([[[[1.5, 0.0], [0.5, float("nan")]]]])
+    mask = torch.tensor([[[[1.0, 1.0], [0.0, 0.0]]]])
+    out = completion_loss(pred, gt, mask)
+    assert out["full"].item() == pytest.approx(0.5)  # two valid pixels, both 0.5 off
+    assert out["masked"].item() == pytest.approx(0.5)  # the only masked pixel with valid GT
+    assert out["loss"].item() == pytest.approx(0.5 + 0.8 * 0.5)
+
+
+def test_loss_shape_errors_name_the_argument():
+    with pytest.raises(ValueError, match="pred"):
+        completion_loss(torch.zeros(1, 2, 4, 4), torch.zeros(1, 1, 4, 4), torch.zeros(1, 1, 4, 4))
+    with pytest.raises(ValueError, match="instances"):
+        affine_invariant_target(torch.zeros(1, 1, 4, 4), torch.zeros(1, 1, 4, 5))
