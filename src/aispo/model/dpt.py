@@ -69,6 +69,9 @@ class DPTHead(nn.Module):
 
     def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int]) -> torch.Tensor:
         """Four `(B, C, g, g)` maps -> `(B, 1, *out_size)` depth in metres."""
+        # Channels-last: oneDNN's convolutions run about twice as fast in NHWC on CPU (and use tensor cores
+        # on GPU); the values are the same.
+        levels = [x.contiguous(memory_format=torch.channels_last) for x in levels]
         feats = [conv(resample(proj(x))) for x, proj, resample, conv
                  in zip(levels, self.project, self.reassemble, self.to_features)]
         # Coarse to fine: level 3 (1/32) up to level 0 (1/4), then x2 once more.
@@ -77,4 +80,4 @@ class DPTHead(nn.Module):
         x = self.fusion[1](x, feats[1], feats[0].shape[-2:])
         x = self.fusion[0](x, feats[0], tuple(2 * s for s in feats[0].shape[-2:]))
         x = F.interpolate(self.head_conv(x), size=out_size, mode="bilinear", align_corners=True)
-        return torch.sigmoid(self.head(x)) * self.max_depth
+        return (torch.sigmoid(self.head(x)) * self.max_depth).contiguous()
