@@ -107,3 +107,13 @@ def test_loss_shape_errors_name_the_argument():
         completion_loss(torch.zeros(1, 2, 4, 4), torch.zeros(1, 1, 4, 4), torch.zeros(1, 1, 4, 4))
     with pytest.raises(ValueError, match="instances"):
         affine_invariant_target(torch.zeros(1, 1, 4, 4), torch.zeros(1, 1, 4, 5))
+
+
+def test_losses_are_per_image_means_averaged_over_the_batch():
+    # image 0: 1 valid pixel off by 1.0; image 1: 3 valid pixels exact -> (1.0 + 0.0) / 2, not 1/4
+    pred = torch.ones(2, 1, 2, 2)
+    gt = torch.ones(2, 1, 2, 2)
+    gt[0] = torch.tensor([[2.0, 0.0], [0.0, 0.0]])
+    gt[1, 0, 0, 0] = 0.0
+    mask = torch.zeros(2, 1, 2, 2)
+    assert completion_loss(pred, gt, mask)["full"].item() == pytest.approx(0.5)

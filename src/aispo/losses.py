@@ -8,6 +8,7 @@ Because both the target and the alignment remove scale and shift, the loss does 
 GT depth is scaled or shifted.
 
 Stage 2 (completion): L = 1.0 * L1(all valid GT pixels) + 0.8 * L1(object pixels with valid GT).
+Each L1 is a per-image mean, averaged over the batch, as the paper's (1/N) sum_i writes it.
 """
 
 from __future__ import annotations
@@ -77,8 +78,12 @@ def align_scale_shift(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tens
 
 
 def _masked_l1(a: torch.Tensor, b: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """The paper's (1/N) sum_i ||a_i - b_i||_1: the mean absolute error over each image's mask pixels, then the
+    mean over the N images of the batch (an image with no mask pixel adds 0). Normalising per image keeps
+    the loss of a batch split across DDP ranks equal to the mean of the ranks' losses."""
     m = mask.float()
-    return ((a - b).abs() * m).sum() / m.sum().clamp_min(1.0)
+    per_image = ((a - b).abs() * m).sum(dim=(1, 2, 3)) / m.sum(dim=(1, 2, 3)).clamp_min(1.0)
+    return per_image.mean()
 
 
 def sobel_magnitude(x: torch.Tensor, eps: float = _EPS) -> torch.Tensor:

@@ -1,0 +1,1 @@
+"""Tests of aispo.data.datasets."""

@@ -1,0 +1,187 @@
+"""The training loop: both stages learn, frozen parts stay bit-identical, DDP equals one process, a SIGKILL'd
+run resumes to the same weights, and bad set-ups fail with clear messages."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from aispo.checkpoint import load_model, load_tensors
+from aispo.data.io import read_depth, write_depth
+from aispo.train import Trainer, TrainingError, TrainOptions
+from aispo.train.engine import ShardSampler
+from aispo.train.state import latest_checkpoint
+from tests.data.layouts import write_synthetic_frame
+
+MICRO = str(Path(__file__).with_name("micro.yaml"))
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _frame(root: Path, split: str, i: int) -> None:
+    """The loader tests' three-box frame, with sloped surfaces (flat objects have no affine-invariant shape)."""
+    written = write_synthetic_frame(root, split, scene_id=f"{i:05d}", with_ir=False)
+    folder = written["folder"]
+    gt = read_depth(folder / "0000_depth_120.exr")
+    rows, cols = np.mgrid[0:gt.shape[0], 0:gt.shape[1]]
+    slope = 0.002 * (1 + i % 3) * cols + 0.001 * rows
+    write_depth(folder / "0000_depth_120.exr", np.where(gt > 0, gt + slope, 0).astype(np.float32))
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("synth")
+    for i in range(8):
+        _frame(root, "train", i)
+    for i in range(2):
+        _frame(root, "val", 100 + i)
+    return root
+
+
+def _opts(stage, data, out, **kw) -> TrainOptions:
+    base = dict(stage=stage, config=MICRO, data=f"synthetic:{data}", out=out, device="cpu", amp="off",
+                workers=0, checkpoint_every=2, max_val_frames=2)
+    base.update(kw)
+    return TrainOptions(**base)
+
+
+def _losses(run: Path) -> list[float]:
+    return [json.loads(line)["train_loss"] for line in (run / "log.jsonl").read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def prior_run(dataset, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("runs") / "prior"
+    Trainer(_opts("prior", dataset, out, epochs=6, lr=2e-3)).fit()
+    return out
+
+
+def test_stage1_lowers_the_loss_and_writes_a_run_folder(prior_run):
+    losses = _losses(prior_run)
+    assert len(losses) == 6 and losses[-1] < losses[0]
+    info = json.loads((prior_run / "run.json").read_text())
+    assert info["stage"] == "prior" and info["data"].startswith("synthetic:") and info["commit"]
+    assert (prior_run / "config.yaml").is_file() and any((prior_run / "tb").iterdir())
+    model, _ = load_model(prior_run / "model", kind="shape_prior")
+    assert sum(p.numel() for p in model.parameters()) > 0
+
+
+def test_stage2_learns_with_the_prior_frozen(dataset, prior_run, tmp_path):
+    out = tmp_path / "completion"
+    result = Trainer(_opts("completion", dataset, out, prior=prior_run, epochs=6, lr=2e-3)).fit()
+    losses = _losses(out)
+    assert losses[-1] < losses[0]
+    assert result["history"][-1]["val"]["object"]["mae"] > 0  # validation ran with real metrics
+    prior = load_tensors(prior_run / "model" / "model.safetensors")
+    final = load_tensors(out / "model" / "model.safetensors")
+    shape_keys = [k for k in final if k.startswith("shape_encoder.")]
+    assert shape_keys
+    for key in shape_keys:
+        assert torch.equal(final[key], prior["encoder." + key.removeprefix("shape_encoder.")]), key
+    moved = [k for k in final if k.startswith("depth_encoder.")]
+    start = load_tensors(sorted((out / "checkpoints").glob("step-*"))[0] / "model.safetensors")
+    assert any(not torch.equal(final[k], start[k]) for k in moved)
+
+
+def test_shard_sampler_splits_one_global_order():
+    one = ShardSampler(10, seed=3, epoch=1, rank=0, world=1, per_rank=4, skip_batches=0).pairs
+    two = [ShardSampler(10, seed=3, epoch=1, rank=r, world=2, per_rank=2, skip_batches=0).pairs for r in (0, 1)]
+    merged = [p for b in range(2) for r in (0, 1) for p in two[r][2 * b: 2 * b + 2]]
+    assert merged == one and len(one) == 8  # the last partial batch is dropped
+    resumed = ShardSampler(10, seed=3, epoch=1, rank=0, world=1, per_rank=4, skip_batches=1).pairs
+    assert resumed == one[4:]
+
+
+def _cli(*args: str) -> list[str]:
+    return [sys.executable, "-m", "aispo.cli", *args]
+
+
+def _env() -> dict:
+    env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(REPO))
+    return env
+
+
+def test_ddp_two_processes_match_one(dataset, prior_run, tmp_path):
+    common = ["--config", MICRO, "--data", f"synthetic:{dataset}", "--prior", str(prior_run), "--device", "cpu",
+              "--amp", "off", "--workers", "0", "--max-steps", "3", "--batch-size", "4", "--val-split", ""]
+    single = tmp_path / "single"
+    subprocess.run(_cli("train", *common, "--out", str(single)), check=True, env=_env(), timeout=300)
+    ddp = tmp_path / "ddp"
+    torchrun = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
+                "-m", "aispo.train", "train", *common, "--out", str(ddp)]
+    subprocess.run(torchrun, check=True, env=_env(), timeout=300)
+    a = load_tensors(single / "model" / "model.safetensors")
+    b = load_tensors(ddp / "model" / "model.safetensors")
+    assert a.keys() == b.keys()
+    # Gloo all-reduce sums in another order than one process does: equal to float32 rounding, after 3 steps.
+    worst = max(float((a[k] - b[k]).abs().max()) for k in a)
+    assert worst < 1e-4, worst
+    assert any(not torch.equal(a[k], b[k]) for k in a) or worst == 0.0
+
+
+def test_sigkill_then_resume_gives_the_uninterrupted_weights(dataset, prior_run, tmp_path):
+    common = ["--config", MICRO, "--data", f"synthetic:{dataset}", "--prior", str(prior_run), "--device", "cpu",
+              "--amp", "off", "--workers", "0", "--max-steps", "10", "--checkpoint-every", "2",
+              "--val-split", ""]
+    reference = tmp_path / "reference"
+    subprocess.run(_cli("train", *common, "--out", str(reference)), check=True, env=_env(), timeout=300)
+
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(_cli("train", *common, "--out", str(killed)), env=_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        ckpt = latest_checkpoint(killed) if (killed / "checkpoints" / "latest").exists() else None
+        if ckpt is not None and ckpt.name >= "step-00000004":
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (killed / "model").exists(), "the run finished before it was killed; the test proves nothing"
+    # whatever the kill interrupted, the checkpoint that `latest` names loads
+    folder = latest_checkpoint(killed)
+    load_tensors(folder / "model.safetensors")
+    json.loads((folder / "state.json").read_text())
+
+    subprocess.run(_cli("train", *common, "--out", str(killed), "--resume"), check=True, env=_env(), timeout=300)
+    a = load_tensors(reference / "model" / "model.safetensors")
+    b = load_tensors(killed / "model" / "model.safetensors")
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+
+
+def test_missing_prior_is_a_clear_error(dataset, tmp_path):
+    with pytest.raises(TrainingError, match="needs --prior"):
+        Trainer(_opts("completion", dataset, tmp_path / "a", max_steps=1)).fit()
+    with pytest.raises(TrainingError, match="no stage-1 model found"):
+        Trainer(_opts("completion", dataset, tmp_path / "b", max_steps=1, prior=tmp_path)).fit()
+
+
+def test_prior_from_another_config_is_refused(dataset, prior_run, tmp_path):
+    cfg = tmp_path / "other.yaml"
+    cfg.write_text(f"base: {MICRO}\nmodel:\n  shape_encoder:\n    embed_dim: 48\n")
+    with pytest.raises(TrainingError, match="model.shape_encoder"):
+        Trainer(_opts("completion", dataset, tmp_path / "c", config=str(cfg), prior=prior_run, max_steps=1)).fit()
+
+
+def test_resume_with_a_changed_config_is_refused(dataset, prior_run, tmp_path):
+    cfg = tmp_path / "lr.yaml"
+    cfg.write_text(f"base: {MICRO}\ntrain:\n  weight_decay: 0.5\n")
+    with pytest.raises(TrainingError, match="train.weight_decay"):
+        Trainer(_opts("prior", dataset, prior_run, config=str(cfg), resume=True, max_steps=1)).fit()
+    with pytest.raises(TrainingError, match="already holds a run"):
+        Trainer(_opts("prior", dataset, prior_run, max_steps=1)).fit()
+
+
+def test_empty_dataset_is_a_clear_error(tmp_path):
+    (tmp_path / "empty" / "train").mkdir(parents=True)
+    with pytest.raises((TrainingError, ValueError, FileNotFoundError), match="(no frames|empty|found no)"):
+        Trainer(_opts("prior", tmp_path / "empty", tmp_path / "run", max_steps=1)).fit()
