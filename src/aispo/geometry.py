@@ -7,21 +7,21 @@ from pathlib import Path
 
 import numpy as np
 
+from .data.intrinsics import check_intrinsics
 
-def check_intrinsics(K: np.ndarray) -> np.ndarray:
+
+def _checked(K: np.ndarray) -> np.ndarray:
     K = np.asarray(K, dtype=np.float64)
     if K.shape != (3, 3):
         raise ValueError(f"K: expected a 3x3 intrinsics matrix, got shape {K.shape}")
-    if not (K[0, 0] > 0 and K[1, 1] > 0) or not np.isfinite(K).all():
-        raise ValueError(f"K: focal lengths must be positive and finite, got fx={K[0, 0]}, fy={K[1, 1]}")
-    return K
+    return check_intrinsics(K, None, "K")[0]
 
 
 def backproject(depth: np.ndarray, K: np.ndarray, rgb: np.ndarray | None = None,
                 mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """(H, W) metres -> (N, 3) float32 camera-frame points of the pixels with depth > 0 (and in `mask`),
     with their (N, 3) uint8 colours when `rgb` is given. Pixel (u, v) is the centre of column u, row v."""
-    K = check_intrinsics(K)
+    K = _checked(K)
     depth = np.asarray(depth, dtype=np.float32)
     keep = depth > 0
     if mask is not None:

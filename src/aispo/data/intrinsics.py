@@ -175,3 +175,60 @@ def _load_yaml(path: Path) -> dict:
     if not isinstance(data, dict):
         raise FileFormatError(f"{path}: expected a YAML mapping, got {type(data).__name__}")
     return data
+
+
+def read_intrinsics(path: str | Path, image_size: Size) -> np.ndarray:
+    """K at `image_size` (H, W) from any intrinsics file a user may have: ClearGrasp YAML (fx, fy, cx, cy,
+    xres, yres), OpenCV FileStorage YAML/XML (K or camera_matrix), `rs-enumerate-devices -c` text (the Color
+    stream), a 3x3 `.npy`, or JSON ({"fx", "fy", "cx", "cy"[, "width", "height"]} or {"K": 3x3}).
+
+    A file for another resolution of the same aspect ratio is rescaled; another aspect ratio is an error.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    size: Size | None = None
+    if suffix == ".npy":
+        K = read_npy_intrinsics(path)
+    elif suffix == ".txt":
+        K, size = read_realsense_txt(path, "Color", image_size), tuple(image_size)
+    elif suffix == ".json":
+        K, size = _read_json_intrinsics(path)
+    elif suffix in (".yaml", ".yml", ".xml"):
+        data = None
+        try:
+            data = _load_yaml(path)
+        except FileFormatError:
+            pass  # OpenCV FileStorage YAML ("%YAML:1.0", !!opencv-matrix) is not plain YAML
+        if data is not None and {"fx", "fy", "cx", "cy"} <= set(data):
+            K, size = read_cleargrasp_yaml(path)
+        else:
+            K, size = read_opencv_yaml(path)
+    else:
+        raise FileFormatError(f"{path}: unknown intrinsics format '{suffix}' (use .yaml, .yml, .xml, .txt, "
+                              f".npy or .json)")
+    if size is None or tuple(size) == tuple(image_size):
+        return K
+    (h0, w0), (h1, w1) = size, image_size
+    if abs(w0 / h0 - w1 / h1) > 0.01:
+        raise FileFormatError(f"{path}: intrinsics are for {w0}x{h0} but the image is {w1}x{h1} "
+                              f"(another aspect ratio: a cropped stream needs its own intrinsics)")
+    return scale_intrinsics(K, size, image_size)
+
+
+def _read_json_intrinsics(path: Path) -> tuple[np.ndarray, Size | None]:
+    import json
+
+    try:
+        data = json.loads(_read_text(path))
+    except json.JSONDecodeError as err:
+        raise FileFormatError(f"{path}: not valid JSON: {err}") from None
+    if "K" in data:
+        K = np.asarray(data["K"], dtype=np.float64)
+        if K.shape != (3, 3):
+            raise FileFormatError(f"{path}: 'K' must be 3x3, got shape {K.shape}")
+    elif {"fx", "fy", "cx", "cy"} <= set(data):
+        K = intrinsics_matrix(float(data["fx"]), float(data["fy"]), float(data["cx"]), float(data["cy"]))
+    else:
+        raise FileFormatError(f"{path}: expected keys fx, fy, cx, cy or a 3x3 'K'")
+    size = (int(data["height"]), int(data["width"])) if "width" in data and "height" in data else None
+    return check_intrinsics(K, size, path)

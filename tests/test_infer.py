@@ -1,0 +1,142 @@
+"""The completion API and the `aispo complete` command on a real shipped frame."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+import aispo
+from aispo.checkpoint import CheckpointError, save_model
+from aispo.cli import main as cli
+from aispo.config import load_config
+from aispo.data.io import read_depth, read_rgb
+from aispo.geometry import read_ply
+from aispo.infer import DepthCompleter
+
+FRAME = "000000080"
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    """A real (untrained) tiny model saved the way training saves it: these tests check I/O, not accuracy."""
+    torch.manual_seed(0)
+    folder = tmp_path_factory.mktemp("ckpt") / "tiny"
+    save_model(folder, aispo.build_model("tiny"), load_config("tiny"))
+    return folder
+
+
+@pytest.fixture()
+def frame_files(testdata_dir):
+    root = testdata_dir / "cleargrasp-real-d435"
+    return {"rgb": root / f"{FRAME}-transparent-rgb-img.jpg", "depth": root / f"{FRAME}-transparent-depth-img.exr",
+            "mask": root / f"{FRAME}-mask.png", "intrinsics": root / "camera_intrinsics.yaml"}
+
+
+def test_api_output_is_at_input_resolution_and_keeps_measured_pixels(checkpoint, frame_files):
+    completer = DepthCompleter.from_pretrained(checkpoint)
+    rgb = read_rgb(frame_files["rgb"])
+    raw = read_depth(frame_files["depth"])
+    mask = np.zeros(raw.shape, bool)
+    mask[300:400, 500:700] = True
+    K = np.array([[921.0, 0, 642], [0, 921, 359], [0, 0, 1]])
+    out = completer.complete(rgb, raw, mask, K=K)
+    assert out.depth.shape == (720, 1280) and out.depth.dtype == np.float32
+    keep = (raw > 0) & ~mask
+    assert np.array_equal(out.depth[keep], raw[keep])
+    assert (out.depth > 0).all() and np.isfinite(out.depth).all()
+    # the point of pixel (u, v) is its depth back-projected through K
+    v, u = 350, 600
+    idx = np.flatnonzero((np.arange(720)[:, None] * 1280 + np.arange(1280)[None, :]).ravel() == v * 1280 + u)[0]
+    z = out.depth[v, u]
+    assert np.allclose(out.points[idx], [(u - 642) * z / 921, (v - 359) * z / 921, z], atol=1e-6)
+    assert np.array_equal(out.colors[idx], rgb[v, u])
+
+
+def test_cli_writes_files_of_the_right_size_dtype_and_unit(checkpoint, frame_files, tmp_path):
+    out = tmp_path / "out"
+    rc = cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
+              "--mask", str(frame_files["mask"]), "--intrinsics", str(frame_files["intrinsics"]),
+              "--checkpoint", str(checkpoint), "--out", str(out)])
+    assert rc == 0
+    metres = np.load(out / "depth.npy")
+    assert metres.shape == (720, 1280) and metres.dtype == np.float32
+    import cv2
+
+    mm = cv2.imread(str(out / "depth.png"), cv2.IMREAD_UNCHANGED)
+    assert mm.dtype == np.uint16 and mm.shape == (720, 1280)
+    assert np.abs(mm.astype(np.float32) / 1000 - metres).max() <= 0.0005 + 1e-6
+    assert 0.3 < np.median(metres) < 1.5
+    points, colours = read_ply(out / "cloud.ply")
+    assert len(points) == (metres > 0).sum() and colours.shape == points.shape
+    assert cv2.imread(str(out / "preview.png")).shape[0] == 360
+
+
+def test_cli_without_mask_says_so(checkpoint, frame_files, tmp_path, capsys):
+    cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
+         "--checkpoint", str(checkpoint), "--out", str(tmp_path / "o")])
+    assert "no --mask given: running with an empty mask" in capsys.readouterr().err
+    assert not (tmp_path / "o" / "cloud.ply").exists()  # no intrinsics, no cloud
+
+
+def test_millimetres_declared_as_metres_is_an_error_and_writes_nothing(checkpoint, frame_files, tmp_path):
+    raw = read_depth(frame_files["depth"])
+    npy = tmp_path / "mm.npy"
+    np.save(npy, raw * 1000)
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match="looks like millimetres"):
+        cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(npy), "--checkpoint", str(checkpoint),
+             "--out", str(out)])
+    assert not out.exists()
+
+
+def test_mismatched_sizes_are_an_error(checkpoint, frame_files, tmp_path):
+    import cv2
+
+    small = tmp_path / "small.png"
+    cv2.imwrite(str(small), np.full((360, 640), 700, np.uint16))
+    with pytest.raises(SystemExit, match="raw_depth is 640x360 but rgb is 1280x720"):
+        cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(small), "--checkpoint",
+             str(checkpoint), "--out", str(tmp_path / "out")])
+    with pytest.raises(SystemExit, match="is 1280x720 but the depth is 640x360"):
+        cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(small), "--mask",
+             str(frame_files["mask"]), "--checkpoint", str(checkpoint), "--out", str(tmp_path / "out")])
+    assert not (tmp_path / "out").exists()
+
+
+def test_empty_mask_warns(checkpoint, frame_files, tmp_path, capsys):
+    import cv2
+
+    empty = tmp_path / "empty.png"
+    cv2.imwrite(str(empty), np.zeros((720, 1280), np.uint8))
+    cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask", str(empty),
+         "--checkpoint", str(checkpoint), "--out", str(tmp_path / "o")])
+    assert "is empty: no object is marked" in capsys.readouterr().err
+
+
+def test_truncated_checkpoint_is_a_clear_error(checkpoint, tmp_path):
+    broken = tmp_path / "broken"
+    shutil.copytree(checkpoint, broken)
+    weights = broken / "model.safetensors"
+    weights.write_bytes(weights.read_bytes()[: weights.stat().st_size // 2])
+    with pytest.raises(CheckpointError, match="truncated or corrupt"):
+        DepthCompleter.from_pretrained(broken)
+    with pytest.raises(CheckpointError, match="not found"):
+        DepthCompleter.from_pretrained(tmp_path / "nowhere")
+
+
+def test_checkpoint_of_another_config_is_a_clear_error(checkpoint, tmp_path):
+    other = tmp_path / "other"
+    shutil.copytree(checkpoint, other)
+    text = (other / "config.json").read_text().replace('"embed_dim": 96', '"embed_dim": 48', 1)
+    (other / "config.json").write_text(text)
+    with pytest.raises(CheckpointError, match="weights do not fit the config"):
+        DepthCompleter.from_pretrained(other)
+
+
+def test_unknown_hub_id_offline_is_a_clear_error(monkeypatch):
+    monkeypatch.setenv("HF_HUB_OFFLINE", "1")
+    with pytest.raises(CheckpointError, match="Hugging Face Hub"):
+        DepthCompleter.from_pretrained("aispo/does-not-exist")
