@@ -107,7 +107,7 @@ def load_state(model: nn.Module, state: dict[str, torch.Tensor], source: str) ->
 
 def load_model(folder: str | Path, kind: str | None = None) -> tuple[nn.Module, Config]:
     """Build the network a checkpoint folder describes and load its weights (never unpickles)."""
-    from .model import AISPO, ShapePriorAutoencoder  # noqa: F401  (import here: model imports config)
+    from .model.aispo import network_from_config  # imported here: the model package imports this module's deps
     from .model.shape_prior import shape_prior_from_config
 
     folder = Path(folder)
@@ -116,6 +116,6 @@ def load_model(folder: str | Path, kind: str | None = None) -> tuple[nn.Module, 
         raise CheckpointError(f"{folder}: expected a '{kind}' checkpoint, found '{found}'")
     # The weights come from the file: never ask timm for pretrained encoders (or a local file) on the way.
     model_cfg = replace(config.model, pretrained=False, rgb_weights=None, depth_weights=None)
-    model = AISPO(model_cfg) if found == "aispo" else shape_prior_from_config(model_cfg)
+    model = network_from_config(model_cfg) if found == "aispo" else shape_prior_from_config(model_cfg)
     load_state(model, load_tensors(folder / WEIGHTS_NAME), str(folder / WEIGHTS_NAME))
     return model, config

@@ -56,6 +56,8 @@ class DPTConfig:
 
 @dataclass
 class ModelConfig:
+    # "aispo" (the paper's network) or "unet" (the learned DFNet-style baseline, same inputs and training)
+    arch: str = "aispo"
     resolution: int = 256
     max_depth: float = 3.0
     use_rgb: bool = True
@@ -71,6 +73,7 @@ class ModelConfig:
     depth_encoder: SwinConfig = field(default_factory=SwinConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
     decoder: DPTConfig = field(default_factory=DPTConfig)
+    unet_channels: tuple[int, ...] = (24, 48, 96, 192, 256)
 
 
 @dataclass

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.nn.functional as F
+from torch import nn
 
 from .checkpoint import CheckpointError, load_model
 from .geometry import backproject
-from .model import AISPO
 from .runtime import cpu_has_amx
 from .validation import MAX_PLAUSIBLE_DEPTH_M
 
@@ -49,10 +49,10 @@ def _resolve(dir_or_hub_id: str | Path) -> Path:
 
 
 class DepthCompleter:
-    def __init__(self, model: AISPO, device: str = "cpu", bf16: bool | None = None):
+    def __init__(self, model: nn.Module, resolution: int, device: str = "cpu", bf16: bool | None = None):
         self.model = model.eval().to(device)
         self.device = device
-        self.size = model.cfg.resolution
+        self.size = resolution
         # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
         if bf16 is None:
             bf16 = device.startswith("cuda") or cpu_has_amx()
@@ -60,8 +60,8 @@ class DepthCompleter:
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None):
-        model, _ = load_model(_resolve(dir_or_hub_id), kind="aispo")
-        return cls(model, device, bf16)
+        model, config = load_model(_resolve(dir_or_hub_id), kind="aispo")
+        return cls(model, config.model.resolution, device, bf16)
 
     @torch.inference_mode()
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -148,3 +148,21 @@ def test_depth_only_model_needs_no_mask():
     rgb, raw, _ = _inputs(batch=1)
     with torch.no_grad():
         assert model(rgb, raw, None).shape == (1, 1, SIZE, SIZE)
+
+
+def test_unet_baseline_shares_the_interface():
+    model = aispo.build_model("baseline-unet")
+    rgb, raw, mask = _inputs(batch=2)
+    out = model(rgb, raw, mask)
+    assert out.shape == (2, 1, SIZE, SIZE) and (out >= 0).all()
+    out.mean().backward()
+    assert all(p.grad is not None for p in model.parameters())
+    with pytest.raises(ValueError, match="raw_depth: .*millimetres"):
+        model(rgb, raw * 1000, mask)
+
+
+def test_unknown_arch_names_the_key(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("base: tiny\nmodel:\n  arch: resnet\n")
+    with pytest.raises(ValueError, match="model.arch"):
+        aispo.build_model(path)

@@ -127,14 +127,28 @@ class AISPO(nn.Module):
 
 
 # -- factories ------------------------------------------------------------------------------------------
-def build_model(preset_or_path: str | Path | Config = "tiny", **model_overrides) -> AISPO:
-    """The full network of a preset (`paper`, `tiny`, `ablation-*`) or a config file."""
+ARCHS = ("aispo", "unet")
+
+
+def network_from_config(cfg: ModelConfig) -> nn.Module:
+    """The completion network a model config names: AISPO, or the learned U-Net baseline."""
+    if cfg.arch == "aispo":
+        return AISPO(cfg)
+    if cfg.arch == "unet":
+        from ..baselines.unet import DepthUNet
+
+        return DepthUNet(cfg.unet_channels, cfg.max_depth, cfg.resolution)
+    raise ValueError(f"config key 'model.arch': expected one of {ARCHS}, got {cfg.arch!r}")
+
+
+def build_model(preset_or_path: str | Path | Config = "tiny", **model_overrides) -> nn.Module:
+    """The network of a preset (`paper`, `tiny`, `ablation-*`, `baseline-unet`) or a config file."""
     cfg = load_config(preset_or_path)
     model_cfg = cfg.model
     if model_overrides:
         from dataclasses import replace
         model_cfg = replace(model_cfg, **model_overrides)
-    return AISPO(model_cfg)
+    return network_from_config(model_cfg)
 
 
 def build_shape_prior(preset_or_path: str | Path | Config = "tiny") -> ShapePriorAutoencoder:

@@ -31,7 +31,7 @@ from ..data.loader import FrameTensorDataset
 from ..data.transforms import FrameTransform
 from ..losses import completion_loss, shape_prior_loss
 from ..metrics import frame_metrics, mean_over_images
-from ..model import AISPO
+from ..model.aispo import network_from_config
 from ..model.shape_prior import shape_prior_from_config
 from ..runtime import cpu_has_amx, git_commit
 from .distributed import Distributed, init_distributed
@@ -112,8 +112,8 @@ def _prior_folder(prior: Path) -> Path:
 def build_stage_model(stage: str, config: Config, prior: Path | None) -> nn.Module:
     if stage == "prior":
         return shape_prior_from_config(config.model)
-    model = AISPO(config.model)
-    if model.shape_encoder is None:
+    model = network_from_config(config.model)
+    if getattr(model, "shape_encoder", None) is None:
         return model
     if prior is None:
         raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
