@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from ..checkpoint import CheckpointError, load_model, read_checkpoint_config, save_model
 from ..config import Config, load_config
-from ..data import open_dataset
+from ..data import open_data_spec
 from ..data.loader import FrameTensorDataset
 from ..data.transforms import FrameTransform
 from ..losses import completion_loss, shape_prior_loss
@@ -67,18 +67,6 @@ class TrainingError(ValueError):
 
 
 # -- data ------------------------------------------------------------------------------------------------
-def parse_data_spec(spec: str) -> tuple[str, Path]:
-    if ":" not in spec:
-        raise TrainingError(f"--data must be FORMAT:PATH (e.g. synthetic:data/synth), got {spec!r}")
-    fmt, path = spec.split(":", 1)
-    return fmt, Path(path)
-
-
-def open_split(spec: str, split: str):
-    fmt, path = parse_data_spec(spec)
-    return open_dataset(path, format=fmt, split=split)
-
-
 class ShardSampler(Sampler):
     """One epoch's (epoch, index) pairs for one rank: the epoch's seeded permutation cut into global batches,
     each split between the ranks, after skipping the batches already trained (resume). The order is that of
@@ -170,7 +158,7 @@ class Trainer:
 
     # set-up ------------------------------------------------------------------------------------------
     def _datasets(self):
-        train = open_split(self.opts.data, "train")
+        train = open_data_spec(self.opts.data, "train")
         if len(train) == 0:
             raise TrainingError(f"--data {self.opts.data}: the train split has no frames")
         if len(train) < self.batch_size:
@@ -179,7 +167,7 @@ class Trainer:
         val = None
         if self.opts.val_split:
             try:
-                val = open_split(self.opts.data, self.opts.val_split)
+                val = open_data_spec(self.opts.data, self.opts.val_split)
             except (FileNotFoundError, ValueError):
                 val = None
             if val is not None and len(val) == 0:

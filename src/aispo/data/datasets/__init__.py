@@ -39,6 +39,14 @@ def open_dataset(path: str | Path, format: str, split: str | None = None, strict
     return FORMATS[key](path, split=split, strict=strict, **options)
 
 
+def open_data_spec(spec: str, split: str | None = None, **options: Any) -> FrameDataset:
+    """`open_dataset` from the command lines' "FORMAT:PATH" (e.g. "synthetic:data/synth")."""
+    fmt, sep, path = spec.partition(":")
+    if not sep or not fmt or not path:
+        raise ValueError(f"--data must be FORMAT:PATH (e.g. synthetic:data/synth), got {spec!r}")
+    return open_dataset(path, format=fmt, split=split, **options)
+
+
 def add_dataset_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments every `aispo data ...` command takes to name a dataset."""
     parser.add_argument("path", type=Path, help="dataset folder")

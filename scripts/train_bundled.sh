@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Trains the bundled model (and the learned baseline and the ablations) on this machine, from scratch:
+#   data engine -> stage 1 (shape prior) -> stage 2 (AISPO tiny) -> baseline U-Net -> ablations.
+# Every step resumes where it stopped (the engine skips finished frames, training continues from its last
+# checkpoint), so the script can be killed and started again at any time:
+#   nohup scripts/train_bundled.sh > runs/bundled.log 2>&1 &
+set -euo pipefail
+cd "$(dirname "$0")/.."
+AISPO=${AISPO:-.venv/bin/aispo}
+DATA=${DATA:-data/synth}
+RUNS=${RUNS:-runs}
+N_TRAIN=${N_TRAIN:-2000}
+N_VAL=${N_VAL:-100}
+N_TEST=${N_TEST:-200}
+PRIOR_EPOCHS=${PRIOR_EPOCHS:-4}
+EPOCHS=${EPOCHS:-8}
+ABLATIONS=${ABLATIONS:-"ablation-no-rgb ablation-no-shape-prior ablation-depth-only"}
+mkdir -p "$RUNS"
+
+# seeds differ per split; the engine's test split uses shape parameters that never occur in train
+$AISPO synth --out "$DATA" --split train --n "$N_TRAIN" --seed 1 --no-progress
+$AISPO synth --out "$DATA" --split val --n "$N_VAL" --seed 2 --no-progress
+$AISPO synth --out "$DATA" --split test --n "$N_TEST" --seed 3 --no-progress
+
+train() {  # train <stage-command> <run> <args...>: start, or resume, or skip when finished
+    local command=$1 run=$2; shift 2
+    if [ -f "$run/model/config.json" ]; then echo "== $run: done"; return; fi
+    local resume=""; [ -f "$run/config.yaml" ] && resume="--resume"
+    echo "== $command -> $run $resume"
+    $AISPO "$command" --data "synthetic:$DATA" --out "$run" $resume "$@"
+}
+
+train train-prior "$RUNS/tiny-prior" --config tiny --epochs "$PRIOR_EPOCHS"
+train train "$RUNS/tiny-aispo" --config tiny --prior "$RUNS/tiny-prior" --epochs "$EPOCHS"
+train train "$RUNS/baseline-unet" --config baseline-unet --epochs "$EPOCHS"
+for ablation in $ABLATIONS; do
+    train train "$RUNS/$ablation" --config "$ablation" --prior "$RUNS/tiny-prior" --epochs "$EPOCHS"
+done
+echo "== all runs finished; export with: .venv/bin/python benchmarks/export_bundled.py"
