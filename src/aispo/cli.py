@@ -16,6 +16,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "data stats": ("aispo.data.stats", "raw-depth failure statistics per material class"),
     "grasp-bench": ("aispo.grasp.cli", "simulated grasp success from a depth method"),
     "complete": ("aispo.complete", "complete the depth of one RGB-D frame (PNG/EXR/NPY) with a trained model"),
+    "eval": ("aispo.evaluate", "the paper's depth table for one method on one dataset, with the protocol named"),
     "train-prior": ("aispo.train.cli:prior", "stage 1: train the shape-prior autoencoder"),
     "train": ("aispo.train.cli:completion", "stage 2: train the full network on a frozen shape prior"),
 }
