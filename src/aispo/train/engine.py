@@ -225,11 +225,17 @@ class Trainer:
         total = opts.max_steps or epochs * steps_per_epoch
         warmup = min(cfg.train.warmup_steps, max(1, total // 10))
         scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(warmup, total))
-        step = 0
+        step, wall_before = 0, 0.0
         if opts.resume:
             folder = latest_checkpoint(self.run)
             if folder is not None:
-                step = load_training_state(folder, model, optimizer, scheduler)["step"]
+                state = load_training_state(folder, model, optimizer, scheduler)
+                step, wall_before = state["step"], state.get("wall_time_s", 0.0)
+        started = time.perf_counter()
+
+        def wall_time() -> float:  # training time over all sessions of this run
+            return wall_before + time.perf_counter() - started
+
         trained = self.dist.wrap(model)
         writer = _tensorboard(self.run / "tb") if self.dist.is_main else None
         bar = tqdm(total=total, initial=step, desc=f"train {opts.stage}", unit="step", dynamic_ncols=True,
@@ -258,12 +264,13 @@ class Trainer:
                     writer.add_scalar(f"{opts.stage}/grad_norm", float(grad_norm), step)
                 if self.dist.is_main and (step % opts.checkpoint_every == 0 or step == total):
                     save_training_state(self.run, model, optimizer, scheduler,
-                                        {"step": step, "epoch": epoch, "stage": opts.stage})
+                                        {"step": step, "epoch": epoch, "stage": opts.stage,
+                                         "wall_time_s": wall_time()})
                 if step >= total:
                     break
             end_of_epoch = step % steps_per_epoch == 0 or step >= total
             if end_of_epoch and self.dist.is_main:
-                record = {"step": step, "epoch": epoch, "train_loss": last_loss}
+                record = {"step": step, "epoch": epoch, "train_loss": last_loss, "wall_time_s": wall_time()}
                 if val_set is not None:
                     record["val"] = validate(opts.stage, model, val_set, cfg, self.device, self.amp,
                                              opts.max_val_frames)
@@ -276,7 +283,10 @@ class Trainer:
         if self.dist.is_main:
             kind = "shape_prior" if opts.stage == "prior" else "aispo"
             save_model(self.run / "model", model, cfg, kind=kind,
-                       info={"steps": step, "data": opts.data, "stage": opts.stage, "commit": git_commit()})
+                       info={"steps": step, "epochs": step / steps_per_epoch, "global_batch": self.batch_size,
+                             "train_frames": len(train_set), "data": opts.data, "stage": opts.stage,
+                             "wall_time_s": wall_time(), "world_size": self.dist.world_size,
+                             "device": str(self.device), "commit": git_commit()})
         if writer is not None:
             writer.close()
         self.dist.barrier()
