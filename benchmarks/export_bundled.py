@@ -1,0 +1,126 @@
+"""Exports a finished stage-2 run as the bundled model, with a model card of what made it and how it scores.
+
+    python benchmarks/export_bundled.py [--run runs/tiny-aispo] [--prior runs/tiny-prior]
+                                        [--data data/synth] [--out checkpoints/aispo-tiny-synth]
+
+Writes OUT/config.json + OUT/model.safetensors (the run's model, unchanged) and OUT/MODEL_CARD.md, and
+benchmarks/results/bundled_model.json. The metrics are measured here, now, on the engine's test split and
+the real ClearGrasp frames, next to raw depth and OpenCV inpainting.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "src"))
+
+from aispo.checkpoint import read_checkpoint_config  # noqa: E402
+from aispo.data import open_dataset  # noqa: E402
+from aispo.evaluate import evaluate, markdown_table  # noqa: E402
+from aispo.methods import get_method  # noqa: E402
+from aispo.runtime import git_commit, machine_info  # noqa: E402
+
+REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
+TARGET = {"mae": 0.010, "delta_105": 85.0}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--run", type=Path, default=REPO / "runs" / "tiny-aispo")
+    parser.add_argument("--prior", type=Path, default=REPO / "runs" / "tiny-prior")
+    parser.add_argument("--data", type=Path, default=REPO / "data" / "synth")
+    parser.add_argument("--out", type=Path, default=REPO / "checkpoints" / "aispo-tiny-synth")
+    args = parser.parse_args(argv)
+
+    model_dir = args.run / "model"
+    _, config, info = read_checkpoint_config(model_dir)
+    _, _, prior_info = read_checkpoint_config(args.prior / "model")
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name in ("model.safetensors", "config.json"):  # weights first: config.json marks a complete folder
+        shutil.copyfile(model_dir / name, args.out / f".{name}.tmp")
+        (args.out / f".{name}.tmp").replace(args.out / name)
+
+    test = open_dataset(args.data, format="synthetic", split="test")
+    real = open_dataset(REAL, format="cleargrasp")
+    methods = {"raw depth": ("raw", None), "OpenCV inpainting": ("inpaint", None), "AISPO (tiny)": ("aispo", args.out)}
+    results = {"synthetic_test": [], "real_cleargrasp": []}
+    for label, (method, ckpt) in methods.items():
+        results["synthetic_test"].append(evaluate(test, get_method(method, ckpt), label, "native"))
+        results["real_cleargrasp"].append(evaluate(real, get_method(method, ckpt), label, "cleargrasp"))
+    ours = results["synthetic_test"][-1]["object"]
+    met = {k: (ours[k] <= v if k == "mae" else ours[k] >= v) for k, v in TARGET.items()}
+    inpaint = results["synthetic_test"][1]["object"]
+    beats_inpaint = all(ours[k] < inpaint[k] if k in ("rmse", "mae", "rel") else ours[k] > inpaint[k]
+                        for k in ours)
+    record = {"info": info, "prior_info": prior_info, "results": results, "target": TARGET, "target_met": met,
+              "better_than_inpainting_on_every_metric": beats_inpaint, "machine": machine_info(),
+              "commit": git_commit(), "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
+    (args.out / "MODEL_CARD.md").write_text(card(config, info, prior_info, results, met, beats_inpaint, record))
+    print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}")
+    return 0
+
+
+def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
+    hours = (info.get("wall_time_s", 0) + prior_info.get("wall_time_s", 0)) / 3600
+    m = record["machine"]
+    return "\n".join([
+        "# aispo-tiny-synth",
+        "",
+        "The `tiny` preset of AISPO (same structure as the paper's network at small widths), trained on this "
+        "project's own synthetic data only, on a 2-core CPU. It is small enough to ship in the repository and "
+        "to run on a laptop; it is not the paper's model (the `paper` preset needs DINOv2 weights and GPUs).",
+        "",
+        "## Data",
+        f"- `aispo synth`: {info.get('train_frames')} training frames at {config.model.resolution}x"
+        f"{config.model.resolution} (split `train`, seed 1), validation on split `val`, metrics on split `test` "
+        "(object shapes never in train). Tabletop scenes of glassware, metal and diffuse objects with a "
+        "simulated active-stereo camera (see docs/data-engine.md).",
+        f"- Data source: `{info.get('data')}`.",
+        "",
+        "## Training",
+        f"- Stage 1 (shape prior): {prior_info.get('steps')} steps ({prior_info.get('epochs', 0):.1f} epochs), "
+        f"global batch {prior_info.get('global_batch')}, wall time {prior_info.get('wall_time_s', 0) / 60:.0f} min.",
+        f"- Stage 2 (full network, shape encoder frozen): {info.get('steps')} steps ({info.get('epochs', 0):.1f} "
+        f"epochs), global batch {info.get('global_batch')}, AdamW lr {config.train.lr:g}, wall time "
+        f"{info.get('wall_time_s', 0) / 60:.0f} min.",
+        f"- Total {hours:.1f} h on {m['cpu']} ({m['cores']} cores), device {info.get('device')}, commit "
+        f"{info.get('commit')}.",
+        "",
+        "## Results (measured by `benchmarks/export_bundled.py`)",
+        "",
+        f"Synthetic test split, object pixels ({results['synthetic_test'][0]['n_images_with_objects']} images, "
+        "protocol `native`):",
+        "",
+        markdown_table(results["synthetic_test"], "object"),
+        "",
+        "Synthetic test split, whole image:",
+        "",
+        markdown_table(results["synthetic_test"], "all"),
+        "",
+        "Real ClearGrasp D435 frames, zero-shot, object pixels (protocol `cleargrasp`, 2 frames: anecdotes):",
+        "",
+        markdown_table(results["real_cleargrasp"], "object"),
+        "",
+        f"Target on the synthetic test split (object pixels): MAE <= 10 mm: {'met' if met['mae'] else 'not met'}; "
+        f"δ1.05 >= 85 %: {'met' if met['delta_105'] else 'not met'}; better than inpainting on every metric: "
+        f"{'yes' if beats_inpaint else 'no'}.",
+        "",
+        "## Use",
+        "```python",
+        "from aispo.infer import DepthCompleter",
+        "completer = DepthCompleter.from_pretrained('checkpoints/aispo-tiny-synth')",
+        "depth = completer.complete(rgb, raw_depth_m, mask, K).depth",
+        "```",
+        "",
+    ])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
