@@ -13,7 +13,7 @@ N_TRAIN=${N_TRAIN:-2000}
 N_VAL=${N_VAL:-100}
 N_TEST=${N_TEST:-200}
 PRIOR_EPOCHS=${PRIOR_EPOCHS:-4}
-EPOCHS=${EPOCHS:-8}
+EPOCHS=${EPOCHS:-5}
 ABLATIONS=${ABLATIONS:-"ablation-no-rgb ablation-no-shape-prior ablation-depth-only"}
 mkdir -p "$RUNS"
 
