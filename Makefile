@@ -4,7 +4,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test demo bench-latency clean
+.PHONY: setup test demo bench-latency bench-synth clean
 
 setup: $(STAMP)
 
@@ -23,6 +23,9 @@ test: setup
 
 demo: setup
 	$(PY) -m aispo.demo --out demo_out
+
+bench-synth: setup
+	$(PY) benchmarks/synth_throughput.py
 
 bench-latency: setup
 	$(PY) benchmarks/latency.py --preset tiny

@@ -49,7 +49,7 @@ def read_rgb(path: str | Path) -> np.ndarray:
 def write_rgb(path: str | Path, rgb: np.ndarray) -> None:
     if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ValueError(f"{path}: rgb must be (H, W, 3) uint8, got {rgb.shape} {rgb.dtype}")
-    _imwrite(path, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    write_image(path, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
 
 
 def read_depth(path: str | Path, scale: float | None = None) -> np.ndarray:
@@ -94,12 +94,12 @@ def write_depth(path: str | Path, depth: np.ndarray, scale: float = 0.001) -> No
         np.save(tmp, depth)
         os.replace(tmp, path)
     elif suffix == ".exr":
-        _imwrite(path, depth, [cv2.IMWRITE_EXR_TYPE, cv2.IMWRITE_EXR_TYPE_FLOAT])
+        write_image(path, depth, [cv2.IMWRITE_EXR_TYPE, cv2.IMWRITE_EXR_TYPE_FLOAT])
     elif suffix == ".png":
         units = np.round(np.nan_to_num(depth) / scale)
         if units.max(initial=0) > 65535:
             raise ValueError(f"{path}: depth {depth.max():.3f} m does not fit uint16 at scale {scale}")
-        _imwrite(path, units.astype(np.uint16))
+        write_image(path, units.astype(np.uint16))
     else:
         raise ValueError(f"{path}: depth files must be .exr, .png or .npy")
 
@@ -123,10 +123,14 @@ def read_mask(path: str | Path) -> np.ndarray:
     return mask > 0
 
 
-def _imwrite(path: str | Path, image: np.ndarray, params: list[int] | None = None) -> None:
-    """Write to a temporary name in the same folder, then rename: a crash never leaves half a file."""
+def write_image(path: str | Path, image: np.ndarray, params: list[int] | None = None) -> None:
+    """Write an image as OpenCV stores it (BGR channel order), to a temporary name in the same folder,
+    then rename: a crash never leaves half a file."""
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     if not cv2.imwrite(str(tmp), image, params or []):
         raise OSError(f"cannot write {path}")
     os.replace(tmp, path)
+
+
+_imwrite = write_image  # the name other modules used first; prefer write_image

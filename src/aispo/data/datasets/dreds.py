@@ -19,7 +19,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..intrinsics import centred_intrinsics, scale_intrinsics
-from ..io import FileFormatError, read_image, read_rgb
+from ..io import FileFormatError, read_image, read_rgb, write_image
 from ..record import MATERIALS, Frame
 from .base import FrameDataset, FrameFiles, pair_files, read_metres
 
@@ -81,6 +81,19 @@ def read_instance_ids(path: Path) -> np.ndarray:
                                   f"R = instance_id / 255 in [0, 1] with background 1.0")
         return np.rint(image * 255.0).astype(np.int32)
     return image.astype(np.int32)
+
+
+def write_instance_mask(path: Path, instances: np.ndarray) -> None:
+    """The writer for `read_instance_ids`: 3 equal float32 EXR channels, id / 255 on objects, 1.0 on the
+    background. instances: (H, W) int, 0 = background, ids 1..254."""
+    import cv2  # aispo.data.io has set OPENCV_IO_ENABLE_OPENEXR
+
+    if instances.ndim != 2:
+        raise ValueError(f"{path}: instances must be (H, W), got {instances.shape}")
+    if instances.max(initial=0) >= MASK_BACKGROUND:
+        raise ValueError(f"{path}: instance ids must be < {MASK_BACKGROUND} (it is the background code)")
+    value = np.where(instances > 0, instances / 255.0, 1.0).astype(np.float32)
+    write_image(path, np.repeat(value[..., None], 3, axis=2), [cv2.IMWRITE_EXR_TYPE, cv2.IMWRITE_EXR_TYPE_FLOAT])
 
 
 def instances_from_ids(ids: np.ndarray, rows: list[MetaRow]) -> tuple[np.ndarray, dict[int, str], dict[int, str], int]:

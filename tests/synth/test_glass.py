@@ -1,0 +1,73 @@
+"""The point of the simulator: glass pixels in the raw depth are wrong or missing far more often than table
+pixels, because the projector pattern lands on the table behind the glass."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from aispo.synth import frame, materials, meshes, objects, scene, sensor
+from aispo.synth.render import Renderer
+
+
+def _big_glass_scene(size: tuple[int, int]) -> scene.Scene:
+    """One 12 cm wide tumbler in the middle of a textured table, seen from 0.35 m at 55 degrees."""
+    rng = np.random.default_rng(3)
+    z = np.linspace(0, 0.12, 12)
+    profile = meshes.thin_wall(np.stack([np.full_like(z, 0.06), z], 1), wall=0.002, base=0.006)
+    vertices, faces = meshes.revolve(profile, 64)
+    shape = objects.ObjectShape("tumbler", "glassware", vertices, faces, {"height": 0.12})
+    pose = np.eye(4)
+    pose[2, 3] = scene.LIFT_M
+    glass = scene.Instance(1, shape, "transparent", {"tint": [1.0, 1.0, 1.0]}, pose)
+    elevation = np.radians(55)
+    eye = np.array([0.35 * np.cos(elevation), 0.0, 0.35 * np.sin(elevation)])
+    h, w = size
+    fx = w / 2 / np.tan(np.radians(68) / 2)
+    K = np.array([[fx, 0, w / 2], [0, fx, h / 2], [0, 0, 1]])
+    camera = scene.Camera(scene.look_at(eye, np.array([0, 0, 0.05])), K, size)
+    return scene.Scene(
+        seed=3, split="train", instances=[glass], cameras=[camera],
+        table_texture=materials.procedural_texture(rng, materials.TEXTURE_SIZE["table"], (0.3, 0.8)),
+        table_tile_m=0.4, wall=None, environment=materials.environment(rng), environment_scale=1.0,
+        light={"center": [0.3, 0.3, 1.5], "size": 0.5, "radiance": [10.0, 10.0, 10.0]},
+        ir={"projector_power": 1.0, "ambient": 0.05, "read_noise": 1.0, "gain": 1.0})
+
+
+@pytest.fixture(scope="module")
+def glass_frame() -> frame.FrameData:
+    size = (128, 128)
+    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2)
+    renderer = Renderer(size, sensor.pattern_for(size[1], config, 0), config.projector_fov_deg, rgb_spp=4)
+    sc = _big_glass_scene(size)
+    renderer.set_scene(sc)
+    return frame.render_frame(renderer, sc, 0, seed=11, config=config)
+
+
+def _bad_fraction(fd: frame.FrameData, pixels: np.ndarray) -> float:
+    """Fraction of `pixels` whose raw depth is missing or more than 1 cm off the ground truth."""
+    raw, gt = fd.raw_depth[pixels], fd.gt_depth[pixels]
+    return float(np.mean((raw <= 0) | (np.abs(raw - gt) > 0.01)))
+
+
+def test_glass_is_wrong_or_missing_far_more_often_than_the_table(glass_frame):
+    fd = glass_frame
+    glass = fd.instances == 1
+    table = (fd.instances == 0) & (fd.gt_depth > 0)
+    assert glass.sum() > 1000 and table.sum() > 5000  # a big object, a big table
+    bad_glass, bad_table = _bad_fraction(fd, glass), _bad_fraction(fd, table)
+    print(f"bad glass {bad_glass:.3f} bad table {bad_table:.3f} glass px {glass.sum()}")
+    assert bad_glass > 0.7, bad_glass
+    assert bad_table < 0.2, bad_table
+    assert bad_glass > 4 * bad_table
+
+
+def test_present_glass_depth_is_mostly_the_table_behind(glass_frame):
+    """Where the sensor reports depth on the glass, it is mostly farther than the glass surface (it sees the
+    pattern on the table through the glass), as real RealSense cameras do."""
+    fd = glass_frame
+    glass = (fd.instances == 1) & (fd.raw_depth > 0)
+    assert glass.sum() > 200
+    assert np.mean(fd.raw_depth[glass] > fd.gt_depth[glass] + 0.01) > 0.5

@@ -1,0 +1,61 @@
+"""Procedural meshes are watertight with outward normals; test shapes never come from train's bands."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from aispo.synth import meshes, objects
+
+
+@pytest.mark.parametrize("family", sorted(objects.CATEGORIES))
+def test_every_family_gives_watertight_outward_meshes(family):
+    rng = np.random.default_rng(0)
+    seen = set()
+    for _ in range(40):
+        shape = objects.make_object(rng, family, "train")
+        seen.add(shape.category)
+        v, f = meshes.merge_duplicates(shape.vertices, shape.faces)
+        mesh = trimesh.Trimesh(v, f, process=False)
+        assert mesh.is_watertight and mesh.is_winding_consistent, shape.category
+        assert meshes.signed_volume(v, f) > 0, shape.category
+        assert shape.vertices.dtype == np.float32 and shape.faces.dtype == np.int32
+        assert abs(float(shape.vertices[:, 2].min())) < 1e-6  # stands on z = 0
+        assert 0.01 < float(shape.vertices[:, 2].max()) <= 0.31  # 1 cm .. 30 cm tall
+    assert seen == set(objects.CATEGORIES[family])
+
+
+def test_thin_walls_are_thin():
+    z = np.linspace(0, 0.1, 8)
+    profile = meshes.thin_wall(np.stack([np.full_like(z, 0.04), z], 1), wall=0.002, base=0.005)
+    v, f = meshes.merge_duplicates(*meshes.revolve(profile, 32))
+    # volume of a 2 mm wall and 5 mm base, minus nothing else: far less than the solid cylinder
+    solid = np.pi * 0.04 ** 2 * 0.1
+    assert 0.05 * solid < meshes.signed_volume(v, f) < 0.2 * solid
+
+
+def test_test_split_shape_codes_never_occur_in_train_or_val():
+    rng = np.random.default_rng(1)
+    train = [objects.shape_code(rng, "train")[0] for _ in range(2000)]
+    val = [objects.shape_code(rng, "val")[0] for _ in range(500)]
+    test = [objects.shape_code(rng, "test")[0] for _ in range(2000)]
+    assert {objects.split_of_code(c) for c in train + val} == {"train/val"}
+    assert {objects.split_of_code(c) for c in test} == {"test"}
+    # and the codes are separated by a margin, not just by a boundary
+    gaps = np.abs(np.subtract.outer(np.array(test), np.array(train)))
+    assert gaps.min() > 0.003
+
+
+def test_unknown_split_and_family_are_refused():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="unknown split 'novel'"):
+        objects.shape_code(rng, "novel")
+    with pytest.raises(ValueError, match="unknown family 'wood'"):
+        objects.make_object(rng, "wood", "train")
+
+
+def test_vertex_normals_point_outwards_on_a_sphere():
+    v, f = meshes.icosphere(2)
+    n = meshes.vertex_normals(v, f)
+    assert np.all(np.einsum("ij,ij->i", n, v) > 0.99)

@@ -1,0 +1,79 @@
+"""kill -9 in the middle of a run, then the same command again: it continues and leaves no partial frame."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from aispo.data import io, open_dataset
+from aispo.synth import writer
+
+N = 30
+COMMAND = ["synth", "--n", str(N), "--seed", "9", "--resolution", "48", "--rgb-spp", "2", "--ir-spp", "1",
+           "--no-progress"]
+FRAME_FILES = ("_color.png", "_simDepthImage.exr", "_depth_120.exr", "_mask.exr", "_meta.txt", "_frame.json")
+
+
+def _complete(out):
+    return sorted((out / "train").glob("*/0000_frame.json"))
+
+
+def test_killed_run_resumes_where_it_stopped(tmp_path):
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "aispo.cli", *COMMAND, "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while len(_complete(out)) < 3 and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.01)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    before = {p: p.stat().st_mtime_ns for p in _complete(out)}
+    assert 3 <= len(before) < N, "the run must be killed in the middle"
+    for js in before:  # a frame with a JSON is complete
+        for suffix in FRAME_FILES:
+            assert (js.parent / f"0000{suffix}").is_file()
+
+    resumed = subprocess.run(command, check=False, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{N - len(before)} new frame(s)" in resumed.stdout
+    after = _complete(out)
+    assert len(after) == N
+    assert all(p.stat().st_mtime_ns == mtime for p, mtime in before.items())  # not rendered again
+    assert not list(out.rglob(".partial-*")) and not list(out.rglob("*.part.*")) and not list(out.rglob("*.tmp*"))
+    dataset = open_dataset(out, format="synthetic", split="train")  # strict: every frame pairs up
+    assert len(dataset) == N
+
+    # The resumed run holds exactly the frames an uninterrupted run makes.
+    from aispo.synth.generate import RunSettings, generate
+    from aispo.synth.sensor import StereoConfig
+
+    fresh = tmp_path / "fresh"
+    settings = RunSettings(seed=9, split="train", size=(48, 48), rgb_spp=2, stereo=StereoConfig(ir_spp=1))
+    generate(fresh, N, settings, show_progress=False)
+    for js in after:
+        other = fresh / js.relative_to(out)
+        assert js.read_text() == other.read_text()
+        for suffix in ("_simDepthImage.exr", "_depth_120.exr"):
+            a, b = io.read_depth(js.parent / f"0000{suffix}"), io.read_depth(other.parent / f"0000{suffix}")
+            assert np.array_equal(a, b)
+        assert np.array_equal(io.read_rgb(js.parent / "0000_color.png"), io.read_rgb(other.parent / "0000_color.png"))
+
+
+def test_stale_partial_folder_is_removed_on_resume(tiny_run):
+    """What a crash between writing and renaming leaves (a .partial folder) is cleaned up by the next run."""
+    from aispo.synth.generate import generate
+
+    from .conftest import TINY
+
+    folder = writer.scene_dir(tiny_run, "train", 1)
+    (folder / "0000_frame.json").unlink()  # frame 1 now counts as incomplete
+    stale = folder / ".partial-0000"
+    stale.mkdir()
+    (stale / "0000_color.part.png").write_bytes(b"half a file")
+    assert generate(tiny_run, 2, TINY, show_progress=False) == 1
+    assert not stale.exists() and (folder / "0000_frame.json").is_file()

@@ -1,0 +1,48 @@
+"""Scene sampling: deterministic, in the documented ranges, objects on the table and apart."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aispo.synth import materials, scene
+from aispo.synth.render import world_vertices
+
+
+def test_same_seed_same_scene():
+    a, b = scene.sample_scene(42, "train", (64, 64)), scene.sample_scene(42, "train", (64, 64))
+    assert [i.shape.category for i in a.instances] == [i.shape.category for i in b.instances]
+    assert np.array_equal(a.cameras[0].pose, b.cameras[0].pose)
+    assert np.array_equal(a.instances[0].shape.vertices, b.instances[0].shape.vertices)
+    c = scene.sample_scene(43, "train", (64, 64))
+    assert not np.array_equal(a.cameras[0].pose, c.cameras[0].pose)
+
+
+def test_scenes_stay_in_the_documented_ranges():
+    for seed in range(40):
+        sc = scene.sample_scene(seed, "test", (96, 128), views=2)
+        assert 1 <= len(sc.instances) <= scene.OBJECT_COUNT[1]
+        assert any(i.material == "transparent" for i in sc.instances)
+        for material in materials.MATERIAL_CLASSES:
+            assert sum(i.material == material for i in sc.instances) <= materials.SLOT_COUNT[material]
+        placed = []
+        for inst in sc.instances:
+            world = world_vertices(inst.shape.vertices, inst.pose)
+            assert abs(world[:, 2].min() - scene.LIFT_M) < 1e-5  # resting 0.5 mm above the table
+            placed.append(world)
+        for cam in sc.cameras:
+            R = cam.pose[:3, :3]
+            assert np.allclose(R.T @ R, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0
+            forward = R[:, 2]
+            elevation = np.degrees(np.arcsin(-forward[2]))
+            assert 29 < elevation < 81
+            hfov = np.degrees(2 * np.arctan(cam.size[1] / 2 / cam.K[0, 0]))
+            assert 63.9 < hfov < 72.1
+            assert cam.K[0, 0] == cam.K[1, 1]
+
+
+def test_look_at_uses_opencv_axes():
+    pose = scene.look_at(np.array([0, 0, 1.0]), np.array([0.0, 0.001, 0]))
+    assert np.allclose(pose[:3, 2], [0, 0.001, -1], atol=1e-3)  # z forward (down to the table)
+    pose = scene.look_at(np.array([-1.0, 0, 0]), np.array([0.0, 0, 0]))
+    assert np.allclose(pose[:3, 0], [0, -1, 0])  # x right: looking along +x with z up, right is -y
+    assert np.allclose(pose[:3, 1], [0, 0, -1])  # y down

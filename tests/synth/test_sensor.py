@@ -1,0 +1,63 @@
+"""The stereo stage on images with a known disparity (real OpenCV SGBM, no renderer)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aispo.synth import scene, sensor
+
+
+def _rig(width=64, height=48, depth=0.8):
+    fx = width / 2 / np.tan(np.radians(68) / 2)
+    cam = scene.Camera(scene.look_at(np.array([0, 0, depth]), np.array([0, 0.001, 0])),
+                       np.array([[fx, 0, width / 2], [0, fx, height / 2], [0, 0, 1]]), (height, width))
+    return cam, sensor.ir_rig(cam, sensor.StereoConfig())
+
+
+def test_rig_geometry():
+    cam, rig = _rig()
+    config = sensor.StereoConfig()
+    assert rig.size == (96, 128 + rig.pad)
+    assert np.allclose(rig.right_pose[:3, 3] - rig.left_pose[:3, 3], cam.pose[:3, 0] * 0.05)
+    assert np.allclose(rig.projector_pose[:3, 3], cam.pose[:3, 3] + cam.pose[:3, 0] * 0.025)
+    lo, count = rig.min_disparity, rig.num_disparities
+    fx = rig.K[0, 0]
+    assert lo <= fx * 0.05 / config.max_depth_m and lo + count >= fx * 0.05 / config.min_depth_m
+    assert count % 16 == 0
+
+
+def test_fronto_parallel_plane_gives_its_depth():
+    """A dot image and its copy shifted by the disparity of a plane at 0.8 m: the matcher recovers 0.8 m."""
+    cam, rig = _rig()
+    config = sensor.StereoConfig()
+    rng = np.random.default_rng(0)
+    h, w = rig.size
+    pattern = sensor.projector_pattern(0, 2 * w, int(0.15 * w * w))
+    left = (pattern[:h, :w] * 200 + 20).astype(np.float32)
+    disparity = rig.K[0, 0] * 0.05 / 0.8
+    xs = np.arange(w, dtype=np.float32) + disparity  # right(x) = left(x + d)
+    right = np.stack([np.interp(xs, np.arange(w), row) for row in left])
+    left8 = np.clip(left + rng.normal(scale=1, size=left.shape), 0, 255).astype(np.uint8)
+    right8 = np.clip(right + rng.normal(scale=1, size=right.shape), 0, 255).astype(np.uint8)
+    depth = sensor.stereo_depth(left8, right8, rig, config, cam.size)
+    valid = depth > 0
+    assert depth.shape == cam.size and depth.dtype == np.float32
+    assert valid[:, 4:-4].mean() > 0.9
+    assert abs(np.median(depth[valid]) - 0.8) < 0.004
+
+
+def test_block_median_ignores_missing_pixels():
+    depth = np.array([[1, 0, 2, 2], [3, 0, 2, 0]], np.float32)
+    out = sensor.block_median(depth, 2, 2, (1, 2))
+    assert out.dtype == np.float32
+    assert np.allclose(out, [[2.0, 2.0]])
+    assert sensor.block_median(depth, 2, 4, (1, 2)).tolist() == [[0.0, 0.0]]
+
+
+def test_exposure_is_shared_and_8_bit():
+    rng = np.random.default_rng(0)
+    left = rng.uniform(0, 1, (20, 30)).astype(np.float32)
+    a, b = sensor.expose(left, left * 0.5, rng, gain=1.0, read_noise=0.0, config=sensor.StereoConfig())
+    assert a.dtype == b.dtype == np.uint8
+    assert 200 < np.percentile(a, 99.5) < 256
+    assert abs(b.mean() / a.mean() - 0.5) < 0.05  # one exposure for both images
