@@ -17,22 +17,44 @@ def _checked(K: np.ndarray) -> np.ndarray:
     return check_intrinsics(K, None, "K")[0]
 
 
+def _camera_points(depth: np.ndarray, K: np.ndarray, mask: np.ndarray | None):
+    """Pixel rows, columns and float64 camera-frame points of the finite depth > 0 pixels (in `mask`)."""
+    K = _checked(K)
+    depth = np.asarray(depth)
+    if depth.ndim != 2:
+        raise ValueError(f"depth: expected (H, W), got shape {depth.shape}")
+    keep = np.isfinite(depth) & (depth > 0)
+    if mask is not None:
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != depth.shape:
+            raise ValueError(f"mask {mask.shape} and depth {depth.shape} must be the same (H, W)")
+        keep &= mask
+    v, u = np.nonzero(keep)
+    z = depth[v, u].astype(np.float64)
+    # pixel (u, v) is the ray through K^-1 (u, v, 1): pixel centres at integer coordinates, as in OpenCV
+    y = (v - K[1, 2]) / K[1, 1] * z
+    x = (u - K[0, 2] - K[0, 1] * (v - K[1, 2]) / K[1, 1]) / K[0, 0] * z
+    return v, u, np.stack([x, y, z], axis=1)
+
+
 def backproject(depth: np.ndarray, K: np.ndarray, rgb: np.ndarray | None = None,
                 mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """(H, W) metres -> (N, 3) float32 camera-frame points of the pixels with depth > 0 (and in `mask`),
-    with their (N, 3) uint8 colours when `rgb` is given. Pixel (u, v) is the centre of column u, row v."""
-    K = _checked(K)
-    depth = np.asarray(depth, dtype=np.float32)
-    keep = depth > 0
-    if mask is not None:
-        keep &= np.asarray(mask, dtype=bool)
-    v, u = np.nonzero(keep)
-    z = depth[v, u].astype(np.float64)
-    x = (u - K[0, 2]) * z / K[0, 0]
-    y = (v - K[1, 2]) * z / K[1, 1]
-    points = np.stack([x, y, z], axis=1).astype(np.float32)
+    with their (N, 3) uint8 colours when `rgb` is given. Depth is z in the camera frame, not the range."""
+    v, u, points = _camera_points(depth, K, mask)
     colors = rgb[v, u].astype(np.uint8) if rgb is not None else None
-    return points, colors
+    return points.astype(np.float32), colors
+
+
+def backproject_world(depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
+                      mask: np.ndarray | None = None) -> np.ndarray:
+    """(N, 3) float64 world points of the valid depth pixels (in `mask`); camera_pose is (4, 4)
+    camera-to-world with OpenCV camera axes (x right, y down, z forward)."""
+    pose = np.asarray(camera_pose, dtype=np.float64)
+    if pose.shape != (4, 4):
+        raise ValueError(f"camera_pose: expected a 4x4 camera-to-world matrix, got shape {pose.shape}")
+    _, _, points = _camera_points(depth, K, mask)
+    return points @ pose[:3, :3].T + pose[:3, 3]
 
 
 def write_ply(path: str | Path, points: np.ndarray, colors: np.ndarray | None = None) -> None:

@@ -131,6 +131,3 @@ def write_image(path: str | Path, image: np.ndarray, params: list[int] | None = 
     if not cv2.imwrite(str(tmp), image, params or []):
         raise OSError(f"cannot write {path}")
     os.replace(tmp, path)
-
-
-_imwrite = write_image  # the name other modules used first; prefer write_image

@@ -1,0 +1,91 @@
+"""Grasp-benchmark throughput: trials per minute on this machine, written to benchmarks/results/.
+
+Makes small toy frames (a thin-walled glass cup and a can, random placement), plans them once (CoACD runs
+here, untimed, into a temporary cache), then times the simulation of ground-truth-depth trials, which all run
+the full sequence (descend, close, lift, 1 s hold): the slowest kind of trial.
+
+    .venv/bin/python benchmarks/grasp_throughput.py [--frames 8] [--trials 5] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+
+from aispo.grasp import toy_scene as ts
+from aispo.grasp.bench import BenchConfig, execute_trials, plan
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def machine() -> dict:
+    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").is_file() else ""
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, check=False).stdout.strip()
+    dirty = bool(subprocess.run(["git", "status", "--porcelain"], cwd=REPO, capture_output=True, text=True, check=False).stdout)
+    from importlib.metadata import version
+
+    import pybullet  # noqa: F401  (version below)
+
+    return {"cpu": cpu, "cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
+            "pybullet": version("pybullet"), "load_average": os.getloadavg(),
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
+            "git_commit": commit, "git_dirty": dirty}
+
+
+def make_frames(root: Path, count: int, seed: int, raw: dict[str, str] | None = None) -> None:
+    """`count` toy frames: a thin-walled glass cup and a can, jittered, random yaw, camera azimuth +-30 deg."""
+    rng = np.random.default_rng(seed)
+    for i in range(count):
+        objects = [ts.ToyObject(ts.cup_mesh(), "transparent", "cup", tuple(rng.uniform(-0.02, 0.02, 2)),
+                                rng.uniform(0, 2 * np.pi)),
+                   ts.ToyObject(ts.can_mesh(), "specular", "can", (0.15 + rng.uniform(-0.02, 0.02),
+                                                                    rng.uniform(-0.02, 0.02)), rng.uniform(0, 2 * np.pi))]
+        camera = ts.orbit_camera(azimuth_deg=-90 + rng.uniform(-30, 30), target=(0.075, 0.0, 0.05))
+        ts.write_toy_frame(root / "test" / f"{i:05d}", 0, objects, camera_pose=camera, size=(240, 320), focal=307.5,
+                           raw=raw)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--frames", type=int, default=8)
+    parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "grasp_throughput.json")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) / "frames"
+        make_frames(root, args.frames, seed=0)
+        config = BenchConfig(root=root, methods=["gt"], trials=args.trials, workers=args.workers,
+                             cache_dir=Path(tmp) / "cache", progress=False)
+        specs, _ = plan(config)
+        start = time.perf_counter()
+        records = list(execute_trials(specs, args.workers))
+        seconds = time.perf_counter() - start
+    result = {
+        "benchmark": "grasp_throughput", "machine": machine(), "workers": args.workers, "trials": len(records),
+        "frames": args.frames, "frictions": list(config.frictions), "seconds": round(seconds, 3),
+        "trials_per_minute": round(60 * len(records) / seconds, 1), "target_trials_per_minute": 200,
+        "success_rate": sum(r["success"] for r in records) / len(records),
+        "note": "wall time of the simulation phase incl. worker start-up; planning (depth, proposals, CoACD) excluded",
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp_out = args.out.with_name(f".{args.out.name}.tmp")
+    tmp_out.write_text(json.dumps(result, indent=1) + "\n")
+    os.replace(tmp_out, args.out)
+    print(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,99 @@
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from aispo.grasp.bench import BenchConfig, read_records, record_key, run_bench, summarize
+from aispo.grasp.frames import GeometryMissingError
+
+
+def _config(root, cache, **kw):
+    base = {"root": root, "methods": ["gt", "raw"], "frictions": (0.5,), "trials": 2, "seed": 7, "workers": 1,
+            "cache_dir": cache, "progress": False}
+    base.update(kw)
+    return BenchConfig(**base)
+
+
+def _by(records, method, object_id):
+    return [r for r in records if r["method"] == method and r["object_id"] == object_id]
+
+
+def test_gt_succeeds_glass_fails_holes_give_no_proposal(glass_root, grasp_cache):
+    records = run_bench(_config(glass_root, grasp_cache))
+    assert len(records) == 2 * 2 * 2  # methods x objects x trials
+    for r in _by(records, "gt", 1) + _by(records, "gt", 2):
+        assert r["success"] and r["outcome"] == "success", r["reason"]
+        assert r["after_hold"]["rise_m"] >= 0.10 and r["after_hold"]["left_n"] > 0 < r["after_hold"]["right_n"]
+    for r in _by(records, "raw", 1):  # the cup's pixels show the table behind the glass
+        assert r["outcome"] == "failure" and not r["success"] and r["reason"]
+        assert r["proposal"]["center"][2] == pytest.approx(0.015)  # it aimed at the table
+    for r in _by(records, "raw", 2):  # the can's pixels are holes
+        assert r["outcome"] == "no_proposal" and r["reason"].startswith("no_proposal: only 0 valid depth points")
+    summary = summarize(records, reference="gt")
+    assert summary["table"]["gt"]["total"]["rate"] == 1.0 and summary["table"]["raw"]["total"]["rate"] == 0.0
+    assert summary["mcnemar"]["raw"] == {"pairs": 4, "only_method": 0, "only_reference": 4, "p_value": 0.125}
+
+
+def test_same_seed_same_outcomes_in_process_and_pool(glass_root, grasp_cache):
+    config = _config(glass_root, grasp_cache, methods=["gt"], frictions=(0.3, 1.0), trials=2)
+    first = run_bench(config)
+    second = run_bench(_config(glass_root, grasp_cache, methods=["gt"], frictions=(0.3, 1.0), trials=2, workers=2))
+    assert json.dumps(first, sort_keys=True) == json.dumps(second, sort_keys=True)
+    other = run_bench(_config(glass_root, grasp_cache, methods=["gt"], frictions=(0.3,), trials=1, seed=8))
+    assert other[0]["executed"] != first[0]["executed"]  # the seed drives the execution noise
+
+
+def test_resume_drops_torn_line_and_skips_finished(glass_root, grasp_cache, tmp_path):
+    out = tmp_path / "trials.jsonl"
+    config = _config(glass_root, grasp_cache, methods=["gt"], json_path=out)
+    records = run_bench(config)
+    lines = out.read_text().splitlines()
+    assert len(lines) == len(records) == 4
+    out.write_text("\n".join(lines[:2]) + "\n" + lines[2][: len(lines[2]) // 2])  # interrupted mid-line
+    assert len(read_records(out)) == 2 and out.read_text().endswith("\n")
+    again = run_bench(config)
+    assert again == records  # same records, in plan order
+    in_file = sorted((json.loads(x) for x in out.read_text().splitlines()), key=record_key)
+    assert in_file == sorted(records, key=record_key)  # each trial exactly once
+
+
+def test_resume_refuses_other_settings(glass_root, grasp_cache, tmp_path):
+    out = tmp_path / "trials.jsonl"
+    run_bench(_config(glass_root, grasp_cache, methods=["raw"], trials=1, json_path=out))
+    with pytest.raises(ValueError, match="another seed or other physics"):
+        run_bench(_config(glass_root, grasp_cache, methods=["raw"], trials=1, json_path=out, seed=99))
+
+
+def test_antipodal_proposer_grasps_from_gt(glass_root, grasp_cache):
+    records = run_bench(_config(glass_root, grasp_cache, methods=["gt"], trials=1, proposer="antipodal"))
+    assert [r["outcome"] for r in records] == ["success", "success"]
+    assert all(r["proposer"] == "antipodal" for r in records)
+
+
+def test_too_wide_unseen_and_not_at_rest_targets_are_skipped_with_messages(wide_root, grasp_cache):
+    records = run_bench(_config(wide_root, grasp_cache, methods=["gt"], trials=1))
+    box, cup, cube, hidden = (_by(records, "gt", i) for i in (1, 2, 3, 4))
+    assert [r["outcome"] for r in box] == ["skipped"]
+    assert ("10.0 cm across at the grasp height; the gripper's 8.0 cm opening needs 5 mm to spare on each side "
+            "(at most 7.0 cm)") in box[0]["reason"]
+    assert cup[0]["success"]
+    assert [r["outcome"] for r in cube] == ["skipped"]
+    assert cube[0]["reason"].startswith("target_unstable: object 3 (cube) moved ")
+    assert "not at rest in simulation" in cube[0]["reason"]
+    assert hidden[0]["outcome"] == "skipped" and hidden[0]["reason"] == (
+        "not_visible: object 4 (can) covers 0 pixels of the frame's instance mask; no depth method can be judged "
+        "on fewer than 20")
+    assert summarize(records)["skipped"] == {"not_visible": 1, "object_too_wide": 1, "target_unstable": 1}
+
+
+def test_frame_without_geometry_stops_the_run(nogeom_root, grasp_cache):
+    with pytest.raises(GeometryMissingError, match="has no 'mesh'"):
+        run_bench(_config(nogeom_root, grasp_cache))
+
+
+def test_config_checks(glass_root, grasp_cache):
+    with pytest.raises(ValueError, match="proposer"):
+        _config(glass_root, grasp_cache, proposer="magic")
+    with pytest.raises(ValueError, match="frictions"):
+        _config(glass_root, grasp_cache, frictions=(0.0,))
