@@ -17,10 +17,18 @@ EPOCHS=${EPOCHS:-3}
 ABLATIONS=${ABLATIONS:-"ablation-no-rgb ablation-no-shape-prior ablation-depth-only"}
 mkdir -p "$RUNS"
 
+synth() {  # synth <split> <n> <seed>: a split that already holds n complete frames is left as it is (the
+           # engine refuses to resume a split made with other settings, e.g. by an older calibration)
+    local have
+    have=$(find "$DATA/$1" -name '*_frame.json' 2>/dev/null | wc -l)
+    if [ "$have" -ge "$2" ]; then echo "== $DATA/$1: $have frames"; return; fi
+    $AISPO synth --out "$DATA" --split "$1" --n "$2" --seed "$3" --no-progress
+}
+
 # seeds differ per split; the engine's test split uses shape parameters that never occur in train
-$AISPO synth --out "$DATA" --split train --n "$N_TRAIN" --seed 1 --no-progress
-$AISPO synth --out "$DATA" --split val --n "$N_VAL" --seed 2 --no-progress
-$AISPO synth --out "$DATA" --split test --n "$N_TEST" --seed 3 --no-progress
+synth train "$N_TRAIN" 1
+synth val "$N_VAL" 2
+synth test "$N_TEST" 3
 
 train() {  # train <stage-command> <run> <args...>: start, or resume, or skip when finished
     local command=$1 run=$2; shift 2
