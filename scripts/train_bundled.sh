@@ -20,7 +20,7 @@ mkdir -p "$RUNS"
 synth() {  # synth <split> <n> <seed>: a split that already holds n complete frames is left as it is (the
            # engine refuses to resume a split made with other settings, e.g. by an older calibration)
     local have
-    have=$(find "$DATA/$1" -name '*_frame.json' 2>/dev/null | wc -l)
+    have=$( (find "$DATA/$1" -name '*_frame.json' 2>/dev/null || true) | wc -l)
     if [ "$have" -ge "$2" ]; then echo "== $DATA/$1: $have frames"; return; fi
     $AISPO synth --out "$DATA" --split "$1" --n "$2" --seed "$3" --no-progress
 }
