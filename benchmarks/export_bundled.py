@@ -62,9 +62,33 @@ def main(argv: list[str] | None = None) -> int:
               "better_than_inpainting_on_every_metric": beats_inpaint, "machine": machine_info(),
               "commit": git_commit(), "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
     (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
+    record["limitations"] = limitations(args.prior, args.data)
+    (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
     (args.out / "MODEL_CARD.md").write_text(card(config, info, prior_info, results, met, beats_inpaint, record))
     print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}")
     return 0
+
+
+def limitations(prior_run: Path, data: Path) -> list[str]:
+    """Facts about this run that a user of the model should know, read from the run and the data."""
+    notes = []
+    log = [json.loads(line) for line in (prior_run / "log.jsonl").read_text().splitlines()]
+    first, last = log[0]["val"]["loss"], log[-1]["val"]["loss"]
+    if last > 0.95 * first:
+        notes.append(f"The stage-1 shape prior barely learned (validation loss {first:.4f} -> {last:.4f} over "
+                     f"{log[-1]['step']} steps): the frozen shape encoder contributes little; the depth and "
+                     "RGB encoders carry the completion.")
+    settings = {split: json.loads((data / split / "synth_run.json").read_text())["stereo"]
+                for split in ("train", "test") if (data / split / "synth_run.json").is_file()}
+    if len(settings) == 2:
+        diff = {k: (settings["train"].get(k), settings["test"].get(k))
+                for k in set(settings["train"]) | set(settings["test"])
+                if settings["train"].get(k) != settings["test"].get(k)}
+        if diff:
+            notes.append("The training frames were rendered with an earlier calibration of the simulated sensor "
+                         "than the test frames (train, test): "
+                         + ", ".join(f"{k} {a} vs {b}" for k, (a, b) in sorted(diff.items())) + ".")
+    return notes
 
 
 def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
@@ -111,6 +135,12 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         f"Target on the synthetic test split (object pixels): MAE <= 10 mm: {'met' if met['mae'] else 'not met'}; "
         f"δ1.05 >= 85 %: {'met' if met['delta_105'] else 'not met'}; better than inpainting on every metric: "
         f"{'yes' if beats_inpaint else 'no'}.",
+        "",
+        "## Limitations",
+        "",
+        *[f"- {note}" for note in record["limitations"]],
+        "- Trained for minutes on a CPU: far from converged (validation MAE on object pixels was still falling).",
+        "- The mask of the transparent / specular objects must come from elsewhere (e.g. Grounded-SAM2).",
         "",
         "## Use",
         "```python",
