@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import sys
 import tempfile
@@ -22,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aispo.runtime import git_commit, machine_info
 from aispo.synth.generate import RunSettings, render_frames
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -30,16 +30,6 @@ RESULTS = Path(__file__).resolve().parent / "results"
 def _cpu_seconds() -> float:
     usage = resource.getrusage(resource.RUSAGE_SELF)
     return usage.ru_utime + usage.ru_stime
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def measure(frames: int, size: tuple[int, int], seed: int) -> dict:
@@ -69,7 +59,8 @@ def measure(frames: int, size: tuple[int, int], seed: int) -> dict:
         "cpu_share": round(cpu / wall / cores, 3),  # 1.0 = this process had every core to itself
         "frames_per_hour_if_all_cores": round(3600 * frames / cpu * cores, 1),
         "stage_s": {k: round(v, 4) for k, v in per_stage.items()},
-        "machine": {"cores": cores, "cpu": _cpu_model(), "load_avg_before": [round(x, 2) for x in load_before],
+        "commit": git_commit(),
+        "machine": {"cores": cores, "cpu": machine_info()["cpu"], "load_avg_before": [round(x, 2) for x in load_before],
                     "load_avg_after": [round(x, 2) for x in load_after], "python": sys.version.split()[0]},
         "note": "other processes shared the CPU when load_avg exceeds the core count; cpu_share says how much "
                 "of the machine this run got, frames_per_hour_if_all_cores extrapolates from CPU time",
