@@ -8,6 +8,7 @@ import torch
 from aispo.losses import (
     affine_invariant_target,
     align_scale_shift,
+    align_scale_shift_per_instance,
     completion_loss,
     shape_prior_loss,
     sobel_magnitude,
@@ -78,7 +79,8 @@ def test_stage1_loss_weights_are_the_papers():
 def test_stage1_loss_is_zero_for_a_perfect_prediction_and_has_gradients():
     gt, inst = _scene()
     target, _ = affine_invariant_target(gt, inst)
-    pred = (3.0 * target + 1.0).requires_grad_(True)
+    # any scale and shift on the objects; the background (target 0) is not aligned
+    pred = torch.where(inst > 0, 3.0 * target + 1.0, target).requires_grad_(True)
     out = shape_prior_loss(pred, gt, inst)
     assert out["full"].item() < 1e-4 and out["masked"].item() < 1e-4
     noisy = (pred.detach() + 0.1 * torch.randn_like(pred)).requires_grad_(True)
@@ -117,3 +119,36 @@ def test_losses_are_per_image_means_averaged_over_the_batch():
     gt[1, 0, 0, 0] = 0.0
     mask = torch.zeros(2, 1, 2, 2)
     assert completion_loss(pred, gt, mask)["full"].item() == pytest.approx(0.5)
+
+
+def test_per_instance_alignment_recovers_each_instances_own_scale_and_shift():
+    _, inst = _scene()
+    target = torch.randn(2, 1, 32, 32, generator=torch.Generator().manual_seed(2))
+    pred = target.clone()
+    pred[inst == 1] = (target[inst == 1] - 0.3) / 2.5
+    pred[inst == 2] = 4.0 * target[inst == 2] + 1.0
+    valid = torch.ones_like(inst, dtype=torch.bool)
+    aligned = align_scale_shift_per_instance(pred, target, inst, valid)
+    assert torch.allclose(aligned[inst > 0], target[inst > 0], atol=1e-4)
+    assert torch.equal(aligned[inst == 0], pred[inst == 0])  # the background is left as predicted
+    # one (s, t) for the whole image cannot fit both instances
+    assert not torch.allclose(align_scale_shift(pred, target, inst > 0)[inst > 0], target[inst > 0], atol=1e-2)
+
+
+def test_stage1_loss_ignores_a_different_scale_and_shift_per_instance_in_the_prediction():
+    gt, inst = _scene()
+    target, _ = affine_invariant_target(gt, inst)
+    pred = target.clone()
+    pred[inst == 1] = 0.2 * pred[inst == 1] + 3.0
+    pred[inst == 2] = -1.5 * pred[inst == 2] - 2.0  # even a flipped sign is an affine map
+    out = shape_prior_loss(pred, gt, inst)
+    assert out["full"].item() < 1e-4 and out["masked"].item() < 1e-4
+
+
+def test_per_instance_alignment_under_bf16_is_computed_in_float32():
+    gt, inst = _scene()
+    target, valid = affine_invariant_target(gt, inst)
+    pred = (2.0 * target + 0.5).bfloat16()
+    aligned = align_scale_shift_per_instance(pred, target, inst, valid)
+    assert aligned.dtype == torch.float32
+    assert torch.allclose(aligned[inst > 0], target[inst > 0], atol=0.05)

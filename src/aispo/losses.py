@@ -2,10 +2,12 @@
 
 Stage 1 (shape prior): the target `D_shape` is the GT depth of each object instance normalised on its own
 (minus the instance median, divided by its mean absolute deviation), background 0. The prediction is aligned
-to it by a least-squares scale and shift over the object pixels (as MiDaS does), then
+to it by a least-squares scale and shift (as MiDaS does) fitted on each instance's pixels, then
     L_shape = 1.0 * L_full + 0.8 * L_masked + 0.5 * L_Sobel.
-Because both the target and the alignment remove scale and shift, the loss does not change when an object's
-GT depth is scaled or shifted.
+Because both the target and the alignment remove each object's scale and shift, the loss does not change when
+an object's GT depth is scaled or shifted. The alignment is per instance, like the target: with one (s, t) for
+the whole image the tiny network of our training study collapsed to a flat output (the object loss stayed at
+the constant prediction's 0.88 for 60 steps on 8 frames; per instance it fell to 0.68).
 
 Stage 2 (completion): L = 1.0 * L1(all valid GT pixels) + 0.8 * L1(object pixels with valid GT).
 Each L1 is a per-image mean, averaged over the batch, as the paper's (1/N) sum_i writes it.
@@ -57,6 +59,17 @@ def affine_invariant_target(gt_depth: torch.Tensor, instances: torch.Tensor) -> 
     return target, valid
 
 
+def _least_squares_scale_shift(n, sp, st, spp, spt) -> tuple[torch.Tensor, torch.Tensor]:
+    """(s, t) minimising sum (s * p + t - y)^2 from the sums n, sum p, sum y, sum p^2, sum p*y. Where there
+    are fewer than two pixels or p is constant there, (1, 0)."""
+    det = n * spp - sp * sp
+    ok = (n >= 2) & (det.abs() > _EPS * n.clamp_min(1) ** 2)
+    safe = torch.where(ok, det, torch.ones_like(det))
+    scale = torch.where(ok, (n * spt - sp * st) / safe, torch.ones_like(det))
+    shift = torch.where(ok, (st - scale * sp) / n.clamp_min(1), torch.zeros_like(det))
+    return scale, shift
+
+
 def align_scale_shift(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """`s * pred + t` with (s, t) minimising sum over `mask` of (s * pred + t - target)^2, per image.
 
@@ -64,17 +77,31 @@ def align_scale_shift(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tens
     unchanged (s = 1, t = 0).
     """
     m = mask.float()
-    n = m.sum(dim=(1, 2, 3))
-    sp = (m * pred).sum(dim=(1, 2, 3))
-    st = (m * target).sum(dim=(1, 2, 3))
-    spp = (m * pred * pred).sum(dim=(1, 2, 3))
-    spt = (m * pred * target).sum(dim=(1, 2, 3))
-    det = n * spp - sp * sp
-    ok = (n >= 2) & (det.abs() > _EPS * n.clamp_min(1) ** 2)
-    safe = torch.where(ok, det, torch.ones_like(det))
-    scale = torch.where(ok, (n * spt - sp * st) / safe, torch.ones_like(det))
-    shift = torch.where(ok, (st - scale * sp) / n.clamp_min(1), torch.zeros_like(det))
+    sums = [(m * x).sum(dim=(1, 2, 3)) for x in (torch.ones_like(pred), pred, target, pred * pred, pred * target)]
+    scale, shift = _least_squares_scale_shift(*sums)
     return scale.view(-1, 1, 1, 1) * pred + shift.view(-1, 1, 1, 1)
+
+
+def align_scale_shift_per_instance(pred: torch.Tensor, target: torch.Tensor, instances: torch.Tensor,
+                                   valid: torch.Tensor) -> torch.Tensor:
+    """Like `align_scale_shift`, with one (s, t) per instance of each image, fitted on its `valid` pixels.
+
+    pred, target: (B, 1, H, W) float; instances: (B, 1, H, W) integer ids, 0 = background (left unchanged);
+    valid: (B, 1, H, W) bool.
+    """
+    ids = instances.long()
+    n_ids = int(ids.max().item()) + 1 if ids.numel() else 1
+    offsets = torch.arange(ids.shape[0], device=ids.device).view(-1, 1, 1, 1) * n_ids
+    segment = (ids + offsets).flatten()
+    # Sums of squares in float32 even under bf16 autocast.
+    weight = (valid & (ids > 0)).flatten().float()
+    p, y = pred.flatten().float(), target.flatten().float()
+
+    def per_segment(x: torch.Tensor) -> torch.Tensor:
+        return p.new_zeros(ids.shape[0] * n_ids).index_add(0, segment, x * weight)
+
+    scale, shift = _least_squares_scale_shift(*(per_segment(x) for x in (torch.ones_like(p), p, y, p * p, p * y)))
+    return (scale[segment] * p + shift[segment]).view(pred.shape)
 
 
 def _masked_l1(a: torch.Tensor, b: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -112,7 +139,7 @@ def shape_prior_loss(
         raise ValueError(f"pred shape {tuple(pred.shape)} != gt_depth shape {tuple(gt_depth.shape)}")
     target, valid = affine_invariant_target(gt_depth, instances)
     objects = (instances.long() > 0) & valid
-    aligned = align_scale_shift(pred, target, objects)
+    aligned = align_scale_shift_per_instance(pred, target, instances, valid)
     full = _masked_l1(aligned, target, valid)
     masked = _masked_l1(aligned, target, objects)
     # Gradients only where the whole 3x3 neighbourhood has a target (missing GT would create fake edges).

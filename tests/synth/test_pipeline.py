@@ -97,3 +97,22 @@ def test_run_settings_are_recorded_and_a_different_resume_is_refused(tiny_run):
     with pytest.raises(ValueError, match="other settings.*seed"):
         generate(tiny_run, 2, other, show_progress=False)
     assert generate(tiny_run, 2, TINY, show_progress=False) == 0  # all complete: nothing to do
+
+
+def test_a_run_recorded_before_the_scene_recipe_existed_still_resumes(tiny_run):
+    import json
+
+    from aispo.synth.generate import RUN_FILE, generate
+
+    run_file = tiny_run / TINY.split / RUN_FILE
+    recorded = json.loads(run_file.read_text())
+    old = {k: v for k, v in recorded.items() if k != "scenes"}
+    run_file.write_text(json.dumps(old))
+    try:
+        assert generate(tiny_run, 2, TINY, show_progress=False) == 0
+        import dataclasses
+
+        with pytest.raises(ValueError, match="other settings.*scenes"):
+            generate(tiny_run, 2, dataclasses.replace(TINY, scenes="grasp"), show_progress=False)
+    finally:
+        run_file.write_text(json.dumps(recorded))

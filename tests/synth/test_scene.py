@@ -46,3 +46,42 @@ def test_look_at_uses_opencv_axes():
     pose = scene.look_at(np.array([-1.0, 0, 0]), np.array([0.0, 0, 0]))
     assert np.allclose(pose[:3, 0], [0, -1, 0])  # x right: looking along +x with z up, right is -y
     assert np.allclose(pose[:3, 1], [0, 0, -1])  # y down
+
+
+def test_grasp_recipe_gives_glass_and_metal_objects_the_gripper_can_span():
+    from aispo.synth.objects import grasp_width
+
+    counts = {m: 0 for m in materials.MATERIAL_CLASSES}
+    for seed in range(60):
+        sc = scene.sample_scene(seed, "test", (64, 64), recipe="grasp")
+        assert scene.GRASP_OBJECT_COUNT[0] - 1 <= len(sc.instances) <= scene.GRASP_OBJECT_COUNT[1]
+        for inst in sc.instances:
+            counts[inst.material] += 1
+            assert grasp_width(inst.shape) <= scene.GRASP_MAX_WIDTH_M
+            assert inst.shape.category in scene.GRASP_CATEGORIES[inst.shape.family]
+            assert inst.shape.params["band"] in (1, 4, 8)  # still the test split's novel shapes
+    # both graspable materials in quantity: the benchmark needs >= 100 targets of each
+    assert counts["transparent"] > 100 and counts["specular"] > 100
+    assert counts["diffuse"] < counts["specular"]
+
+
+def test_grasp_width_of_a_lying_object_is_across_its_axis():
+    from aispo.synth import objects
+
+    rng = np.random.default_rng(3)
+    shape = objects.make_object(rng, "metal", "train", categories=("can",))
+    radius = shape.params["radius"]
+    standing = objects.grasp_width(shape)
+    shape.lying = True
+    assert abs(standing - 2 * radius) < 1e-3 and abs(objects.grasp_width(shape) - 2 * radius) < 1e-3
+
+
+def test_unknown_recipe_and_foreign_category_are_refused():
+    import pytest
+
+    from aispo.synth import objects
+
+    with pytest.raises(ValueError, match="unknown scene recipe 'shelf'"):
+        scene.sample_scene(0, "train", (64, 64), recipe="shelf")
+    with pytest.raises(ValueError, match="not in family metal"):
+        objects.make_object(np.random.default_rng(0), "metal", "train", categories=("cup",))

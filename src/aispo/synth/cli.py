@@ -7,6 +7,7 @@ import dataclasses
 import sys
 
 from .objects import SPLITS
+from .scene import RECIPES
 
 
 def _positive_int(text: str) -> int:
@@ -45,6 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rgb-spp", type=_positive_int, default=16, help="RGB samples per pixel (default 16)")
     parser.add_argument("--ir-spp", type=_positive_int, default=4, help="IR samples per pixel (default 4)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
+    parser.add_argument("--scenes", choices=RECIPES, default="tabletop",
+                        help="scene recipe: tabletop (training, default) or grasp (3-6 objects, at least one glass "
+                             "and one metal, each <= 6.5 cm across, for aispo grasp-bench)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -54,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from .sensor import StereoConfig
 
     settings = RunSettings(seed=args.seed, split=args.split, size=tuple(args.resolution), views=args.views,
-                           rgb_spp=args.rgb_spp, save_ir=args.ir,
+                           rgb_spp=args.rgb_spp, save_ir=args.ir, scenes=args.scenes,
                            stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp))
     try:
         made = generate(args.out, args.n, settings, workers=args.workers, show_progress=not args.no_progress)

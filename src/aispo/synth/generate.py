@@ -22,10 +22,12 @@ from typing import Any
 import numpy as np
 
 from . import objects, writer
+from . import scene as scene_module
 from .sensor import StereoConfig
 
 RUN_FILE = "synth_run.json"  # the settings of the run, per split folder; a resume must match them
 SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
+SETTINGS_ADDED_LATER = {"scenes": "tabletop"}
 
 
 @dataclass(frozen=True)
@@ -39,6 +41,7 @@ class RunSettings:
     rgb_spp: int = 16
     save_ir: bool = False
     stereo: StereoConfig = field(default_factory=StereoConfig)
+    scenes: str = "tabletop"  # scene recipe, see scene.RECIPES
 
     def validate(self) -> RunSettings:
         if self.split not in objects.SPLITS:
@@ -50,6 +53,8 @@ class RunSettings:
             raise ValueError(f"views per scene must be 1..100, got {self.views}")
         if self.rgb_spp < 1 or self.stereo.ir_spp < 1:
             raise ValueError("samples per pixel must be >= 1")
+        if self.scenes not in scene_module.RECIPES:
+            raise ValueError(f"unknown scene recipe {self.scenes!r}; expected one of {', '.join(scene_module.RECIPES)}")
         if not 0 <= self.seed < 2 ** 32:
             raise ValueError(f"seed must be in 0..2^32-1, got {self.seed}")
         return self
@@ -83,7 +88,8 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
     wanted = settings.as_json()
     if run_file.is_file():
         try:
-            existing = json.loads(run_file.read_text())
+            # Settings added after a run was recorded take their default value there.
+            existing = {**SETTINGS_ADDED_LATER, **json.loads(run_file.read_text())}
         except json.JSONDecodeError as err:
             raise ValueError(f"{run_file} is not valid JSON ({err}); delete it or use another --out") from None
         if existing != wanted:
@@ -108,20 +114,20 @@ def render_frames(out: Path, settings: RunSettings, indices: list[int], threads:
     """Render and write frames `indices` in this process. progress(i, timings) is called after each frame
     with the frame index and its per-stage seconds."""
     from . import frame as frame_module
-    from . import scene as scene_module
     from .render import Renderer
     from .sensor import pattern_for
 
     config = settings.stereo
     renderer = Renderer(settings.size, pattern_for(settings.size[1], config, settings.seed),
                         config.projector_fov_deg, rgb_spp=settings.rgb_spp, threads=threads)
-    generator = {"engine": "aispo.synth", "rgb_spp": settings.rgb_spp, "stereo": dataclasses.asdict(config)}
+    generator = {"engine": "aispo.synth", "rgb_spp": settings.rgb_spp, "stereo": dataclasses.asdict(config),
+                 "scenes": settings.scenes}
     loaded = None
     for i in indices:
         scene_id, view = divmod(i, settings.views)
         if loaded is None or loaded[0] != scene_id:
             scene = scene_module.sample_scene(scene_seed(settings, scene_id), settings.split, settings.size,
-                                              settings.views)
+                                              settings.views, settings.scenes)
             renderer.set_scene(scene)
             loaded = (scene_id, scene)
         scene = loaded[1]

@@ -195,11 +195,16 @@ CATEGORIES = {
 CAN_LIE = {"bottle", "cup", "tumbler", "can", "cylinder", "jar"}
 
 
-def make_object(rng: np.random.Generator, family: str, split: str, segments: int = 48) -> ObjectShape:
-    """A random object of `family` whose shape code lies in `split`'s bands."""
+def make_object(rng: np.random.Generator, family: str, split: str, segments: int = 48,
+                categories: tuple[str, ...] | None = None) -> ObjectShape:
+    """A random object of `family` whose shape code lies in `split`'s bands; `categories` narrows the
+    family's categories (default: all of them)."""
     if family not in CATEGORIES:
         raise ValueError(f"unknown family {family!r}; expected one of {', '.join(CATEGORIES)}")
-    category = str(rng.choice(CATEGORIES[family]))
+    choices = categories or CATEGORIES[family]
+    if not set(choices) <= set(CATEGORIES[family]):
+        raise ValueError(f"categories {sorted(set(choices) - set(CATEGORIES[family]))} are not in family {family}")
+    category = str(rng.choice(choices))
     code, band = shape_code(rng, split)
     if category == "box":
         size = (rng.uniform(0.03, 0.16), rng.uniform(0.03, 0.16), 0.03 + 0.22 * code)
@@ -217,3 +222,11 @@ def make_object(rng: np.random.Generator, family: str, split: str, segments: int
     params = {k: (round(float(v), 6) if np.isscalar(v) else v) for k, v in params.items()}
     params.update(shape_code=round(code, 6), band=band, lying=lying)
     return ObjectShape(category, family, vertices, faces, params, lying)
+
+
+def grasp_width(shape: ObjectShape) -> float:
+    """How wide the object is across its narrowest horizontal direction as it rests (metres): what a top-down
+    parallel-jaw grasp has to span at most."""
+    extent = shape.vertices.max(axis=0) - shape.vertices.min(axis=0)
+    # Lying objects rest with their axis (object z) along world y: across them is object x.
+    return float(extent[0] if shape.lying else min(extent[0], extent[1]))

@@ -18,6 +18,13 @@ CAMERA_DISTANCE_M = (0.3, 1.2)  # to the look-at point (training study: 0.3-1.2 
 CAMERA_ELEVATION_DEG = (30.0, 80.0)  # looking down
 CAMERA_HFOV_DEG = (64.0, 72.0)  # RealSense D415/D435 colour: about 65-70 degrees
 OBJECT_COUNT = (3, 8)
+# Scene recipes. "tabletop" is the training distribution; "grasp" is for `aispo grasp-bench`: fewer objects,
+# at least one glass and one metal, each narrow enough for the Panda's 8 cm opening (7 cm usable).
+RECIPES = ("tabletop", "grasp")
+GRASP_OBJECT_COUNT = (3, 6)
+GRASP_MAX_WIDTH_M = 0.065
+GRASP_CATEGORIES = {"glassware": ("cup", "tumbler", "wine_glass", "bottle", "jar"), "metal": ("can", "mug"),
+                    "diffuse": ("box", "cylinder", "blob")}
 MIN_CLEARANCE_M = 0.25  # nearest object point along the optical axis (RealSense minimum range ~0.2-0.3 m)
 
 
@@ -56,10 +63,12 @@ class Scene:
     ir: dict[str, float] = field(default_factory=dict)  # projector power, ambient IR, noise, exposure
 
 
-def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1) -> Scene:
-    """A random scene with `views` camera views of it at image size (H, W)."""
+def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1, recipe: str = "tabletop") -> Scene:
+    """A random scene of `recipe` (see RECIPES) with `views` camera views of it at image size (H, W)."""
+    if recipe not in RECIPES:
+        raise ValueError(f"unknown scene recipe {recipe!r}; expected one of {', '.join(RECIPES)}")
     rng = np.random.default_rng(seed)
-    instances = _place_objects(rng, split)
+    instances = _place_objects(rng, split, recipe)
     centroid = np.mean([inst.pose[:3, 3] for inst in instances], axis=0)
     points = np.concatenate([inst.shape.vertices @ inst.pose[:3, :3].T + inst.pose[:3, 3] for inst in instances])
     cameras = [_sample_camera(rng, centroid, size, points) for _ in range(views)]
@@ -89,11 +98,29 @@ def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1) -
     )
 
 
-def _place_objects(rng: np.random.Generator, split: str) -> list[Instance]:
-    """3-8 non-overlapping objects; at least one glass object, at most the renderer's slots per class."""
+def _families(rng: np.random.Generator, recipe: str) -> list[str]:
+    if recipe == "grasp":
+        count = int(rng.integers(GRASP_OBJECT_COUNT[0], GRASP_OBJECT_COUNT[1] + 1))
+        return ["glassware", "metal"] + list(rng.choice(["glassware", "metal", "diffuse"], size=count - 2,
+                                                        p=[0.4, 0.4, 0.2]))
     count = int(rng.integers(OBJECT_COUNT[0], OBJECT_COUNT[1] + 1))
-    families = ["glassware"] + list(rng.choice(["glassware", "metal", "diffuse"], size=count - 1,
-                                               p=[0.5, 0.2, 0.3]))
+    return ["glassware"] + list(rng.choice(["glassware", "metal", "diffuse"], size=count - 1, p=[0.5, 0.2, 0.3]))
+
+
+def _make_shape(rng: np.random.Generator, family: str, split: str, recipe: str) -> objects.ObjectShape:
+    if recipe != "grasp":
+        return objects.make_object(rng, family, split)
+    for _ in range(50):  # rejection sampling keeps each category's own size distribution below the limit
+        shape = objects.make_object(rng, family, split, categories=GRASP_CATEGORIES[family])
+        if objects.grasp_width(shape) <= GRASP_MAX_WIDTH_M:
+            return shape
+    raise RuntimeError(f"no {family} object narrower than {GRASP_MAX_WIDTH_M} m in 50 draws")
+
+
+def _place_objects(rng: np.random.Generator, split: str, recipe: str = "tabletop") -> list[Instance]:
+    """Non-overlapping objects (3-8 for "tabletop", 3-6 for "grasp"); at least one glass object (and one metal
+    for "grasp"), at most the renderer's slots per class."""
+    families = _families(rng, recipe)
     used = {m: 0 for m in materials.MATERIAL_CLASSES}
     placed: list[tuple[np.ndarray, float]] = []
     instances: list[Instance] = []
@@ -102,7 +129,7 @@ def _place_objects(rng: np.random.Generator, split: str) -> list[Instance]:
         material = materials.FAMILY_MATERIAL[str(family)]
         if used[material] >= materials.SLOT_COUNT[material]:
             continue
-        shape = objects.make_object(rng, str(family), split)
+        shape = _make_shape(rng, str(family), split, recipe)
         rotation = _rest_rotation(rng, shape.lying)
         world = shape.vertices.astype(np.float64) @ rotation.T
         footprint = float(np.max(np.linalg.norm(world[:, :2], axis=1)))

@@ -123,6 +123,9 @@ def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], con
         # Formats without instance ids: the whole mask is one instance.
         no_ids = instances.flatten(1).amax(dim=1) == 0
         instances = torch.where(no_ids.view(-1, 1, 1, 1), batch["mask"].long(), instances)
+        # The prior learns the shapes of the masked (transparent, specular) objects only: the diffuse ones are
+        # not marked in its input, and one large diffuse object would otherwise dominate the loss.
+        instances = instances * (batch["mask"] > 0).long()
         pred = model(batch["rgb"], batch["mask"])
         return shape_prior_loss(pred, batch["gt_depth"], instances, t.alpha_full, t.alpha_masked, t.alpha_sobel)
     pred = model(batch["rgb"], batch["raw_depth"], batch["mask"])
