@@ -12,8 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import subprocess
 import sys
 import tempfile
 import time
@@ -24,23 +22,17 @@ import numpy as np
 
 from aispo.grasp import toy_scene as ts
 from aispo.grasp.bench import BenchConfig, execute_trials, plan
+from aispo.runtime import git_commit, machine_info
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def machine() -> dict:
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").is_file() else ""
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, check=False).stdout.strip()
-    dirty = bool(subprocess.run(["git", "status", "--porcelain"], cwd=REPO, capture_output=True, text=True, check=False).stdout)
+    """aispo.runtime's machine facts, plus pybullet's version, the date and the commit."""
     from importlib.metadata import version
 
-    import pybullet  # noqa: F401  (version below)
-
-    return {"cpu": cpu, "cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
-            "pybullet": version("pybullet"), "load_average": os.getloadavg(),
-            "date": datetime.now(UTC).isoformat(timespec="seconds"),
-            "git_commit": commit, "git_dirty": dirty}
+    return {**machine_info(), "pybullet": version("pybullet"), "date": datetime.now(UTC).isoformat(timespec="seconds"),
+            "git_commit": git_commit()}
 
 
 def make_frames(root: Path, count: int, seed: int, raw: dict[str, str] | None = None) -> None:
