@@ -47,6 +47,8 @@ def main() -> int:
     parser.add_argument("--cache", type=Path)
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "grasp_trials.jsonl")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "grasp-results.md", help="the details")
+    parser.add_argument("--summary", type=Path, default=REPO / "benchmarks" / "results" / "grasp_table.json",
+                        help="the tables as JSON, with machine, date and commit (committed; the trials file is not)")
     parser.add_argument("--results", type=Path, default=REPO / "docs" / "results.md",
                         help="the file whose 'grasp-table' section gets the main table")
     args = parser.parse_args()
@@ -77,6 +79,16 @@ def main() -> int:
     details = args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out
     replace_section(args.results, "grasp-table", render_main(records, reference, config, root, details, info),
                     header="# Results on this project's data\n")
+    scenes, targets = counted(records)
+    summary = {"benchmark": "grasp_table", "machine": info, "data": str(root), "methods": ran,
+               "unavailable": unavailable, "frictions": list(frictions), "proposer": args.proposer,
+               "trials_per_target": args.trials, "seed": args.seed, "scenes": dict(scenes), "targets": dict(targets),
+               "all": summarize(records, reference),
+               "per_friction": {str(f): summarize([r for r in records if r["friction"] == f], reference)
+                                for f in frictions}}
+    tmp = args.summary.with_name(f".{args.summary.name}.tmp")
+    tmp.write_text(json.dumps(summary, indent=1) + "\n")
+    os.replace(tmp, args.summary)
     print(text)
     return 0
 
