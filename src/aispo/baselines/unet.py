@@ -12,6 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ..model.precision import run_in_float32
 from ..validation import check_image, check_metric_depth
 
 
@@ -59,7 +60,7 @@ class DepthUNet(nn.Module):
         for block, skip in zip(self.up, reversed(skips[:-1])):
             x = F.interpolate(x, size=skip.shape[-2:], mode="bilinear", align_corners=False)
             x = block(torch.cat([x, skip], dim=1))
-        return torch.sigmoid(self.head(x)) * self.max_depth
+        return torch.sigmoid(run_in_float32(self.head, x)) * self.max_depth
 
     def count_parameters(self) -> dict[str, int]:
         total = sum(p.numel() for p in self.parameters())

@@ -11,6 +11,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from .precision import run_in_float32
+
 
 class ResidualConvUnit(nn.Module):
     def __init__(self, features: int):
@@ -80,4 +82,4 @@ class DPTHead(nn.Module):
         x = self.fusion[1](x, feats[1], feats[0].shape[-2:])
         x = self.fusion[0](x, feats[0], tuple(2 * s for s in feats[0].shape[-2:]))
         x = F.interpolate(self.head_conv(x), size=out_size, mode="bilinear", align_corners=True)
-        return (torch.sigmoid(self.head(x)) * self.max_depth).contiguous()
+        return (torch.sigmoid(run_in_float32(self.head, x)) * self.max_depth).contiguous()

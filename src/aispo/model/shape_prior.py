@@ -14,6 +14,7 @@ from torch import nn
 from ..config import ViTConfig
 from ..validation import as_float_mask, check_image
 from .encoders import normalize_rgb
+from .precision import run_in_float32
 
 
 class ShapePriorEncoder(nn.Module):
@@ -78,7 +79,7 @@ class ShapePriorDecoder(nn.Module):
 
     def forward(self, tokens: torch.Tensor) -> torch.Tensor:
         """`(B, N, C)` tokens -> `(B, 1, H, W)` affine-invariant depth."""
-        x = self.unembed(self.norm(self.blocks(tokens + self.pos_embed)))
+        x = run_in_float32(self.unembed, self.norm(self.blocks(tokens + self.pos_embed)))
         b, p, g = x.shape[0], self.patch_size, self.grid
         # (B, g*g, p*p) -> (B, 1, g*p, g*p)
         return x.reshape(b, g, g, p, p).permute(0, 1, 3, 2, 4).reshape(b, 1, g * p, g * p)
