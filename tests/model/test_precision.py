@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from aispo.config import load_config
-from aispo.model import network_from_config
+from aispo.model.aispo import network_from_config
 from aispo.model.shape_prior import shape_prior_from_config
 
 
