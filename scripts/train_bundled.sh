@@ -12,7 +12,7 @@ RUNS=${RUNS:-runs}
 N_TRAIN=${N_TRAIN:-2000}
 N_VAL=${N_VAL:-50}
 N_TEST=${N_TEST:-200}
-PRIOR_EPOCHS=${PRIOR_EPOCHS:-15}
+PRIOR_EPOCHS=${PRIOR_EPOCHS:-10}
 EPOCHS=${EPOCHS:-3}
 ABLATIONS=${ABLATIONS:-"ablation-no-rgb ablation-no-shape-prior ablation-depth-only"}
 mkdir -p "$RUNS"
@@ -38,7 +38,9 @@ train() {  # train <stage-command> <run> <args...>: start, or resume, or skip wh
     $AISPO "$command" --data "synthetic:$DATA" --out "$run" $resume "$@"
 }
 
-train train-prior "$RUNS/tiny-prior" --config tiny --epochs "$PRIOR_EPOCHS"
+# Stage 1 in float32: the aligned loss leaves the output's scale free, and a prior trained under bf16 autocast
+# came out nearly flat with variations in the rounding (val loss 0.81 evaluated in bf16, 1.25 in float32).
+train train-prior "$RUNS/tiny-prior" --config tiny --epochs "$PRIOR_EPOCHS" --amp off
 train train "$RUNS/tiny-aispo" --config tiny --prior "$RUNS/tiny-prior" --epochs "$EPOCHS"
 train train "$RUNS/baseline-unet" --config baseline-unet --epochs "$EPOCHS"
 for ablation in $ABLATIONS; do
