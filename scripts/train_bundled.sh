@@ -12,7 +12,7 @@ RUNS=${RUNS:-runs}
 N_TRAIN=${N_TRAIN:-2000}
 N_VAL=${N_VAL:-50}
 N_TEST=${N_TEST:-200}
-PRIOR_EPOCHS=${PRIOR_EPOCHS:-10}
+PRIOR_EPOCHS=${PRIOR_EPOCHS:-4}
 EPOCHS=${EPOCHS:-3}
 ABLATIONS=${ABLATIONS:-"ablation-no-rgb ablation-no-shape-prior ablation-depth-only"}
 mkdir -p "$RUNS"
