@@ -62,22 +62,50 @@ def main(argv: list[str] | None = None) -> int:
               "better_than_inpainting_on_every_metric": beats_inpaint, "machine": machine_info(),
               "commit": git_commit(), "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
     (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
-    record["limitations"] = limitations(args.prior, args.data)
+    record["limitations"] = limitations(args.prior, args.data, config)
     (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
     (args.out / "MODEL_CARD.md").write_text(card(config, info, prior_info, results, met, beats_inpaint, record))
     print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}")
     return 0
 
 
-def limitations(prior_run: Path, data: Path) -> list[str]:
+def prior_reference_losses(data: Path, config) -> dict[str, float]:
+    """The stage-1 validation loss of two outputs that know no shape: a constant, and a vertical ramp inside
+    the mask (the per-object alignment turns it into "farther up the image" or its opposite)."""
+    import torch
+
+    from aispo.data.loader import FrameTensorDataset
+    from aispo.data.transforms import FrameTransform
+    from aispo.losses import shape_prior_loss
+
+    size = config.model.resolution
+    frames = FrameTensorDataset(open_dataset(data, format="synthetic", split="val"),
+                                FrameTransform(size=(size, size), train=False), config.train.seed)
+    ramp = torch.linspace(0, 1, size).view(1, 1, size, 1).expand(1, 1, size, size)
+    losses = {"constant": [], "ramp": []}
+    for i in range(len(frames)):
+        item = frames[i]
+        mask = item["mask"][None] > 0
+        instances = item["instances"][None].long() * mask
+        gt = item["gt_depth"][None]
+        t = config.train
+        for name, pred in (("constant", torch.zeros_like(gt)), ("ramp", ramp * mask)):
+            losses[name].append(float(shape_prior_loss(pred, gt, instances, t.alpha_full, t.alpha_masked,
+                                                       t.alpha_sobel)["loss"]))
+    return {name: sum(v) / len(v) for name, v in losses.items()}
+
+
+def limitations(prior_run: Path, data: Path, config) -> list[str]:
     """Facts about this run that a user of the model should know, read from the run and the data."""
     notes = []
     log = [json.loads(line) for line in (prior_run / "log.jsonl").read_text().splitlines()]
     first, last = log[0]["val"]["loss"], log[-1]["val"]["loss"]
-    if last > 0.95 * first:
-        notes.append(f"The stage-1 shape prior barely learned (validation loss {first:.4f} -> {last:.4f} over "
-                     f"{log[-1]['step']} steps): the frozen shape encoder contributes little; the depth and "
-                     "RGB encoders carry the completion.")
+    reference = prior_reference_losses(data, config)
+    if last > reference["ramp"]:
+        notes.append(f"The stage-1 shape prior learned only coarse shape: validation loss {first:.3f} -> "
+                     f"{last:.3f} over {log[-1]['step']} steps, where a constant output scores "
+                     f"{reference['constant']:.3f} and a vertical ramp inside each object {reference['ramp']:.3f}. "
+                     "Train it longer (it runs at ~1 step/s at batch 16 on this CPU).")
     settings = {split: json.loads((data / split / "synth_run.json").read_text())["stereo"]
                 for split in ("train", "test") if (data / split / "synth_run.json").is_file()}
     if len(settings) == 2:
