@@ -13,7 +13,7 @@ from aispo.synth import meshes, objects
 def test_every_family_gives_watertight_outward_meshes(family):
     rng = np.random.default_rng(0)
     seen = set()
-    for _ in range(40):
+    for _ in range(80):
         shape = objects.make_object(rng, family, "train")
         seen.add(shape.category)
         v, f = meshes.merge_duplicates(shape.vertices, shape.faces)
@@ -22,7 +22,7 @@ def test_every_family_gives_watertight_outward_meshes(family):
         assert meshes.signed_volume(v, f) > 0, shape.category
         assert shape.vertices.dtype == np.float32 and shape.faces.dtype == np.int32
         assert abs(float(shape.vertices[:, 2].min())) < 1e-6  # stands on z = 0
-        assert 0.01 < float(shape.vertices[:, 2].max()) <= 0.31  # 1 cm .. 30 cm tall
+        assert 0.005 < float(shape.vertices[:, 2].max()) <= 0.31  # 5 mm (a lid) .. 30 cm tall
     assert seen == set(objects.CATEGORIES[family])
 
 
@@ -59,3 +59,15 @@ def test_vertex_normals_point_outwards_on_a_sphere():
     v, f = meshes.icosphere(2)
     n = meshes.vertex_normals(v, f)
     assert np.all(np.einsum("ij,ij->i", n, v) > 0.99)
+
+
+@pytest.mark.parametrize("open_top", [True, False])
+def test_hollow_boxes_are_closed_thin_shells(open_top):
+    size, wall = (0.1, 0.08, 0.03), 0.002
+    v, f = meshes.merge_duplicates(*meshes.hollow_box(size, wall, open_top))
+    mesh = trimesh.Trimesh(v, f, process=False)
+    assert mesh.is_watertight and mesh.is_winding_consistent
+    inner = (0.1 - 2 * wall) * (0.08 - 2 * wall) * (0.03 - (wall if open_top else 2 * wall))
+    assert meshes.signed_volume(v, f) == pytest.approx(0.1 * 0.08 * 0.03 - inner, rel=1e-4)
+    with pytest.raises(ValueError, match="too thick"):
+        meshes.hollow_box((0.01, 0.01, 0.01), 0.006, open_top)

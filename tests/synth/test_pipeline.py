@@ -100,18 +100,20 @@ def test_run_settings_are_recorded_and_a_different_resume_is_refused(tiny_run):
 
 
 def test_a_run_recorded_before_the_scene_recipe_existed_still_resumes(tiny_run):
+    """A run file from before recipes, denoiser quality and SGBM mode were recorded: it was a tabletop run
+    with the high-quality denoiser and full SGBM, and resumes as one."""
+    import dataclasses
     import json
 
     from aispo.synth.generate import RUN_FILE, generate
 
     run_file = tiny_run / TINY.split / RUN_FILE
     recorded = json.loads(run_file.read_text())
-    old = {k: v for k, v in recorded.items() if k != "scenes"}
+    old = {k: v for k, v in recorded.items() if k not in ("scenes", "recipe", "denoise")}
+    old["stereo"] = {k: v for k, v in old["stereo"].items() if k != "sgbm_mode"}
     run_file.write_text(json.dumps(old))
     try:
-        assert generate(tiny_run, 2, TINY, show_progress=False) == 0
-        import dataclasses
-
+        assert generate(tiny_run, 2, dataclasses.replace(TINY, scenes="tabletop"), show_progress=False) == 0
         with pytest.raises(ValueError, match="other settings.*scenes"):
             generate(tiny_run, 2, dataclasses.replace(TINY, scenes="grasp"), show_progress=False)
     finally:

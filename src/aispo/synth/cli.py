@@ -36,34 +36,54 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output folder (frames go to OUT/<split>/<scene>/)")
     parser.add_argument("--n", required=True, type=_positive_int, help="number of frames")
     parser.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same frames")
-    parser.add_argument("--resolution", type=_resolution, default=(256, 256),
-                        help="image size, 256 (square) or HxW (default 256)")
+    parser.add_argument("--resolution", type=_resolution, default=(240, 320),
+                        help="image size HxW such as 240x320 (4:3, default) or 240x428 (16:9); 256 = square")
     parser.add_argument("--split", choices=SPLITS, default="train",
                         help="train/val share object shapes; test shapes never occur in train (default train)")
     parser.add_argument("--workers", type=_positive_int, default=1,
-                        help="processes (default 1; one process already uses every core)")
-    parser.add_argument("--views", type=_positive_int, default=1, help="camera views per scene (default 1)")
-    parser.add_argument("--rgb-spp", type=_positive_int, default=16, help="RGB samples per pixel (default 16)")
-    parser.add_argument("--ir-spp", type=_positive_int, default=4, help="IR samples per pixel (default 4)")
+                        help="processes (default 1; 2 on a 2-core machine is ~10%% faster: numpy stages overlap)")
+    parser.add_argument("--views", type=_positive_int, default=4, help="camera views per scene (default 4)")
+    parser.add_argument("--rgb-spp", type=_positive_int, default=4,
+                        help="RGB samples per pixel before the denoiser (default 4)")
+    parser.add_argument("--ir-spp", type=_positive_int, default=2, help="IR samples per pixel (default 2)")
+    parser.add_argument("--shard", default="0/1", metavar="I/N",
+                        help="render only part I of N of the run (scenes with id = I mod N), e.g. one task of a "
+                             "Slurm array; the parts can go to one folder or be copied together (default 0/1)")
+    parser.add_argument("--merge", type=_positive_int, metavar="N",
+                        help="render nothing: check that all N shards of the run are here and complete, then "
+                             "write OUT/<split>/manifest.json")
+    parser.add_argument("--denoise", choices=("high", "balanced", "fast"), default="fast",
+                        help="OIDN quality of the RGB denoiser (default fast)")
+    parser.add_argument("--sgbm", choices=("sgbm", "3way"), default="3way",
+                        help="OpenCV SGBM mode of the simulated sensor (default 3way, ~2.5x faster than sgbm with "
+                             "the same failure statistics)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
-    parser.add_argument("--scenes", choices=RECIPES, default="tabletop",
-                        help="scene recipe: tabletop (training, default) or grasp (3-6 objects, at least one glass "
-                             "and one metal, each <= 6.5 cm across, for aispo grasp-bench)")
+    parser.add_argument("--scenes", choices=sorted(RECIPES), default="varied",
+                        help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
+                             "several camera models, camera-like colour), tabletop (the first training recipe) or "
+                             "grasp (3-6 objects, >= 1 glass and 1 metal, each <= 6.5 cm across, for grasp-bench)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
-    from .generate import RunSettings, generate
+    from .generate import RunSettings, Shard, generate, merge
     from .mitsuba_setup import RendererUnavailable
     from .sensor import StereoConfig
 
     settings = RunSettings(seed=args.seed, split=args.split, size=tuple(args.resolution), views=args.views,
-                           rgb_spp=args.rgb_spp, save_ir=args.ir, scenes=args.scenes,
-                           stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp))
+                           rgb_spp=args.rgb_spp, save_ir=args.ir, scenes=args.scenes, denoise=args.denoise,
+                           stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp, sgbm_mode=args.sgbm))
     try:
-        made = generate(args.out, args.n, settings, workers=args.workers, show_progress=not args.no_progress)
+        if args.merge:
+            path = merge(args.out, args.n, settings, args.merge)
+            print(f"aispo synth: {args.merge} shard(s) complete, {args.n} frames; wrote {path}")
+            return 0
+        shard = Shard.parse(args.shard)
+        made = generate(args.out, args.n, settings, workers=args.workers, show_progress=not args.no_progress,
+                        shard=shard)
     except (ValueError, OSError, RendererUnavailable, RuntimeError) as err:
         print(f"aispo synth: error: {err}", file=sys.stderr)
         return 2
-    print(f"aispo synth: {made} new frame(s), {args.n} in {args.out}/{args.split}")
+    part = "" if args.shard == "0/1" else f" (shard {args.shard})"
+    print(f"aispo synth: {made} new frame(s){part}, {args.n} in {args.out}/{args.split}")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 import pyoidn
 
@@ -41,7 +42,7 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
     rng = np.random.default_rng([seed, 7])
     times: dict[str, float] = {}
     t = time.perf_counter()
-    rgb = render_rgb(renderer, camera, seed, rng)
+    rgb = render_rgb(renderer, camera, seed, rng, scene.photometric)
     times["rgb"] = time.perf_counter() - t
     t = time.perf_counter()
     gt_depth, instances = renderer.render_gt(camera)
@@ -59,13 +60,54 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
     return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times)
 
 
-def render_rgb(renderer: Renderer, camera: Camera, seed: int, rng: np.random.Generator) -> np.ndarray:
+def render_rgb(renderer: Renderer, camera: Camera, seed: int, rng: np.random.Generator,
+               photometric: bool = False) -> np.ndarray:
     """(H, W, 3) uint8: path tracing, OIDN with albedo and normal guides (box filter: OIDN needs
-    uncorrelated pixels), auto-exposure and sRGB."""
+    uncorrelated pixels), then auto-exposure and sRGB, or a sampled camera pipeline when `photometric`."""
     hdr = renderer.render_rgb(camera, seed)
     color = pyoidn.denoise(np.ascontiguousarray(hdr["color"]), np.ascontiguousarray(np.clip(hdr["albedo"], 0, 1)),
-                           np.ascontiguousarray(np.clip(hdr["normal"], -1, 1)), hdr=True)
-    return tonemap(color, rng)
+                           np.ascontiguousarray(np.clip(hdr["normal"], -1, 1)), hdr=True,
+                           quality=renderer.denoise)
+    return camera_look(color, rng) if photometric else tonemap(color, rng)
+
+
+def camera_look(color: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Linear HDR (H, W, 3) -> 8-bit sRGB through a sampled colour-camera pipeline.
+
+    Renders are flat, soft and evenly exposed next to real RealSense colour frames (docs/data-engine.md has
+    the measured numbers); a real camera adds an exposure that misses its target, a white-balance error, a
+    contrast curve, sharpening, sensor noise, sometimes motion blur, and JPEG compression.
+    """
+    luminance = color @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+    key = EXPOSURE_KEY * float(np.exp(rng.normal(0.0, 0.45)))
+    exposure = key / max(float(np.mean(np.clip(luminance, 0, 10))), 1e-6)
+    white_balance = np.exp(rng.normal(0.0, 0.06, size=3)).astype(np.float32)
+    x = np.clip(color * exposure * white_balance, 0, 1)
+    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055).astype(np.float32)
+    # Contrast about the image mean, then saturation about the pixel's grey.
+    srgb = srgb.mean() + (srgb - srgb.mean()) * rng.uniform(1.2, 2.2)
+    grey = srgb @ np.array([0.299, 0.587, 0.114], np.float32)
+    srgb = grey[..., None] + (srgb - grey[..., None]) * rng.uniform(0.8, 1.3)
+    if rng.uniform() < 0.2:  # motion blur along a random direction, 2-5 px
+        srgb = _motion_blur(srgb, rng)
+    sigma = rng.uniform(0.6, 1.4)
+    srgb = srgb + rng.uniform(0.5, 2.0) * (srgb - cv2.GaussianBlur(srgb, (0, 0), sigma))  # in-camera sharpening
+    srgb = srgb + rng.normal(0.0, rng.uniform(0.004, 0.02), size=srgb.shape).astype(np.float32)
+    out = np.clip(np.round(srgb * 255), 0, 255).astype(np.uint8)
+    if rng.uniform() < 0.7:
+        quality = int(rng.integers(60, 96))
+        ok, data = cv2.imencode(".jpg", out[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
+        out = np.ascontiguousarray(cv2.imdecode(data, cv2.IMREAD_COLOR)[..., ::-1])
+    return out
+
+
+def _motion_blur(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    length = int(rng.integers(2, 6))
+    kernel = np.zeros((length * 2 + 1,) * 2, np.float32)
+    angle = rng.uniform(0, np.pi)
+    for t in np.linspace(-length, length, 4 * length + 1):
+        kernel[int(round(length + t * np.sin(angle))), int(round(length + t * np.cos(angle)))] = 1.0
+    return cv2.filter2D(image, -1, kernel / kernel.sum(), borderType=cv2.BORDER_REFLECT)
 
 
 def tonemap(color: np.ndarray, rng: np.random.Generator) -> np.ndarray:

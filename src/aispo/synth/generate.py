@@ -2,7 +2,7 @@
 
 Frame `i` of a run is view `i % views` of scene `i // views`. Everything about it derives from
 (seed, split, scene id, view), so the same command renders the same frames whatever the number of workers,
-and a resumed run skips frames whose JSON exists. Workers take every W-th missing frame, so no two
+and a resumed run skips frames whose JSON exists. Workers take every W-th scene, so no two
 processes ever write the same frame.
 """
 
@@ -27,7 +27,10 @@ from .sensor import StereoConfig
 
 RUN_FILE = "synth_run.json"  # the settings of the run, per split folder; a resume must match them
 SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
-SETTINGS_ADDED_LATER = {"scenes": "tabletop"}
+# Settings added after runs were first recorded, with the value those runs were made with.
+SETTINGS_ADDED_LATER = {"scenes": "tabletop", "denoise": "high"}
+STEREO_ADDED_LATER = {"sgbm_mode": "sgbm"}
+DENOISE_QUALITIES = ("high", "balanced", "fast")
 
 
 @dataclass(frozen=True)
@@ -41,7 +44,8 @@ class RunSettings:
     rgb_spp: int = 16
     save_ir: bool = False
     stereo: StereoConfig = field(default_factory=StereoConfig)
-    scenes: str = "tabletop"  # scene recipe, see scene.RECIPES
+    scenes: str = "varied"  # scene recipe, see scene.RECIPES
+    denoise: str = "high"  # OIDN quality of the RGB denoiser
 
     def validate(self) -> RunSettings:
         if self.split not in objects.SPLITS:
@@ -55,6 +59,10 @@ class RunSettings:
             raise ValueError("samples per pixel must be >= 1")
         if self.scenes not in scene_module.RECIPES:
             raise ValueError(f"unknown scene recipe {self.scenes!r}; expected one of {', '.join(scene_module.RECIPES)}")
+        if self.denoise not in DENOISE_QUALITIES:
+            raise ValueError(f"unknown denoise quality {self.denoise!r}; expected one of {', '.join(DENOISE_QUALITIES)}")
+        if self.stereo.sgbm_mode not in ("sgbm", "3way"):
+            raise ValueError(f"unknown SGBM mode {self.stereo.sgbm_mode!r}; expected sgbm or 3way")
         if not 0 <= self.seed < 2 ** 32:
             raise ValueError(f"seed must be in 0..2^32-1, got {self.seed}")
         return self
@@ -62,7 +70,30 @@ class RunSettings:
     def as_json(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["size"] = list(self.size)
+        d["recipe"] = scene_module.RECIPES[self.scenes].as_json()  # what the recipe's name stood for
         return d
+
+
+@dataclass(frozen=True)
+class Shard:
+    """Part `index` of `count`: the scenes whose id is `index` modulo `count` (all views of a scene stay in
+    one shard). Shards of one run share its settings and can be rendered on different machines."""
+
+    index: int = 0
+    count: int = 1
+
+    @classmethod
+    def parse(cls, text: str) -> Shard:
+        try:
+            index, count = (int(p) for p in text.split("/"))
+        except ValueError:
+            raise ValueError(f"shard must look like I/N (e.g. 3/16), got {text!r}") from None
+        if not 0 <= index < count:
+            raise ValueError(f"shard {text!r}: expected 0 <= I < N")
+        return cls(index, count)
+
+    def owns(self, frame: int, views: int) -> bool:
+        return (frame // views) % self.count == self.index
 
 
 def scene_seed(settings: RunSettings, scene_id: int) -> int:
@@ -92,6 +123,10 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
             existing = {**SETTINGS_ADDED_LATER, **json.loads(run_file.read_text())}
         except json.JSONDecodeError as err:
             raise ValueError(f"{run_file} is not valid JSON ({err}); delete it or use another --out") from None
+        if isinstance(existing.get("stereo"), dict):
+            existing["stereo"] = {**STEREO_ADDED_LATER, **existing["stereo"]}
+        if "recipe" not in existing and existing["scenes"] in scene_module.RECIPES:
+            existing["recipe"] = scene_module.RECIPES[existing["scenes"]].as_json()
         if existing != wanted:
             diff = sorted(k for k in set(existing) | set(wanted) if existing.get(k) != wanted.get(k))
             raise ValueError(f"{split_dir} holds frames made with other settings (differs in: "
@@ -103,10 +138,10 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
     return split_dir
 
 
-def missing_frames(out: Path, settings: RunSettings, n: int) -> list[int]:
-    """Indices in 0..n-1 whose frame JSON does not exist yet."""
-    return [i for i in range(n) if not writer.is_complete(out, settings.split, i // settings.views,
-                                                          i % settings.views)]
+def missing_frames(out: Path, settings: RunSettings, n: int, shard: Shard = Shard()) -> list[int]:
+    """Indices in 0..n-1 (of `shard`) whose frame JSON does not exist yet."""
+    return [i for i in range(n) if shard.owns(i, settings.views)
+            and not writer.is_complete(out, settings.split, i // settings.views, i % settings.views)]
 
 
 def render_frames(out: Path, settings: RunSettings, indices: list[int], threads: int | None = None,
@@ -119,7 +154,8 @@ def render_frames(out: Path, settings: RunSettings, indices: list[int], threads:
 
     config = settings.stereo
     renderer = Renderer(settings.size, pattern_for(settings.size[1], config, settings.seed),
-                        config.projector_fov_deg, rgb_spp=settings.rgb_spp, threads=threads)
+                        config.projector_fov_deg, rgb_spp=settings.rgb_spp, threads=threads,
+                        denoise=settings.denoise)
     generator = {"engine": "aispo.synth", "rgb_spp": settings.rgb_spp, "stereo": dataclasses.asdict(config),
                  "scenes": settings.scenes}
     loaded = None
@@ -151,8 +187,10 @@ def _slot_params(renderer) -> dict[int, dict]:
     return out
 
 
-def generate(out: str | Path, n: int, settings: RunSettings, workers: int = 1, show_progress: bool = True) -> int:
-    """Render frames 0..n-1 of a run into OUT/<split>, skipping complete ones; returns how many were made."""
+def generate(out: str | Path, n: int, settings: RunSettings, workers: int = 1, show_progress: bool = True,
+             shard: Shard = Shard()) -> int:
+    """Render frames 0..n-1 of a run (those of `shard`) into OUT/<split>, skipping complete ones; returns how
+    many were made. A finished shard records itself in OUT/<split>/shards/ (see `merge`)."""
     if not isinstance(n, int) or n < 1:
         raise ValueError(f"number of frames must be a positive integer, got {n!r}")
     if not isinstance(workers, int) or workers < 1:
@@ -160,30 +198,70 @@ def generate(out: str | Path, n: int, settings: RunSettings, workers: int = 1, s
     settings.validate()
     out = Path(out)
     prepare_output(out, settings)
-    todo = missing_frames(out, settings, n)
+    todo = missing_frames(out, settings, n, shard)
+    owned = sum(shard.owns(i, settings.views) for i in range(n))
     from tqdm import tqdm
 
-    bar = tqdm(total=n, initial=n - len(todo), desc=f"synth {settings.split}", unit="frame",
+    bar = tqdm(total=owned, initial=owned - len(todo), desc=f"synth {settings.split}", unit="frame",
                disable=not show_progress, dynamic_ncols=True, smoothing=0.1)
     try:
         if not todo:
             return 0
-        workers = min(workers, len(todo))
+        workers = min(workers, len({i // settings.views for i in todo}))
         if workers == 1:
             render_frames(out, settings, todo, progress=lambda *_: bar.update(1))
         else:
             _run_workers(out, settings, todo, workers, bar)
     finally:
         bar.close()
+    _record_shard(out, settings, n, shard)
     return len(todo)
+
+
+MANIFEST = "manifest.json"
+
+
+def _shard_file(out: Path, settings: RunSettings, n: int, shard: Shard) -> Path:
+    return Path(out) / settings.split / "shards" / f"{shard.index:04d}-of-{shard.count:04d}-n{n}.json"
+
+
+def _record_shard(out: Path, settings: RunSettings, n: int, shard: Shard) -> None:
+    from .. import atomic
+
+    frames = [i for i in range(n) if shard.owns(i, settings.views)]
+    atomic.write_json(_shard_file(out, settings, n, shard),
+                      {"shard": [shard.index, shard.count], "n": n, "frames": len(frames),
+                       "settings": settings.as_json()})
+
+
+def merge(out: str | Path, n: int, settings: RunSettings, shards: int) -> Path:
+    """Check that every one of `shards` shards of the run finished and every frame is there, then write
+    OUT/<split>/manifest.json (the settings, n and the frame list). Raises ValueError naming what is missing."""
+    out = Path(out)
+    split_dir = prepare_output(out, settings)
+    absent = [k for k in range(shards) if not _shard_file(out, settings, n, Shard(k, shards)).is_file()]
+    if absent:
+        raise ValueError(f"{split_dir}: shard(s) {', '.join(f'{k}/{shards}' for k in absent[:10])} of {shards} "
+                         f"have not finished (copy their folders here, or render them with --shard)")
+    missing = missing_frames(out, settings, n)
+    if missing:
+        raise ValueError(f"{split_dir}: {len(missing)} of {n} frames are missing (first: {missing[0]})")
+    from .. import atomic
+
+    frames = [f"{i // settings.views:05d}/{i % settings.views:04d}" for i in range(n)]
+    path = split_dir / MANIFEST
+    atomic.write_json(path, {"n": n, "shards": shards, "settings": settings.as_json(), "frames": frames})
+    return path
 
 
 def _run_workers(out: Path, settings: RunSettings, todo: list[int], workers: int, bar: Any) -> None:
     context = mp.get_context("spawn")  # a fresh interpreter each: Dr.Jit state must not be forked
     done: mp.Queue = context.Queue()
     threads = max(1, (os.cpu_count() or 1) // workers)
-    processes = [context.Process(target=_worker, args=(str(out), settings, todo[k::workers], threads, done),
-                                 name=f"aispo-synth-{k}") for k in range(workers)]
+    # Whole scenes per worker: the views of a scene share its folder (and its one-off scene upload).
+    parts = [[i for i in todo if (i // settings.views) % workers == k] for k in range(workers)]
+    processes = [context.Process(target=_worker, args=(str(out), settings, part, threads, done),
+                                 name=f"aispo-synth-{k}") for k, part in enumerate(parts) if part]
     for p in processes:
         p.start()
     remaining = len(todo)

@@ -94,6 +94,40 @@ def box(size: tuple[float, float, float]) -> Mesh:
     return np.asarray(vertices, np.float32), np.asarray(faces, np.int32)
 
 
+def hollow_box(size: tuple[float, float, float], wall: float, open_top: bool) -> Mesh:
+    """A thin-walled rectangular container standing on z = 0: a closed box, or an open tray with a rim.
+
+    The outer box with normals outwards plus an inner box `wall` smaller with normals into the cavity, so the
+    material (glass, metal) is the shell between them; flat normals (4 vertices per face).
+    """
+    sx, sy, sz = (float(s) for s in size)
+    inner = (sx - 2 * wall, sy - 2 * wall, sz - (wall if open_top else 2 * wall))
+    if min(inner) <= 0:
+        raise ValueError(f"wall {wall} m is too thick for a box of {size}")
+    outer_v, outer_f = box(size)
+    inner_v, inner_f = box(inner)
+    inner_v = inner_v + np.array([0.0, 0.0, wall], np.float32)
+    if open_top:  # the inner walls end exactly at the rim (float32 sums would leave a hairline gap)
+        inner_v[np.abs(inner_v[:, 2] - sz) < 1e-6, 2] = np.float32(sz)
+    inner_f = inner_f[:, ::-1]  # normals into the cavity
+    if not open_top:
+        return np.concatenate([outer_v, inner_v]), np.concatenate([outer_f, inner_f + len(outer_v)])
+    # Drop both top faces (quad 1 of `box`: vertices 4-7, faces 2-3) and close the gap with a rim at z = sz.
+    keep = np.r_[0:2, 4:12]
+    outer_f, inner_f = outer_f[keep], inner_f[keep]
+    ring = [(-1, -1), (1, -1), (1, 1), (-1, 1)]  # counter-clockwise seen from above
+    rim_v, rim_f = [], []
+    for k in range(4):
+        (ax, ay), (bx, by) = ring[k], ring[(k + 1) % 4]
+        base = len(outer_v) + len(inner_v) + len(rim_v)
+        rim_v += [(ax * sx / 2, ay * sy / 2, sz), (bx * sx / 2, by * sy / 2, sz),
+                  (bx * inner[0] / 2, by * inner[1] / 2, sz), (ax * inner[0] / 2, ay * inner[1] / 2, sz)]
+        rim_f += [(base, base + 1, base + 2), (base, base + 2, base + 3)]  # normal +z
+    vertices = np.concatenate([outer_v, inner_v, np.asarray(rim_v, np.float32)])
+    faces = np.concatenate([outer_f, inner_f + len(outer_v), np.asarray(rim_f, np.int32)])
+    return vertices, faces.astype(np.int32)
+
+
 def blob(rng: np.random.Generator, radius: float, squash: float, roughness: float) -> Mesh:
     """A smooth irregular closed blob: an icosphere displaced by a few random low-frequency waves."""
     vertices, faces = icosphere(3)

@@ -3,7 +3,7 @@
 Each category has a generator `rng, code -> (vertices, faces, params)`. `code` in [0, 1) is the category's
 main shape parameter (aspect ratio, profile curvature, ...); `shape_code` draws it from bands that depend on
 the split, so no `test` object has a shape parameter that `train` or `val` can produce (like DREDS-CatNovel).
-Sizes are in metres; heights span ~1.5 cm (a dish) to 30 cm (a tall bottle).
+Sizes are in metres; heights span ~6 mm (a lid) to 30 cm (a tall bottle).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ TRAIN_BANDS = tuple(b for b in range(10) if b not in TEST_BANDS)
 SPLITS = ("train", "val", "test")
 
 # DREDS class labels (0 other, 1 bottle, 2 bowl, 3 camera, 4 can, 5 car, 6 mug, 7 aeroplane).
-DREDS_CLASS = {"bottle": 1, "bowl": 2, "dish": 2, "pot": 2, "can": 4, "mug": 6, "cup": 6, "tumbler": 6,
+DREDS_CLASS = {"bottle": 1, "bowl": 2, "dish": 2, "plate": 2, "pot": 2, "lid": 0, "tray": 0, "clear_box": 0, "can": 4, "mug": 6, "cup": 6, "tumbler": 6,
                "wine_glass": 6, "jar": 0, "box": 0, "cylinder": 0, "blob": 0}
 
 
@@ -109,6 +109,23 @@ def dish(rng, code):
     return _bowl_profile(rng, code, (0.06, 0.12), (0.015, 0.03))
 
 
+def plate(rng, code):
+    """A flat plate or saucer, 0.8-2 cm high: what a tall-object training set never shows."""
+    return _bowl_profile(rng, code, (0.07, 0.13), (0.008, 0.02))
+
+
+def lid(rng, code):
+    """A flat disc with a rim standing down (a jar or food-box lid lying on the table)."""
+    r = rng.uniform(0.03, 0.07)
+    h = rng.uniform(0.006, 0.018)
+    wall = rng.uniform(0.0015, 0.003)
+    outer = np.array([[r, 0.0], [r, h]])
+    # Revolved upside down: an open vessel of height h, flipped so that its opening faces the table.
+    profile = meshes.thin_wall(outer, wall, wall)
+    profile = np.stack([profile[:, 0], h - profile[:, 1]], 1)[::-1]
+    return profile, {"height": h, "radius": r, "wall": wall}
+
+
 def wine_glass(rng, code):
     """Foot, solid stem and a thin bowl; `code` sets the bowl shape (0 flute .. 1 wide balloon)."""
     r_foot = rng.uniform(0.03, 0.045)
@@ -180,23 +197,43 @@ def cylinder(rng, code):
     return meshes.solid(np.array([[r, 0], [r, h]])), {"height": h, "radius": r}
 
 
+def _box_object(rng: np.random.Generator, category: str, code: float):
+    """Rectangular containers: an open tray (low) or a closed clear box; `code` sets how tall they are."""
+    wall = rng.uniform(0.0015, 0.003)
+    if category == "tray":
+        size = (rng.uniform(0.08, 0.2), rng.uniform(0.06, 0.15), _lerp(0.012, 0.04, code))
+        vertices, faces = meshes.hollow_box(size, wall, open_top=True)
+    else:
+        size = (rng.uniform(0.05, 0.14), rng.uniform(0.04, 0.12), _lerp(0.03, 0.12, code))
+        vertices, faces = meshes.hollow_box(size, wall, open_top=False)
+    return vertices, faces, {"size": [float(x) for x in size], "wall": wall}
+
+
 REVOLVED: dict[str, tuple[str, Callable]] = {
     "cup": ("glassware", cup), "tumbler": ("glassware", tumbler), "wine_glass": ("glassware", wine_glass),
     "bottle": ("glassware", bottle), "bowl": ("glassware", bowl), "dish": ("glassware", dish),
-    "jar": ("glassware", jar), "can": ("metal", can), "mug": ("metal", mug), "pot": ("metal", pot),
+    "jar": ("glassware", jar), "plate": ("glassware", plate), "lid": ("glassware", lid), "can": ("metal", can), "mug": ("metal", mug), "pot": ("metal", pot),
     "cylinder": ("diffuse", cylinder),
 }
-CATEGORIES = {
+# The first categories (the "tabletop" recipe draws from these only, so its runs stay reproducible).
+FIRST_CATEGORIES = {
     "glassware": ("cup", "tumbler", "wine_glass", "bottle", "bowl", "dish", "jar"),
     "metal": ("can", "mug", "pot", "bowl"),
     "diffuse": ("box", "cylinder", "blob"),
 }
+# Flat, low and rectangular ones added for the variety real scenes have.
+CATEGORIES = {
+    "glassware": FIRST_CATEGORIES["glassware"] + ("plate", "lid", "tray", "clear_box"),
+    "metal": FIRST_CATEGORIES["metal"] + ("plate", "tray"),
+    "diffuse": FIRST_CATEGORIES["diffuse"] + ("plate",),
+}
+BOXES = ("tray", "clear_box")
 # Categories that may lie on their side.
 CAN_LIE = {"bottle", "cup", "tumbler", "can", "cylinder", "jar"}
 
 
 def make_object(rng: np.random.Generator, family: str, split: str, segments: int = 48,
-                categories: tuple[str, ...] | None = None) -> ObjectShape:
+                categories: tuple[str, ...] | None = None, lying_p: float = 0.25) -> ObjectShape:
     """A random object of `family` whose shape code lies in `split`'s bands; `categories` narrows the
     family's categories (default: all of them)."""
     if family not in CATEGORIES:
@@ -215,10 +252,12 @@ def make_object(rng: np.random.Generator, family: str, split: str, segments: int
         squash, rough = _lerp(0.4, 1.3, code), rng.uniform(0.2, 1.0)
         vertices, faces = meshes.blob(rng, radius, squash, rough)
         params = {"radius": radius, "squash": squash, "roughness": rough}
+    elif category in BOXES:
+        vertices, faces, params = _box_object(rng, category, code)
     else:
         profile, params = REVOLVED[category][1](rng, code)
         vertices, faces = meshes.revolve(profile, segments)
-    lying = category in CAN_LIE and rng.uniform() < 0.25
+    lying = category in CAN_LIE and rng.uniform() < lying_p
     params = {k: (round(float(v), 6) if np.isscalar(v) else v) for k, v in params.items()}
     params.update(shape_code=round(code, 6), band=band, lying=lying)
     return ObjectShape(category, family, vertices, faces, params, lying)

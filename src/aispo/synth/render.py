@@ -35,13 +35,14 @@ class Renderer:
     """
 
     def __init__(self, size: tuple[int, int], pattern: np.ndarray, projector_fov_deg: float = 90.0,
-                 rgb_spp: int = 16, max_depth: int = 16, threads: int | None = None):
+                 rgb_spp: int = 16, max_depth: int = 16, threads: int | None = None, denoise: str = "high"):
         self.mi = mi = load_mitsuba(threads)
         import drjit as dr
 
         self.dr = dr
         self.size = (int(size[0]), int(size[1]))
         self.rgb_spp, self.max_depth = int(rgb_spp), int(max_depth)
+        self.denoise = denoise  # OIDN quality: high | balanced | fast
         self.slots = materials.slot_names()
         self.scene = mi.load_dict(self._scene_dict())
         self.params = mi.traverse(self.scene)

@@ -10,7 +10,6 @@ speckles, edges), converted to depth, and reduced to the output resolution by a 
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import cv2
@@ -42,6 +41,10 @@ class StereoConfig:
     edge_jump: float = 2.0  # disparity step (IR pixels) that counts as a depth edge
     edge_px: int = 0  # holes of this width around depth edges (0 = off)
     min_valid_in_block: int = 1  # of the ir_scale^2 IR pixels behind an output pixel (calibrated)
+    sgbm_mode: str = "sgbm"  # OpenCV's full 5-direction SGBM, or "3way" (3 directions, ~2.5x faster)
+
+
+SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY}
 
 
 def projector_pattern(seed: int, size: int, dots: int) -> np.ndarray:
@@ -122,7 +125,7 @@ def stereo_depth(ir_left: np.ndarray, ir_right: np.ndarray, rig: IRRig, config: 
         minDisparity=rig.min_disparity, numDisparities=rig.num_disparities, blockSize=config.block_size,
         P1=8 * config.block_size ** 2, P2=32 * config.block_size ** 2, disp12MaxDiff=config.disp12_max_diff,
         uniquenessRatio=config.uniqueness_ratio, speckleWindowSize=config.speckle_window,
-        speckleRange=config.speckle_range * 16, mode=cv2.STEREO_SGBM_MODE_SGBM)
+        speckleRange=config.speckle_range * 16, mode=SGBM_MODES[config.sgbm_mode])
     disparity = matcher.compute(ir_left, ir_right).astype(np.float32) / 16.0
     valid = disparity > rig.min_disparity
     left, right = ir_left.astype(np.float32), ir_right.astype(np.float32)
@@ -195,9 +198,14 @@ def block_median(depth: np.ndarray, scale: int, min_valid: int, out_size: tuple[
     h, w = out_size
     blocks = depth[: h * scale, : w * scale].reshape(h, scale, w, scale).transpose(0, 2, 1, 3)
     blocks = blocks.reshape(h, w, scale * scale)
-    masked = np.where(blocks > 0, blocks, np.nan)
+    # Sorting with the missing ones as +inf puts the `count` valid depths first; the median of those is the
+    # mean of its two middle entries (the same one for an odd count). ~5x faster than np.nanmedian.
+    ordered = np.sort(np.where(blocks > 0, blocks, np.inf), axis=2)
     count = np.sum(blocks > 0, axis=2)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN blocks: handled by `count` below
-        median = np.nanmedian(masked, axis=2)
-    return np.where(count >= min_valid, np.nan_to_num(median), 0.0).astype(np.float32)
+    low = np.maximum(count - 1, 0) // 2
+    high = count // 2
+    pick = np.take_along_axis
+    high = np.minimum(high, scale * scale - 1)
+    median = 0.5 * (pick(ordered, low[..., None], 2)[..., 0] + pick(ordered, high[..., None], 2)[..., 0])
+    median = np.where(count > 0, median, 0.0)
+    return np.where(count >= min_valid, median, 0.0).astype(np.float32)
