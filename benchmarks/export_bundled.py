@@ -78,10 +78,11 @@ def prior_reference_losses(data: Path, config) -> dict[str, float]:
     from aispo.data.transforms import FrameTransform
     from aispo.losses import shape_prior_loss
 
-    size = config.model.resolution
+    spec = config.model.input
+    h, w = spec.size
     frames = FrameTensorDataset(open_dataset(data, format="synthetic", split="val"),
-                                FrameTransform(size=(size, size), train=False), config.train.seed)
-    ramp = torch.linspace(0, 1, size).view(1, 1, size, 1).expand(1, 1, size, size)
+                                FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed)
+    ramp = torch.linspace(0, 1, h).view(1, 1, h, 1).expand(1, 1, h, w)
     losses = {"constant": [], "ramp": []}
     for i in range(len(frames)):
         item = frames[i]
@@ -130,8 +131,8 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "to run on a laptop; it is not the paper's model (the `paper` preset needs DINOv2 weights and GPUs).",
         "",
         "## Data",
-        f"- `aispo synth`: {info.get('train_frames')} training frames at {config.model.resolution}x"
-        f"{config.model.resolution} (split `train`, seed 1), validation on split `val`, metrics on split `test` "
+        f"- `aispo synth`: {info.get('train_frames')} training frames at {config.model.input.size[0]}x"
+        f"{config.model.input.size[1]} (split `train`, seed 1), validation on split `val`, metrics on split `test` "
         "(object shapes never in train). Tabletop scenes of glassware, metal and diffuse objects with a "
         "simulated active-stereo camera (see docs/data-engine.md).",
         f"- Data source: `{info.get('data')}`.",

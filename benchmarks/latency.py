@@ -28,12 +28,13 @@ from aispo.runtime import git_commit, machine_info  # noqa: E402
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
-def inputs(size: int, device: str):
+def inputs(size: tuple[int, int], device: str):
+    h, w = size
     g = torch.Generator().manual_seed(0)
-    rgb = torch.rand(1, 3, size, size, generator=g)
-    raw = 0.4 + 0.6 * torch.rand(1, 1, size, size, generator=g)
-    mask = torch.zeros(1, 1, size, size)
-    mask[..., size // 3: size // 2, size // 3: size // 2] = 1
+    rgb = torch.rand(1, 3, h, w, generator=g)
+    raw = 0.4 + 0.6 * torch.rand(1, 1, h, w, generator=g)
+    mask = torch.zeros(1, 1, h, w)
+    mask[..., h // 3: h // 2, w // 3: w // 2] = 1
     return rgb.to(device), raw.to(device), mask.to(device)
 
 
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(0)
     model = aispo.build_model(args.preset).eval().to(args.device)
     cfg = model.cfg
-    x = inputs(cfg.resolution, args.device)
+    x = inputs(cfg.input.size, args.device)
     gmacs = count_gmacs(model, x)
     times = time_forward(model, x, args.device, args.dtype, args.runs, args.warmup)
     result = {
@@ -84,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         "preset": args.preset,
         "device": args.device,
         "dtype": args.dtype,
-        "resolution": cfg.resolution,
+        "resolution": list(cfg.input.size),
         "batch": 1,
         "runs": args.runs,
         "median_ms": 1000 * statistics.median(times),

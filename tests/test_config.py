@@ -10,7 +10,7 @@ from aispo.config import ConfigError, load_config
 def test_paper_preset_numbers():
     cfg = load_config("paper")
     m, t = cfg.model, cfg.train
-    assert m.resolution == 256
+    assert m.input.size == (256, 256) and m.fusion.stride == 16 and m.decoder.output == "metric"
     assert (m.shape_encoder.depth, m.shape_encoder.patch_size, m.shape_encoder.num_heads,
             m.shape_encoder.embed_dim, m.shape_decoder_depth) == (8, 16, 8, 768, 8)
     assert m.rgb_encoder.out_indices == (2, 5, 8, 11)
@@ -44,7 +44,10 @@ def test_ablation_presets_inherit_from_tiny():
     ("text", "message"),
     [
         ("model:\n  fusion:\n    dimm: 3\n", r"unknown config key 'model.fusion.dimm'"),
-        ("model:\n  resolution: '256'\n", r"'model.resolution': expected an integer"),
+        ("model:\n  resolution: '256'\n", r"unknown config key 'model.resolution'"),
+        ("model:\n  input:\n    size: [250, 320]\n", r"'model.input.size': 250x320 must be multiples of"),
+        ("model:\n  input:\n    fit: letterbox\n", r"'model.input.fit': expected one of"),
+        ("model:\n  decoder:\n    output: log\n", r"'model.decoder.output': expected one of"),
         ("model:\n  use_rgb: 1\n", r"'model.use_rgb': expected bool"),
         ("train:\n  lr: fast\n", r"'train.lr': expected a number"),
         ("model:\n  depth_encoder:\n    depths: [2, 2]\n    num_heads: 4\n", r"'model.depth_encoder.num_heads'"),

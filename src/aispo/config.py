@@ -44,21 +44,46 @@ class FusionConfig:
     dim: int = 1024
     num_heads: int = 8
     mlp_ratio: float = 4.0
-    # Every stream is resampled to this token grid before the cross-attention (the shape-prior grid).
-    grid: int = 16
+    # Every stream is resampled to one token grid before the cross-attention, one token per `stride` input
+    # pixels: the shape-prior grid (16 x 16 at 256 px, 15 x 20 at 240 x 320).
+    stride: int = 16
+
+
+DECODER_OUTPUTS = ("metric", "fill_residual")
 
 
 @dataclass
 class DPTConfig:
     branch_channels: tuple[int, int, int, int] = (256, 512, 1024, 1024)
     features: int = 192
+    # "metric": sigmoid(x) * max_depth, as the paper. "fill_residual": a correction added to a hole fill of the
+    # raw depth (measured pixels outside the mask, pulled into the holes), zero at initialisation, so training
+    # starts from inpainting instead of from a constant.
+    output: str = "metric"
+
+
+INPUT_FITS = ("aspect", "squeeze")
+
+
+@dataclass
+class InputConfig:
+    """How a frame becomes the network's input (`aispo.preprocess`); travels in every checkpoint's config.
+
+    fit "aspect": the frame is scaled so that its short side matches the short side of `size`, keeping its
+    aspect, and padded up to a multiple of `multiple` (training frames are cropped to `size`'s aspect first).
+    fit "squeeze": resized to `size` whatever its aspect (the first bundled models were trained so).
+    """
+
+    size: tuple[int, int] = (256, 256)  # (H, W) of the training input
+    fit: str = "aspect"
+    multiple: int = 16  # input sides are padded to this (the ViT patch; Swin pads its own windows)
 
 
 @dataclass
 class ModelConfig:
     # "aispo" (the paper's network) or "unet" (the learned DFNet-style baseline, same inputs and training)
     arch: str = "aispo"
-    resolution: int = 256
+    input: InputConfig = field(default_factory=InputConfig)
     max_depth: float = 3.0
     use_rgb: bool = True
     use_shape_prior: bool = True
@@ -178,18 +203,56 @@ def _build(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None
     return dataclasses.replace(base, **changes)
 
 
+def _upgrade(values: dict[str, Any]) -> dict[str, Any]:
+    """Configs written before `model.input` and `fusion.stride` existed: a square `resolution` that frames
+    were squeezed to, and a fusion `grid` of tokens per side."""
+    model = values.get("model")
+    if not isinstance(model, dict) or "resolution" not in model:
+        return values
+    model = dict(model)
+    resolution = model.pop("resolution")
+    if isinstance(resolution, int) and not isinstance(resolution, bool):
+        model.setdefault("input", {"size": [resolution, resolution], "fit": "squeeze"})
+        fusion = model.get("fusion")
+        if isinstance(fusion, dict) and "grid" in fusion:
+            fusion = dict(fusion)
+            grid = fusion.pop("grid")
+            if isinstance(grid, int) and grid > 0:
+                fusion["stride"] = resolution // grid
+            model["fusion"] = fusion
+    else:
+        model["resolution"] = resolution  # left for the type check to report
+    return {**values, "model": model}
+
+
 def config_from_dict(values: dict[str, Any], source: str = "<dict>") -> Config:
     """A config from a mapping; a `base: <preset or path>` key starts from that config instead of defaults."""
     if not isinstance(values, dict):
         raise ConfigError(f"{source}: a config must be a mapping with 'model' and/or 'train' sections")
-    values = dict(values)
+    values = _upgrade(dict(values))
     base = values.pop("base", None)
     if base is not None and not isinstance(base, str):
         raise ConfigError(f"{source}: config key 'base': expected a preset name or path, got {base!r}")
     try:
-        return _build(Config, values, base=load_config(base) if base else None)
+        config = _build(Config, values, base=load_config(base) if base else None)
+        _check_choices(config)
+        return config
     except ConfigError as err:
         raise ConfigError(f"{source}: {err}") from None
+
+
+def _check_choices(config: Config) -> None:
+    model = config.model
+    if model.input.fit not in INPUT_FITS:
+        raise ConfigError(f"config key 'model.input.fit': expected one of {INPUT_FITS}, got {model.input.fit!r}")
+    if model.decoder.output not in DECODER_OUTPUTS:
+        raise ConfigError(f"config key 'model.decoder.output': expected one of {DECODER_OUTPUTS}, "
+                          f"got {model.decoder.output!r}")
+    h, w = model.input.size
+    if min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple:
+        if model.input.fit == "aspect":
+            raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
+                              f"model.input.multiple ({model.input.multiple})")
 
 
 def load_config(preset_or_path: str | Path | Config) -> Config:

@@ -1,8 +1,9 @@
 """Depth completion on a user's own frame: `DepthCompleter.from_pretrained(...).complete(rgb, raw, mask, K)`.
 
-The network runs at its own resolution (256 x 256, the whole image squeezed to a square as in training); its
-output is interpolated back to the input's resolution and composed there: pixels the sensor measured outside
-the object mask keep the sensor's value, the mask and the holes take the network's depth.
+The frame goes to the network the way the checkpoint was trained (`aispo.preprocess`, the `model.input` of its
+config: one resize keeping the aspect, padding); the output is cropped and resized back to the input's
+resolution once and composed there: pixels the sensor measured outside the object mask keep the sensor's
+value, the mask and the holes take the network's depth.
 """
 
 from __future__ import annotations
@@ -12,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from torch import nn
 
+from . import preprocess
 from .checkpoint import CheckpointError, load_model
+from .config import InputConfig
 from .geometry import backproject
 from .runtime import cpu_has_amx
 from .validation import MAX_PLAUSIBLE_DEPTH_M
@@ -49,10 +51,10 @@ def _resolve(dir_or_hub_id: str | Path) -> Path:
 
 
 class DepthCompleter:
-    def __init__(self, model: nn.Module, resolution: int, device: str = "cpu", bf16: bool | None = None):
+    def __init__(self, model: nn.Module, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None):
         self.model = model.eval().to(device)
         self.device = device
-        self.size = resolution
+        self.input_spec = input_spec
         # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
         if bf16 is None:
             bf16 = device.startswith("cuda") or cpu_has_amx()
@@ -61,22 +63,16 @@ class DepthCompleter:
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None):
         model, config = load_model(_resolve(dir_or_hub_id), kind="aispo")
-        return cls(model, config.model.resolution, device, bf16)
+        return cls(model, config.model.input, device, bf16)
 
     @torch.inference_mode()
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The network's depth at the input resolution, (H, W) float32 metres."""
-        h, w = raw_depth.shape
-        s = (self.size, self.size)
-        rgb_t = torch.from_numpy(rgb).permute(2, 0, 1)[None].float().div(255)
-        rgb_t = F.interpolate(rgb_t, size=s, mode="bilinear", align_corners=False, antialias=True)
-        raw_t = F.interpolate(torch.from_numpy(raw_depth)[None, None], size=s, mode="nearest")
-        mask_t = F.interpolate(torch.from_numpy(mask.astype(np.float32))[None, None], size=s, mode="nearest")
-        args = [t.to(self.device) for t in (rgb_t, raw_t, mask_t)]
+        inputs = preprocess.to_network(rgb, raw_depth, mask, self.input_spec)
+        args = [t.to(self.device) for t in (inputs.rgb, inputs.raw_depth, inputs.mask)]
         with torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16, enabled=self.bf16):
             out = self.model(*args)
-        out = F.interpolate(out.float(), size=(h, w), mode="bilinear", align_corners=False)
-        return out[0, 0].cpu().numpy().astype(np.float32)
+        return preprocess.from_network(out, inputs.layout)
 
     def complete(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray | None = None,
                  K: np.ndarray | None = None, keep_measured: bool = True) -> Completion:

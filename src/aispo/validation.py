@@ -15,6 +15,7 @@ def check_image(
     size: tuple[int, int] | None = None,
     batch: int | None = None,
     allow_bool: bool = False,
+    multiple: int | None = None,
 ) -> torch.Tensor:
     """Check that `x` is a finite `(B, C, H, W)` tensor; return it unchanged."""
     if not isinstance(x, torch.Tensor):
@@ -26,6 +27,9 @@ def check_image(
         raise ValueError(f"{name}: expected {channels} channel(s) {expected}, got shape {tuple(x.shape)}")
     if size is not None and tuple(x.shape[-2:]) != tuple(size):
         raise ValueError(f"{name}: expected spatial size {tuple(size)}, got shape {tuple(x.shape)}")
+    if multiple is not None and (x.shape[-2] % multiple or x.shape[-1] % multiple):
+        raise ValueError(f"{name}: height and width must be multiples of {multiple} (pad the frame: "
+                         f"aispo.preprocess.to_network), got shape {tuple(x.shape)}")
     if batch is not None and x.shape[0] != batch:
         raise ValueError(f"{name}: expected batch size {batch}, got shape {tuple(x.shape)}")
     if x.dtype == torch.bool:

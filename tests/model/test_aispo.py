@@ -57,7 +57,7 @@ def test_paper_intermediate_shapes(paper_model):
     rgb, raw, mask = _inputs(batch=1)
     with torch.no_grad():
         feats = paper_model.forward_intermediates(rgb, raw, mask)
-    assert [tuple(f.shape) for f in feats["rgb"]] == [(1, 768, 18, 18)] * 4  # 252 / 14
+    assert [tuple(f.shape) for f in feats["rgb"]] == [(1, 768, 19, 19)] * 4  # 256 padded to 266 = 19 x 14
     assert [tuple(f.shape) for f in feats["shape"]] == [(1, 768, 16, 16)] * 4
     assert [tuple(f.shape) for f in feats["depth"]] == [
         (1, 128, 64, 64), (1, 256, 32, 32), (1, 512, 16, 16), (1, 1024, 8, 8)]

@@ -15,17 +15,18 @@ def _tiny_cfg():
     return load_config("tiny").model
 
 
-def test_rgb_encoder_resizes_to_a_multiple_of_the_patch():
-    enc = RGBEncoder(_tiny_cfg().rgb_encoder, resolution=256)
-    assert enc.input_size == 252
-    feats = enc(torch.rand(1, 3, 256, 256))
-    assert [f.shape[-1] for f in feats] == [18] * 4
+@pytest.mark.parametrize(("size", "grid"), [((256, 256), (19, 19)), ((240, 320), (18, 23)), ((240, 432), (18, 31))])
+def test_rgb_encoder_pads_to_a_multiple_of_the_patch(size, grid):
+    """No second resize inside the model: patch 14 gets the image padded (256 -> 266 = 19 x 14)."""
+    enc = RGBEncoder(_tiny_cfg().rgb_encoder, (240, 320))
+    feats = enc(torch.rand(1, 3, *size))
+    assert [tuple(f.shape[-2:]) for f in feats] == [grid] * 4
 
 
 def test_local_rgb_weights_are_loaded(tmp_path):
     cfg = _tiny_cfg()
     torch.manual_seed(1)
-    source = RGBEncoder(cfg.rgb_encoder, 256)
+    source = RGBEncoder(cfg.rgb_encoder, cfg.input.size)
     path = tmp_path / "dinov2-tiny.safetensors"
     save_file({k: v.contiguous() for k, v in source.vit.state_dict().items()}, str(path))
     torch.manual_seed(2)
@@ -39,7 +40,7 @@ def test_local_rgb_weights_are_loaded(tmp_path):
 def test_local_depth_weights_are_loaded(tmp_path):
     cfg = _tiny_cfg()
     torch.manual_seed(3)
-    source = DepthEncoder(cfg.depth_encoder, 256)
+    source = DepthEncoder(cfg.depth_encoder, cfg.input.size)
     path = tmp_path / "swin-tiny.safetensors"
     save_file({k: v.contiguous() for k, v in source.swin.state_dict().items()}, str(path))
     model = aispo.build_model("tiny", depth_weights=str(path))
@@ -57,7 +58,7 @@ def test_missing_or_pickled_weights_are_refused(tmp_path):
 
 
 def test_depth_encoder_stage_shapes():
-    enc = DepthEncoder(_tiny_cfg().depth_encoder, 256)
+    enc = DepthEncoder(_tiny_cfg().depth_encoder, (256, 256))
     feats = enc(torch.rand(2, 1, 256, 256))
     assert [tuple(f.shape) for f in feats] == [(2, 32, 64, 64), (2, 64, 32, 32), (2, 128, 16, 16),
                                                (2, 256, 8, 8)]

@@ -34,12 +34,12 @@ def test_second_residual_adds_the_depth_stream():
 
 def test_fusion_resamples_every_stream_to_the_grid():
     fusion = HierarchicalFusion([8, 16, 32, 64], rgb_channels=[12] * 4, shape_channels=[10] * 4, dim=16,
-                                num_heads=2, grid=4)
-    depth = [torch.randn(1, c, s, s) for c, s in zip([8, 16, 32, 64], [16, 8, 4, 2])]
-    rgb = [torch.randn(1, 12, 5, 5) for _ in range(4)]
-    shape = [torch.randn(1, 10, 4, 4) for _ in range(4)]
-    out = fusion(depth, rgb=rgb, shape=shape)
-    assert [tuple(o.shape) for o in out] == [(1, 16, 4, 4)] * 4
+                                num_heads=2, stride=16)
+    depth = [torch.randn(1, c, s, 2 * s) for c, s in zip([8, 16, 32, 64], [16, 8, 4, 2])]
+    rgb = [torch.randn(1, 12, 5, 9) for _ in range(4)]
+    shape = [torch.randn(1, 10, 4, 8) for _ in range(4)]
+    out = fusion(depth, (64, 128), rgb=rgb, shape=shape)
+    assert [tuple(o.shape) for o in out] == [(1, 16, 4, 8)] * 4  # one token per 16 px of a 64 x 128 input
 
 
 def test_ablation_blocks_have_only_the_attention_they_use():

@@ -19,9 +19,9 @@ def test_completion_heads_are_float32_under_bf16_autocast(preset):
     cfg = load_config(preset)
     torch.manual_seed(0)
     net = network_from_config(cfg.model).eval()
-    size = cfg.model.resolution
-    rgb, mask = torch.rand(1, 3, size, size), torch.zeros(1, 1, size, size)
-    raw = 0.5 + torch.rand(1, 1, size, size)
+    size = cfg.model.input.size
+    rgb, mask = torch.rand(1, 3, *size), torch.zeros(1, 1, *size)
+    raw = 0.5 + torch.rand(1, 1, *size)
     with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
         depth = net(rgb, raw, mask)
     assert depth.dtype == torch.float32

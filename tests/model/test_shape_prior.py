@@ -20,7 +20,7 @@ def test_tiny_autoencoder_shapes():
 
 
 def test_paper_encoder_size():
-    model = ShapePriorAutoencoder()  # the paper's epsilon and D
+    model = aispo.build_shape_prior("paper")  # the paper's epsilon and D
     n_enc = sum(p.numel() for p in model.encoder.parameters())
     n_dec = sum(p.numel() for p in model.decoder.parameters())
     print(f"epsilon {n_enc / 1e6:.2f} M, D {n_dec / 1e6:.2f} M")
@@ -31,7 +31,8 @@ def test_paper_encoder_size():
 def test_unpatchify_places_each_token_on_its_patch():
     model = aispo.build_shape_prior("tiny")
     dec = model.decoder
-    tokens = torch.zeros(1, dec.grid * dec.grid, dec.unembed.in_features)
+    gh, gw = dec.grid
+    tokens = torch.zeros(1, gh * gw, dec.unembed.in_features)
     with torch.no_grad():
         dec.unembed.weight.zero_()
         dec.unembed.bias.zero_()
@@ -40,15 +41,18 @@ def test_unpatchify_places_each_token_on_its_patch():
         dec.norm = torch.nn.Identity()
         dec.pos_embed.zero_()
         dec.unembed.weight[:, 0] = 1.0
-        tokens[0, :, 0] = torch.arange(dec.grid * dec.grid, dtype=torch.float32)
-        out = dec(tokens)[0, 0]
+        tokens[0, :, 0] = torch.arange(gh * gw, dtype=torch.float32)
+        out = dec(tokens, (gh, gw))[0, 0]
     p = dec.patch_size
-    assert out[0, 0] == 0 and out[0, p] == 1 and out[p, 0] == dec.grid and out[p - 1, p - 1] == 0
+    assert out.shape == (gh * p, gw * p)
+    assert out[0, 0] == 0 and out[0, p] == 1 and out[p, 0] == gw and out[p - 1, p - 1] == 0
 
 
 def test_mask_must_match_rgb():
     model = aispo.build_shape_prior("tiny")
     with pytest.raises(ValueError, match=r"mask: expected 1 channel"):
         model(torch.rand(1, 3, 256, 256), torch.zeros(1, 2, 256, 256))
-    with pytest.raises(ValueError, match=r"rgb: expected spatial size"):
+    with pytest.raises(ValueError, match=r"rgb: height and width must be multiples of 16"):
         model(torch.rand(1, 3, 200, 256), torch.zeros(1, 1, 200, 256))
+    with pytest.raises(ValueError, match=r"mask: expected spatial size \(240, 320\)"):
+        model(torch.rand(1, 3, 240, 320), torch.zeros(1, 1, 240, 336))

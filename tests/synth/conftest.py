@@ -10,7 +10,7 @@ import pytest
 from aispo.synth.generate import RunSettings, generate
 from aispo.synth.sensor import StereoConfig
 
-TINY = RunSettings(seed=5, split="train", size=(64, 64), rgb_spp=4, save_ir=True,
+TINY = RunSettings(seed=5, split="train", size=(64, 64), views=1, rgb_spp=4, save_ir=True,
                    stereo=dataclasses.replace(StereoConfig(), ir_spp=1))
 
 

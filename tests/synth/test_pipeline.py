@@ -113,7 +113,9 @@ def test_a_run_recorded_before_the_scene_recipe_existed_still_resumes(tiny_run):
     old["stereo"] = {k: v for k, v in old["stereo"].items() if k != "sgbm_mode"}
     run_file.write_text(json.dumps(old))
     try:
-        assert generate(tiny_run, 2, dataclasses.replace(TINY, scenes="tabletop"), show_progress=False) == 0
+        legacy = dataclasses.replace(TINY, scenes="tabletop", denoise="high",
+                                     stereo=dataclasses.replace(TINY.stereo, sgbm_mode="sgbm"))
+        assert generate(tiny_run, 2, legacy, show_progress=False) == 0
         with pytest.raises(ValueError, match="other settings.*scenes"):
             generate(tiny_run, 2, dataclasses.replace(TINY, scenes="grasp"), show_progress=False)
     finally:

@@ -15,7 +15,7 @@ from aispo.synth import writer
 
 N = 30
 COMMAND = ["synth", "--n", str(N), "--seed", "9", "--resolution", "48", "--rgb-spp", "2", "--ir-spp", "1",
-           "--no-progress"]
+           "--views", "1", "--no-progress"]
 FRAME_FILES = ("_color.png", "_simDepthImage.exr", "_depth_120.exr", "_mask.exr", "_meta.txt", "_frame.json")
 
 
@@ -53,7 +53,7 @@ def test_killed_run_resumes_where_it_stopped(tmp_path):
     from aispo.synth.sensor import StereoConfig
 
     fresh = tmp_path / "fresh"
-    settings = RunSettings(seed=9, split="train", size=(48, 48), rgb_spp=2, stereo=StereoConfig(ir_spp=1))
+    settings = RunSettings(seed=9, split="train", size=(48, 48), views=1, rgb_spp=2, stereo=StereoConfig(ir_spp=1))
     generate(fresh, N, settings, show_progress=False)
     for js in after:
         other = fresh / js.relative_to(out)

@@ -1,10 +1,11 @@
-# The tiny preset at 64 px: seconds per run, for tests of the training loop.
+# The tiny preset at 48 x 64 px: seconds per run, for tests of the training loop.
 name: micro
 base: tiny
 model:
-  resolution: 64
+  input:
+    size: [48, 64]
   fusion:
-    grid: 4
+    stride: 16
 train:
   batch_size: 4
   prior_batch_size: 4

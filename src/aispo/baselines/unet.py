@@ -12,6 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ..model.hole_fill import push_pull_fill
 from ..model.precision import run_in_float32
 from ..validation import check_image, check_metric_depth
 
@@ -25,10 +26,10 @@ def _block(cin: int, cout: int) -> nn.Sequential:
 
 class DepthUNet(nn.Module):
     def __init__(self, channels: tuple[int, ...] = (24, 48, 96, 192, 256), max_depth: float = 3.0,
-                 resolution: int = 256):
+                 output: str = "metric"):
         super().__init__()
         self.max_depth = max_depth
-        self.resolution = resolution
+        self.output = output
         self.down = nn.ModuleList()
         cin = 3 + 1 + 1 + 1  # rgb, normalised depth, validity, mask
         for i, c in enumerate(channels):
@@ -36,6 +37,9 @@ class DepthUNet(nn.Module):
         self.up = nn.ModuleList(_block(channels[i + 1] + channels[i], channels[i])
                                 for i in reversed(range(len(channels) - 1)))
         self.head = nn.Conv2d(channels[0], 1, 1)
+        if output == "fill_residual":  # as AISPO's decoder: start at the hole fill (see dpt.py)
+            nn.init.normal_(self.head.weight, std=1e-4)
+            nn.init.zeros_(self.head.bias)
 
     def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         """(B, 3, H, W) RGB in [0, 1], (B, 1, H, W) metres, (B, 1, H, W) mask -> (B, 1, H, W) metres."""
@@ -60,7 +64,11 @@ class DepthUNet(nn.Module):
         for block, skip in zip(self.up, reversed(skips[:-1])):
             x = F.interpolate(x, size=skip.shape[-2:], mode="bilinear", align_corners=False)
             x = block(torch.cat([x, skip], dim=1))
-        return torch.sigmoid(run_in_float32(self.head, x)) * self.max_depth
+        out = run_in_float32(self.head, x)
+        if self.output == "fill_residual":
+            known = (raw_depth > 0) & ~(mask > 0.5)
+            return (push_pull_fill(raw_depth.float(), known) + out).clamp(0.0, self.max_depth)
+        return torch.sigmoid(out) * self.max_depth
 
     def count_parameters(self) -> dict[str, int]:
         total = sum(p.numel() for p in self.parameters())

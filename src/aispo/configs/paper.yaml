@@ -1,7 +1,10 @@
 # Every number from the paper (AISPO, RA-L 2026, Sec. "Experiment Setup").
 name: paper
 model:
-  resolution: 256           # "trained and evaluated at a resolution of 256x256"
+  input:
+    size: [256, 256]        # "trained and evaluated at a resolution of 256x256"
+    fit: aspect             # not in the paper: frames keep their aspect (short side 256, padded to 16)
+    multiple: 16
   max_depth: 3.0            # not in the paper: the metric head's range, sigmoid * max_depth
   use_rgb: true
   use_shape_prior: true
@@ -33,10 +36,11 @@ model:
     dim: 1024
     num_heads: 8
     mlp_ratio: 4.0
-    grid: 16
+    stride: 16              # one token per 16 px: the shape-prior grid
   decoder:                  # DPT: "input channel of 192", branches 256/512/1024/1024
     branch_channels: [256, 512, 1024, 1024]
     features: 192
+    output: metric          # sigmoid * max_depth
 train:
   lr: 8.0e-5                # AdamW, both stages
   weight_decay: 0.05

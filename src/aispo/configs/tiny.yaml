@@ -2,7 +2,10 @@
 # such a machine, so the RGB encoder trains here (freeze_rgb: false); the shape encoder stays frozen.
 name: tiny
 model:
-  resolution: 256
+  input:
+    size: [240, 320]        # 4:3 at RealSense's 320x240 scale; 16:9 frames run at 240x432 (padded), never squeezed
+    fit: aspect
+    multiple: 16
   max_depth: 3.0
   use_rgb: true
   use_shape_prior: true
@@ -34,10 +37,11 @@ model:
     dim: 128
     num_heads: 4
     mlp_ratio: 2.0
-    grid: 16
+    stride: 16
   decoder:
     branch_channels: [32, 64, 128, 128]
     features: 48
+    output: fill_residual   # a correction of the raw depth's hole fill: starts at inpainting, not at a constant
 train:
   lr: 1.0e-3
   weight_decay: 0.01

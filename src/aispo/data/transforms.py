@@ -24,22 +24,37 @@ def nearest_indices(src: int, dst: int) -> np.ndarray:
     return np.minimum(((np.arange(dst) + 0.5) * (src / dst)).astype(np.int64), src - 1)
 
 
+def resize_colour(rgb: np.ndarray, size: Size) -> np.ndarray:
+    """(H, W, C) image to size (H', W'): area filter when shrinking (no aliasing), bilinear when enlarging."""
+    h, w = rgb.shape[:2]
+    th, tw = size
+    if (h, w) == (th, tw):
+        return rgb
+    shrink = th <= h and tw <= w
+    return cv2.resize(rgb, (tw, th), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+
+
+def resize_nearest(image: np.ndarray, size: Size) -> np.ndarray:
+    """(H, W, ...) depth, mask or label image to size (H', W') by the nearest source pixel centre."""
+    h, w = image.shape[:2]
+    if (h, w) == tuple(size):
+        return image
+    rows, cols = nearest_indices(h, size[0]), nearest_indices(w, size[1])
+    return image[rows[:, None], cols[None, :]]
+
+
 def resize(frame: Frame, size: Size) -> Frame:
     """Resize every image of `frame` to size (H, W) and rescale K."""
     h, w = frame.size
     if (h, w) == tuple(size):
         return frame
-    th, tw = size
-    shrink = th <= h and tw <= w
-    rgb = cv2.resize(frame.rgb, (tw, th), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
-    rows, cols = nearest_indices(h, th), nearest_indices(w, tw)
 
     def pick(image: np.ndarray | None) -> np.ndarray | None:
-        return None if image is None else image[rows[:, None], cols[None, :]]
+        return None if image is None else resize_nearest(image, size)
 
-    return replace(frame, rgb=rgb, raw_depth=pick(frame.raw_depth), gt_depth=pick(frame.gt_depth),
-                   mask=pick(frame.mask), instances=pick(frame.instances),
-                   K=scale_intrinsics(frame.K, (h, w), (th, tw)))
+    return replace(frame, rgb=resize_colour(frame.rgb, size), raw_depth=pick(frame.raw_depth),
+                   gt_depth=pick(frame.gt_depth), mask=pick(frame.mask), instances=pick(frame.instances),
+                   K=scale_intrinsics(frame.K, (h, w), tuple(size)))
 
 
 def crop(frame: Frame, top: int, left: int, height: int, width: int) -> Frame:
@@ -111,12 +126,30 @@ def random_crop(frame: Frame, rng: np.random.Generator, min_fraction: float) -> 
     return crop(frame, int(rng.integers(0, h - ch + 1)), int(rng.integers(0, w - cw + 1)), ch, cw)
 
 
+def crop_to_aspect(frame: Frame, aspect: float, rng: np.random.Generator | None = None) -> Frame:
+    """The largest window of `frame` with width / height = `aspect`: centred, or at a random place with `rng`
+    (a 16:9 frame gives a 4:3 window at its own pixel scale, with its principal point moved)."""
+    h, w = frame.size
+    if abs(w / h - aspect) < 0.01:
+        return frame
+    if w / h > aspect:
+        cw, ch = max(1, round(h * aspect)), h
+    else:
+        cw, ch = w, max(1, round(w / aspect))
+    top = (h - ch) // 2 if rng is None else int(rng.integers(0, h - ch + 1))
+    left = (w - cw) // 2 if rng is None else int(rng.integers(0, w - cw + 1))
+    return crop(frame, top, left, ch, cw)
+
+
 @dataclass
 class FrameTransform:
-    """The training / evaluation pipeline: [random crop] -> resize to `size` (H, W) -> [flip] -> [colour
-    jitter] -> depth clipping to `depth_range`. With train=False only the resize and clipping run."""
+    """The training / evaluation pipeline: [crop to the aspect of `size`] -> [random crop] -> resize to
+    `size` (H, W) -> [flip] -> [colour jitter] -> depth clipping to `depth_range`. With train=False only the
+    aspect crop (centred), the resize and the clipping run. `fit` is the model's `input.fit`: "aspect" never
+    changes a frame's aspect; "squeeze" resizes whatever the aspect (the first bundled models)."""
 
     size: Size | None = (256, 256)
+    fit: str = "aspect"
     train: bool = False
     flip_p: float = 0.5
     crop_min: float = 0.7  # smallest crop side as a fraction of the frame's; 1.0 disables cropping
@@ -129,6 +162,8 @@ class FrameTransform:
     def __call__(self, frame: Frame, rng: np.random.Generator | None = None) -> Frame:
         if self.train and rng is None:
             raise ValueError("a training FrameTransform needs a numpy Generator (rng) for its random parts")
+        if self.size is not None and self.fit == "aspect":
+            frame = crop_to_aspect(frame, self.size[1] / self.size[0], rng if self.train else None)
         if self.train and self.crop_min < 1.0:
             frame = random_crop(frame, rng, self.crop_min)
         if self.size is not None:

@@ -21,6 +21,7 @@ from ..validation import check_image, check_metric_depth
 from .dpt import DPTHead
 from .encoders import DepthEncoder, RGBEncoder
 from .fusion import HierarchicalFusion
+from .hole_fill import push_pull_fill
 from .shape_prior import ShapePriorAutoencoder, ShapePriorEncoder, shape_prior_from_config
 
 
@@ -29,7 +30,7 @@ class AISPO(nn.Module):
         super().__init__()
         cfg = cfg or ModelConfig()
         self.cfg = cfg
-        size = cfg.resolution
+        size = cfg.input.size
         self.depth_encoder = DepthEncoder(cfg.depth_encoder, size, cfg.max_depth, cfg.pretrained,
                                           cfg.depth_weights)
         self.rgb_encoder = (RGBEncoder(cfg.rgb_encoder, size, cfg.pretrained, cfg.rgb_weights)
@@ -43,10 +44,10 @@ class AISPO(nn.Module):
             dim=cfg.fusion.dim,
             num_heads=cfg.fusion.num_heads,
             mlp_ratio=cfg.fusion.mlp_ratio,
-            grid=cfg.fusion.grid,
+            stride=cfg.fusion.stride,
         )
         self.decoder = DPTHead(cfg.fusion.dim, cfg.decoder.branch_channels, cfg.decoder.features,
-                               cfg.max_depth)
+                               cfg.max_depth, cfg.decoder.output)
         self._freeze()
 
     # -- frozen parts ---------------------------------------------------------------------------------
@@ -82,16 +83,15 @@ class AISPO(nn.Module):
     # -- forward --------------------------------------------------------------------------------------
     def _check_inputs(self, rgb: torch.Tensor, raw_depth: torch.Tensor,
                       mask: torch.Tensor | None) -> torch.Tensor:
-        size = (self.cfg.resolution, self.cfg.resolution)
-        check_image("rgb", rgb, channels=3, size=size)
-        check_image("raw_depth", raw_depth, channels=1, size=size, batch=rgb.shape[0])
+        check_image("rgb", rgb, channels=3, multiple=self.cfg.input.multiple)
+        check_image("raw_depth", raw_depth, channels=1, size=rgb.shape[-2:], batch=rgb.shape[0])
         check_metric_depth("raw_depth", raw_depth)
         if mask is None:
             if self.shape_encoder is not None:
                 raise ValueError("mask: this model uses the shape prior and needs a (B, 1, H, W) object mask "
                                  "(pass zeros when no object is known)")
             mask = torch.zeros_like(raw_depth)
-        check_image("mask", mask, channels=1, size=size, batch=rgb.shape[0], allow_bool=True)
+        check_image("mask", mask, channels=1, size=rgb.shape[-2:], batch=rgb.shape[0], allow_bool=True)
         return mask
 
     def forward_intermediates(self, rgb: torch.Tensor, raw_depth: torch.Tensor,
@@ -103,7 +103,7 @@ class AISPO(nn.Module):
             out["rgb"] = self.rgb_encoder(rgb)
         if self.shape_encoder is not None:
             out["shape"] = self.shape_encoder(rgb, mask)
-        out["fused"] = self.fusion(out["depth"], rgb=out.get("rgb"), shape=out.get("shape"))
+        out["fused"] = self.fusion(out["depth"], tuple(rgb.shape[-2:]), rgb=out.get("rgb"), shape=out.get("shape"))
         return out
 
     def forward_features(self, rgb: torch.Tensor, raw_depth: torch.Tensor,
@@ -115,7 +115,13 @@ class AISPO(nn.Module):
         """RGB `(B, 3, H, W)` in [0, 1], raw depth `(B, 1, H, W)` metres (0 = missing), mask `(B, 1, H, W)`
         -> completed depth `(B, 1, H, W)` in metres, in [0, max_depth]."""
         fused = self.forward_features(rgb, raw_depth, mask)
-        return self.decoder(fused, out_size=tuple(raw_depth.shape[-2:]))
+        fill = None
+        if self.cfg.decoder.output == "fill_residual":
+            # Glass and metal pixels of the raw depth are wrong more often than not: the fill trusts only
+            # the measured pixels outside the mask.
+            known = (raw_depth > 0) & ~(mask > 0.5) if mask is not None else raw_depth > 0
+            fill = push_pull_fill(raw_depth.float(), known)
+        return self.decoder(fused, out_size=tuple(raw_depth.shape[-2:]), fill=fill)
 
     def count_parameters(self) -> dict[str, int]:
         """Parameters per submodule (the names of the paper's figure) and in total."""
@@ -137,7 +143,7 @@ def network_from_config(cfg: ModelConfig) -> nn.Module:
     if cfg.arch == "unet":
         from ..baselines.unet import DepthUNet
 
-        return DepthUNet(cfg.unet_channels, cfg.max_depth, cfg.resolution)
+        return DepthUNet(cfg.unet_channels, cfg.max_depth, cfg.decoder.output)
     raise ValueError(f"config key 'model.arch': expected one of {ARCHS}, got {cfg.arch!r}")
 
 

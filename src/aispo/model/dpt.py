@@ -1,8 +1,9 @@
 """φ: the DPT decoder (Ranftl et al.; the layout of Depth Anything V2's head), metric output.
 
 Four fused token maps on one grid g are reassembled to g*4, g*2, g, g/2 (1/4 ... 1/32 of a 256 px input at
-g = 16), refined coarse-to-fine by RefineNet fusion blocks, and a small conv head predicts
-`sigmoid(x) * max_depth` at the input resolution, so depth is always finite and in [0, max_depth].
+g = 16), refined coarse-to-fine by RefineNet fusion blocks, and a small conv head predicts at the input resolution
+either `sigmoid(x) * max_depth` (output "metric", the paper's), or a correction added to a hole fill of the raw
+depth (output "fill_residual", zero at initialisation), clamped to [0, max_depth] either way.
 """
 
 from __future__ import annotations
@@ -55,9 +56,10 @@ def _reassemble(channels: int, level: int) -> nn.Module:
 
 class DPTHead(nn.Module):
     def __init__(self, in_dim: int, branch_channels: tuple[int, ...] = (256, 512, 1024, 1024),
-                 features: int = 192, max_depth: float = 3.0):
+                 features: int = 192, max_depth: float = 3.0, output: str = "metric"):
         super().__init__()
         self.max_depth = max_depth
+        self.output = output
         self.project = nn.ModuleList(nn.Conv2d(in_dim, c, 1) for c in branch_channels)
         self.reassemble = nn.ModuleList(_reassemble(c, i) for i, c in enumerate(branch_channels))
         self.to_features = nn.ModuleList(nn.Conv2d(c, features, 3, padding=1, bias=False)
@@ -68,9 +70,16 @@ class DPTHead(nn.Module):
         self.head = nn.Sequential(
             nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(32, 1, 1)
         )
+        if output == "fill_residual":
+            # Start at the fill (within ~1 mm): tiny weights rather than zeros, so that gradients reach every
+            # layer from the first step.
+            nn.init.normal_(self.head[-1].weight, std=1e-4)
+            nn.init.zeros_(self.head[-1].bias)
 
-    def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int]) -> torch.Tensor:
-        """Four `(B, C, g, g)` maps -> `(B, 1, *out_size)` depth in metres."""
+    def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int],
+                fill: torch.Tensor | None = None) -> torch.Tensor:
+        """Four `(B, C, gh, gw)` maps (and for "fill_residual" the `(B, 1, *out_size)` fill) -> `(B, 1,
+        *out_size)` depth in metres."""
         # Channels-last: oneDNN's convolutions run about twice as fast in NHWC on CPU (and use tensor cores
         # on GPU); the values are the same.
         levels = [x.contiguous(memory_format=torch.channels_last) for x in levels]
@@ -82,4 +91,7 @@ class DPTHead(nn.Module):
         x = self.fusion[1](x, feats[1], feats[0].shape[-2:])
         x = self.fusion[0](x, feats[0], tuple(2 * s for s in feats[0].shape[-2:]))
         x = F.interpolate(self.head_conv(x), size=out_size, mode="bilinear", align_corners=True)
-        return (torch.sigmoid(run_in_float32(self.head, x)) * self.max_depth).contiguous()
+        out = run_in_float32(self.head, x)
+        if self.output == "fill_residual":
+            return (fill.float() + out).clamp(0.0, self.max_depth).contiguous()
+        return (torch.sigmoid(out) * self.max_depth).contiguous()

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import timm
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 from ..config import SwinConfig, ViTConfig
@@ -44,17 +43,19 @@ class RGBEncoder(nn.Module):
 
     timm_name = "vit_base_patch14_dinov2.lvd142m"
 
-    def __init__(self, cfg: ViTConfig, resolution: int = 256, pretrained: bool = False,
+    def __init__(self, cfg: ViTConfig, input_size: tuple[int, int] = (256, 256), pretrained: bool = False,
                  weights: str | None = None):
         super().__init__()
         self.out_indices = tuple(cfg.out_indices)
-        # Patch 14 does not divide 256: the image is resized to the nearest multiple of 14 below (252), since
-        # timm would otherwise silently drop the last pixels.
-        self.input_size = resolution // cfg.patch_size * cfg.patch_size
+        # Patch 14 divides neither 240, 256 nor 320: timm pads the image to the next multiple of 14
+        # (dynamic_img_pad) rather than resizing it a second time, and resamples the position embeddings
+        # (made for the input_size // 14 grid) to the grid of each input.
         kwargs = _pretrained_kwargs(pretrained, weights)
         self.vit = timm.create_model(
             self.timm_name,
-            img_size=self.input_size,
+            img_size=tuple(input_size),
+            dynamic_img_size=True,
+            dynamic_img_pad=True,
             patch_size=cfg.patch_size,
             embed_dim=cfg.embed_dim,
             depth=cfg.depth,
@@ -63,20 +64,10 @@ class RGBEncoder(nn.Module):
             **kwargs,
         )
         self.embed_dim = cfg.embed_dim
-        self.grid = self.input_size // cfg.patch_size
-
-    def _inputs(self, rgb: torch.Tensor) -> torch.Tensor:
-        if rgb.shape[-1] != self.input_size or rgb.shape[-2] != self.input_size:
-            rgb = F.interpolate(rgb, size=(self.input_size, self.input_size), mode="bilinear",
-                                align_corners=False)
-        return normalize_rgb(rgb)
-
-    def forward_features(self, rgb: torch.Tensor) -> torch.Tensor:
-        return self.vit.forward_features(self._inputs(rgb))
 
     def forward_intermediates(self, rgb: torch.Tensor) -> list[torch.Tensor]:
         return self.vit.forward_intermediates(
-            self._inputs(rgb), indices=list(self.out_indices), norm=True, output_fmt="NCHW",
+            normalize_rgb(rgb), indices=list(self.out_indices), norm=True, output_fmt="NCHW",
             intermediates_only=True,
         )
 
@@ -89,7 +80,7 @@ class DepthEncoder(nn.Module):
 
     timm_name = "swin_base_patch4_window7_224.ms_in22k_ft_in1k"
 
-    def __init__(self, cfg: SwinConfig, resolution: int = 256, max_depth: float = 3.0,
+    def __init__(self, cfg: SwinConfig, input_size: tuple[int, int] = (256, 256), max_depth: float = 3.0,
                  pretrained: bool = False, weights: str | None = None):
         super().__init__()
         self.max_depth = max_depth
@@ -97,7 +88,8 @@ class DepthEncoder(nn.Module):
         self.swin = timm.create_model(
             self.timm_name,
             in_chans=1,
-            img_size=resolution,
+            img_size=tuple(input_size),
+            strict_img_size=False,  # any size: timm pads windows and odd stages
             patch_size=cfg.patch_size,
             window_size=cfg.window_size,
             embed_dim=cfg.embed_dim,
@@ -112,9 +104,6 @@ class DepthEncoder(nn.Module):
     def _inputs(self, raw_depth: torch.Tensor) -> torch.Tensor:
         # Metres scaled to about [0, 1]; missing pixels stay exactly 0.
         return raw_depth / self.max_depth
-
-    def forward_features(self, raw_depth: torch.Tensor) -> torch.Tensor:
-        return self.swin.forward_features(self._inputs(raw_depth))
 
     def forward_intermediates(self, raw_depth: torch.Tensor) -> list[torch.Tensor]:
         return self.swin.forward_intermediates(

@@ -5,7 +5,8 @@ Per level i (paper Sec. "Cross-Attention based Feature Fusion"):
     H' = LayerNorm(Attn(Q = H,   K = V = F_d) + F_d)
     Hi = LayerNorm(FFN(H') + H')
 The residuals add tensors from different streams, so every stream is first projected to the fusion width and
-resampled to one token grid (the shape-prior grid, 16 x 16 at 256 px).
+resampled to one token grid, one token per `stride` input pixels (the shape-prior grid: 16 x 16 at 256 px,
+15 x 20 at 240 x 320).
 
 Ablations change the wiring, not the class: without RGB the first attention is skipped; without the shape prior
 the RGB tokens are the queries; with raw depth alone the depth tokens attend to themselves.
@@ -77,9 +78,9 @@ class HierarchicalFusion(nn.Module):
 
     def __init__(self, depth_channels: list[int], rgb_channels: list[int] | None,
                  shape_channels: list[int] | None, dim: int = 1024, num_heads: int = 8,
-                 mlp_ratio: float = 4.0, grid: int = 16):
+                 mlp_ratio: float = 4.0, stride: int = 16):
         super().__init__()
-        self.grid = grid
+        self.stride = stride
         self.use_rgb = rgb_channels is not None
         self.use_shape_prior = shape_channels is not None
         self.proj_depth = nn.ModuleList(nn.Conv2d(c, dim, 1) for c in depth_channels)
@@ -92,27 +93,33 @@ class HierarchicalFusion(nn.Module):
             for _ in depth_channels
         )
 
-    def _tokens(self, proj: nn.Module, feature: torch.Tensor) -> torch.Tensor:
-        """`(B, C, h, w)` -> `(B, grid*grid, dim)`: resample to the fusion grid, then project.
+    def grid(self, input_size: tuple[int, int]) -> tuple[int, int]:
+        """The token grid (gh, gw) for an input of (H, W) pixels."""
+        return input_size[0] // self.stride, input_size[1] // self.stride
 
-        Resampling first keeps the 1x1 projection cheap on the 64 x 64 Swin stage; finer maps are
+    @staticmethod
+    def _tokens(proj: nn.Module, feature: torch.Tensor, grid: tuple[int, int]) -> torch.Tensor:
+        """`(B, C, h, w)` -> `(B, gh*gw, dim)`: resample to the fusion grid, then project.
+
+        Resampling first keeps the 1x1 projection cheap on the finest Swin stage; finer maps are
         average-pooled (no aliasing), coarser ones upsampled bilinearly.
         """
-        g = self.grid
-        if feature.shape[-2] > g or feature.shape[-1] > g:
-            feature = F.adaptive_avg_pool2d(feature, g)
-        if feature.shape[-2:] != (g, g):
-            feature = F.interpolate(feature, size=(g, g), mode="bilinear", align_corners=False)
+        if feature.shape[-2] > grid[0] or feature.shape[-1] > grid[1]:
+            feature = F.adaptive_avg_pool2d(feature, grid)
+        if tuple(feature.shape[-2:]) != grid:
+            feature = F.interpolate(feature, size=grid, mode="bilinear", align_corners=False)
         return proj(feature).flatten(2).transpose(1, 2)
 
-    def forward(self, depth: list[torch.Tensor], rgb: list[torch.Tensor] | None = None,
+    def forward(self, depth: list[torch.Tensor], input_size: tuple[int, int], rgb: list[torch.Tensor] | None = None,
                 shape: list[torch.Tensor] | None = None) -> list[torch.Tensor]:
-        """Four feature maps per stream -> four fused maps `(B, dim, grid, grid)`."""
+        """Four feature maps per stream, for an input of `input_size` (H, W) -> four fused maps
+        `(B, dim, H/stride, W/stride)`."""
+        grid = self.grid(input_size)
         fused = []
         for level, block in enumerate(self.blocks):
-            d = self._tokens(self.proj_depth[level], depth[level])
-            c = self._tokens(self.proj_rgb[level], rgb[level]) if self.use_rgb else None
-            s = self._tokens(self.proj_shape[level], shape[level]) if self.use_shape_prior else None
+            d = self._tokens(self.proj_depth[level], depth[level], grid)
+            c = self._tokens(self.proj_rgb[level], rgb[level], grid) if self.use_rgb else None
+            s = self._tokens(self.proj_shape[level], shape[level], grid) if self.use_shape_prior else None
             h = block(d, rgb=c, shape=s)
-            fused.append(h.transpose(1, 2).reshape(h.shape[0], -1, self.grid, self.grid))
+            fused.append(h.transpose(1, 2).reshape(h.shape[0], -1, *grid))
         return fused

@@ -8,6 +8,7 @@ dropped and ε's intermediate features feed the fusion of the full model.
 from __future__ import annotations
 
 import torch
+from timm.layers import resample_abs_pos_embed
 from timm.models.vision_transformer import Block, VisionTransformer
 from torch import nn
 
@@ -18,15 +19,15 @@ from .precision import run_in_float32
 
 
 class ShapePriorEncoder(nn.Module):
-    """ε: RGB + mask -> ViT tokens on a (H/patch, W/patch) grid."""
+    """ε: RGB + mask -> ViT tokens on a (H/patch, W/patch) grid (any multiple of the patch)."""
 
-    def __init__(self, cfg: ViTConfig, img_size: int = 256):
+    def __init__(self, cfg: ViTConfig, input_size: tuple[int, int] = (256, 256)):
         super().__init__()
         self.cfg = cfg
-        self.img_size = img_size
         self.out_indices = tuple(cfg.out_indices)
         self.vit = VisionTransformer(
-            img_size=img_size,
+            img_size=tuple(input_size),
+            dynamic_img_size=True,
             patch_size=cfg.patch_size,
             in_chans=4,
             num_classes=0,
@@ -37,12 +38,11 @@ class ShapePriorEncoder(nn.Module):
             num_heads=cfg.num_heads,
         )
         self.embed_dim = cfg.embed_dim
-        self.grid = img_size // cfg.patch_size
+        self.grid = tuple(s // cfg.patch_size for s in input_size)  # at the training size
 
     def _inputs(self, rgb: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        size = (self.img_size, self.img_size)
-        check_image("rgb", rgb, channels=3, size=size)
-        check_image("mask", mask, channels=1, size=size, batch=rgb.shape[0], allow_bool=True)
+        check_image("rgb", rgb, channels=3, multiple=self.cfg.patch_size)
+        check_image("mask", mask, channels=1, size=rgb.shape[-2:], batch=rgb.shape[0], allow_bool=True)
         # The mask enters centred on zero, like the normalised RGB channels.
         return torch.cat([normalize_rgb(rgb), as_float_mask("mask", mask) * 2 - 1], dim=1)
 
@@ -67,31 +67,35 @@ class ShapePriorEncoder(nn.Module):
 class ShapePriorDecoder(nn.Module):
     """D: ViT blocks on the encoder tokens, then a linear map from each token to its patch of depth."""
 
-    def __init__(self, embed_dim: int, depth: int, num_heads: int, patch_size: int, grid: int):
+    def __init__(self, embed_dim: int, depth: int, num_heads: int, patch_size: int, grid: tuple[int, int]):
         super().__init__()
         self.patch_size = patch_size
-        self.grid = grid
-        self.pos_embed = nn.Parameter(torch.zeros(1, grid * grid, embed_dim))
+        self.grid = tuple(grid)
+        self.pos_embed = nn.Parameter(torch.zeros(1, self.grid[0] * self.grid[1], embed_dim))
         nn.init.trunc_normal_(self.pos_embed, std=0.02)
         self.blocks = nn.Sequential(*[Block(embed_dim, num_heads) for _ in range(depth)])
         self.norm = nn.LayerNorm(embed_dim)
         self.unembed = nn.Linear(embed_dim, patch_size * patch_size)
 
-    def forward(self, tokens: torch.Tensor) -> torch.Tensor:
-        """`(B, N, C)` tokens -> `(B, 1, H, W)` affine-invariant depth."""
-        x = run_in_float32(self.unembed, self.norm(self.blocks(tokens + self.pos_embed)))
-        b, p, g = x.shape[0], self.patch_size, self.grid
-        # (B, g*g, p*p) -> (B, 1, g*p, g*p)
-        return x.reshape(b, g, g, p, p).permute(0, 1, 3, 2, 4).reshape(b, 1, g * p, g * p)
+    def forward(self, tokens: torch.Tensor, grid: tuple[int, int]) -> torch.Tensor:
+        """`(B, gh*gw, C)` tokens of a (gh, gw) grid -> `(B, 1, gh*patch, gw*patch)` affine-invariant depth."""
+        gh, gw = grid
+        pos = self.pos_embed
+        if (gh, gw) != self.grid:
+            pos = resample_abs_pos_embed(pos, (gh, gw), self.grid, num_prefix_tokens=0)
+        x = run_in_float32(self.unembed, self.norm(self.blocks(tokens + pos)))
+        b, p = x.shape[0], self.patch_size
+        # (B, gh*gw, p*p) -> (B, 1, gh*p, gw*p)
+        return x.reshape(b, gh, gw, p, p).permute(0, 1, 3, 2, 4).reshape(b, 1, gh * p, gw * p)
 
 
 class ShapePriorAutoencoder(nn.Module):
     """Stage 1 of AISPO: ε and D. `encode()` gives the four feature maps that stage 2 uses."""
 
-    def __init__(self, encoder: ViTConfig | None = None, decoder_depth: int = 8, img_size: int = 256):
+    def __init__(self, encoder: ViTConfig, decoder_depth: int, input_size: tuple[int, int]):
         super().__init__()
-        cfg = encoder or ViTConfig(768, 8, 8, 16, (1, 3, 5, 7))
-        self.encoder = ShapePriorEncoder(cfg, img_size)
+        cfg = encoder
+        self.encoder = ShapePriorEncoder(cfg, input_size)
         self.decoder = ShapePriorDecoder(cfg.embed_dim, decoder_depth, cfg.num_heads, cfg.patch_size,
                                          self.encoder.grid)
 
@@ -106,9 +110,10 @@ class ShapePriorAutoencoder(nn.Module):
 
     def forward(self, rgb: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         """`(B, 3, H, W)` RGB in [0, 1] and `(B, 1, H, W)` mask -> `(B, 1, H, W)` unaligned shape depth."""
-        return self.decoder(self.forward_features(rgb, mask))
+        grid = (rgb.shape[-2] // self.encoder.cfg.patch_size, rgb.shape[-1] // self.encoder.cfg.patch_size)
+        return self.decoder(self.forward_features(rgb, mask), grid)
 
 
 def shape_prior_from_config(cfg) -> ShapePriorAutoencoder:
     """The stage-1 network of a `ModelConfig`."""
-    return ShapePriorAutoencoder(cfg.shape_encoder, cfg.shape_decoder_depth, cfg.resolution)
+    return ShapePriorAutoencoder(cfg.shape_encoder, cfg.shape_decoder_depth, cfg.input.size)

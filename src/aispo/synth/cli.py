@@ -33,6 +33,10 @@ def _resolution(text: str) -> tuple[int, int]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from .generate import RunSettings
+    from .sensor import StereoConfig
+
+    run, stereo = RunSettings(seed=0, split="train", size=(240, 320)), StereoConfig()
     parser.add_argument("--out", required=True, help="output folder (frames go to OUT/<split>/<scene>/)")
     parser.add_argument("--n", required=True, type=_positive_int, help="number of frames")
     parser.add_argument("--seed", type=int, default=0, help="run seed (default 0): same seed, same frames")
@@ -42,23 +46,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="train/val share object shapes; test shapes never occur in train (default train)")
     parser.add_argument("--workers", type=_positive_int, default=1,
                         help="processes (default 1; 2 on a 2-core machine is ~10%% faster: numpy stages overlap)")
-    parser.add_argument("--views", type=_positive_int, default=4, help="camera views per scene (default 4)")
-    parser.add_argument("--rgb-spp", type=_positive_int, default=4,
-                        help="RGB samples per pixel before the denoiser (default 4)")
-    parser.add_argument("--ir-spp", type=_positive_int, default=2, help="IR samples per pixel (default 2)")
+    parser.add_argument("--views", type=_positive_int, default=run.views,
+                        help=f"camera views per scene (default {run.views})")
+    parser.add_argument("--rgb-spp", type=_positive_int, default=run.rgb_spp,
+                        help=f"RGB samples per pixel before the denoiser (default {run.rgb_spp})")
+    parser.add_argument("--ir-spp", type=_positive_int, default=stereo.ir_spp,
+                        help=f"IR samples per pixel (default {stereo.ir_spp})")
     parser.add_argument("--shard", default="0/1", metavar="I/N",
                         help="render only part I of N of the run (scenes with id = I mod N), e.g. one task of a "
                              "Slurm array; the parts can go to one folder or be copied together (default 0/1)")
     parser.add_argument("--merge", type=_positive_int, metavar="N",
                         help="render nothing: check that all N shards of the run are here and complete, then "
                              "write OUT/<split>/manifest.json")
-    parser.add_argument("--denoise", choices=("high", "balanced", "fast"), default="fast",
-                        help="OIDN quality of the RGB denoiser (default fast)")
-    parser.add_argument("--sgbm", choices=("sgbm", "3way"), default="3way",
-                        help="OpenCV SGBM mode of the simulated sensor (default 3way, ~2.5x faster than sgbm with "
-                             "the same failure statistics)")
+    parser.add_argument("--denoise", choices=("high", "balanced", "fast"), default=run.denoise,
+                        help=f"OIDN quality of the RGB denoiser (default {run.denoise})")
+    parser.add_argument("--sgbm", choices=("sgbm", "3way"), default=stereo.sgbm_mode,
+                        help=f"OpenCV SGBM mode of the simulated sensor (default {stereo.sgbm_mode}; 3way is ~2.5x "
+                             "faster than sgbm with the same failure statistics)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
-    parser.add_argument("--scenes", choices=sorted(RECIPES), default="varied",
+    parser.add_argument("--scenes", choices=sorted(RECIPES), default=run.scenes,
                         help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
                              "several camera models, camera-like colour), tabletop (the first training recipe) or "
                              "grasp (3-6 objects, >= 1 glass and 1 metal, each <= 6.5 cm across, for grasp-bench)")

@@ -40,12 +40,12 @@ class RunSettings:
     seed: int
     split: str
     size: tuple[int, int]  # (H, W)
-    views: int = 1
-    rgb_spp: int = 16
+    views: int = 4
+    rgb_spp: int = 4
     save_ir: bool = False
     stereo: StereoConfig = field(default_factory=StereoConfig)
     scenes: str = "varied"  # scene recipe, see scene.RECIPES
-    denoise: str = "high"  # OIDN quality of the RGB denoiser
+    denoise: str = "fast"  # OIDN quality of the RGB denoiser
 
     def validate(self) -> RunSettings:
         if self.split not in objects.SPLITS:

@@ -22,7 +22,7 @@ from .scene import Camera
 class StereoConfig:
     baseline_m: float = 0.05
     ir_scale: int = 2  # IR resolution / output resolution
-    ir_spp: int = 4
+    ir_spp: int = 2
     min_depth_m: float = 0.2  # sets the largest disparity searched
     max_depth_m: float = 3.0  # sets the smallest
     block_size: int = 5
@@ -41,7 +41,7 @@ class StereoConfig:
     edge_jump: float = 2.0  # disparity step (IR pixels) that counts as a depth edge
     edge_px: int = 0  # holes of this width around depth edges (0 = off)
     min_valid_in_block: int = 1  # of the ir_scale^2 IR pixels behind an output pixel (calibrated)
-    sgbm_mode: str = "sgbm"  # OpenCV's full 5-direction SGBM, or "3way" (3 directions, ~2.5x faster)
+    sgbm_mode: str = "3way"  # OpenCV's 3-direction SGBM (~2.5x faster than "sgbm", the same failure statistics)
 
 
 SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY}

@@ -107,7 +107,7 @@ def build_stage_model(stage: str, config: Config, prior: Path | None) -> nn.Modu
         raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
     folder = _prior_folder(Path(prior))
     _, prior_cfg, _ = read_checkpoint_config(folder)
-    for key in ("shape_encoder", "resolution"):
+    for key in ("shape_encoder", "input"):
         mine, theirs = getattr(config.model, key), getattr(prior_cfg.model, key)
         if mine != theirs:
             raise TrainingError(f"--prior {prior}: its model.{key} is {theirs}, this config has {mine}")
@@ -203,8 +203,9 @@ class Trainer:
         _write_atomic(self.run / "run.json", json.dumps(info, indent=2) + "\n")
 
     def _loader(self, dataset, epoch: int, skip_batches: int) -> DataLoader:
-        size = (self.config.model.resolution,) * 2
-        tensors = FrameTensorDataset(dataset, FrameTransform(size=size, train=True), self.config.train.seed)
+        spec = self.config.model.input
+        tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=True),
+                                     self.config.train.seed)
         per_rank = self.batch_size // self.dist.world_size
         sampler = ShardSampler(len(dataset), self.config.train.seed, epoch, self.dist.rank, self.dist.world_size,
                                per_rank, skip_batches)
@@ -302,8 +303,8 @@ def validate(stage: str, model: nn.Module, dataset, config: Config, device: torc
              max_frames: int | None = None) -> dict[str, Any]:
     """Stage 1: the stage-1 loss. Stage 2: depth metrics on the object pixels and the whole image."""
     model.eval()
-    size = (config.model.resolution,) * 2
-    tensors = FrameTensorDataset(dataset, FrameTransform(size=size, train=False), config.train.seed)
+    spec = config.model.input
+    tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed)
     n = len(tensors) if max_frames is None else min(max_frames, len(tensors))
     losses, objects, alls = [], [], []
     for i in range(n):
