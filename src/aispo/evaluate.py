@@ -28,7 +28,7 @@ def evaluate(frames, method, method_name: str, protocol: str = "native", limit: 
     """Score `method` (Frame -> (H, W) metres) on every frame with ground truth."""
     proto = get_protocol(protocol)
     n = len(frames) if limit is None else min(limit, len(frames))
-    objects, alls, skipped = [], [], 0
+    objects, alls, per_frame, skipped = [], [], [], 0
     for i in tqdm(range(n), desc=f"eval {method_name}", unit="frame", disable=not progress):
         frame = frames[i]
         if frame.gt_depth is None:
@@ -38,6 +38,7 @@ def evaluate(frames, method, method_name: str, protocol: str = "native", limit: 
         scores = frame_metrics(depth, frame.gt_depth, frame.mask, proto)
         objects.append(scores["object"])
         alls.append(scores["all"])
+        per_frame.append({"frame": str(frame.source.get("id", i)), **scores})
     return {
         "protocol": proto.name,
         "protocol_description": proto.description,
@@ -47,6 +48,7 @@ def evaluate(frames, method, method_name: str, protocol: str = "native", limit: 
         "n_without_gt": skipped,
         "object": mean_over_images(objects),
         "all": mean_over_images(alls),
+        "per_frame": per_frame,
     }
 
 
