@@ -22,7 +22,7 @@ test: setup
 	$(PY) -m pytest -q
 
 demo: setup
-	$(PY) -m aispo.demo --out demo_out
+	$(VENV)/bin/aispo demo --out demo_out
 
 bench-synth: setup
 	$(PY) benchmarks/synth_throughput.py

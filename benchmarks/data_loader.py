@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from aispo import atomic  # noqa: E402
 from aispo.data import open_dataset
 from aispo.data.intrinsics import centred_intrinsics
 from aispo.data.io import write_depth, write_rgb
@@ -94,10 +95,7 @@ def main(argv: list[str] | None = None) -> int:
               "transform": "train: random crop (0.7-1.0), resize, flip, colour jitter", "runs": runs,
               "machine": machine_info(), "commit": git_commit(),
               "date": datetime.now(UTC).isoformat(timespec="seconds")}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp_out = args.out.with_suffix(".json.tmp")
-    tmp_out.write_text(json.dumps(result, indent=2) + "\n")
-    tmp_out.replace(args.out)
+    atomic.write_json(args.out, result, indent=2)
     for run in runs:
         print(f"{run['workers']} workers: {run['steady_frames_per_s']:.1f} frames/s steady, "
               f"{run['first_epoch_frames_per_s']:.1f} frames/s in the first epoch")

@@ -7,9 +7,10 @@ docs/results.md holds the depth tables (benchmarks/results_tables.py) and the gr
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
+
+from aispo import atomic
 
 
 def replace_section(path: Path, name: str, body: str, header: str = "") -> None:
@@ -24,6 +25,4 @@ def replace_section(path: Path, name: str, body: str, header: str = "") -> None:
     else:
         text = text.rstrip() + ("\n\n" if text.strip() else "") + block + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    atomic.write_text(path, text)

@@ -20,6 +20,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
+from aispo import atomic  # noqa: E402
 from aispo.checkpoint import read_checkpoint_config  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
 from aispo.evaluate import evaluate, markdown_table  # noqa: E402
@@ -43,8 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     _, _, prior_info = read_checkpoint_config(args.prior / "model")
     args.out.mkdir(parents=True, exist_ok=True)
     for name in ("model.safetensors", "config.json"):  # weights first: config.json marks a complete folder
-        shutil.copyfile(model_dir / name, args.out / f".{name}.tmp")
-        (args.out / f".{name}.tmp").replace(args.out / name)
+        with atomic.writing(args.out / name) as tmp:
+            shutil.copyfile(model_dir / name, tmp)
 
     test = open_dataset(args.data, format="synthetic", split="test")
     real = open_dataset(REAL, format="cleargrasp")

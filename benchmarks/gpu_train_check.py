@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     device = torch.device("cuda")
     torch.manual_seed(0)
-    model = aispo.build_model(args.preset).to(device).train()
+    model = aispo.create_model(args.preset).to(device).train()
     size = model.cfg.input.size[0]  # a square batch of the preset's short side
     params = [p for p in model.parameters() if p.requires_grad]
     optimizer = torch.optim.AdamW(params, lr=aispo.load_config(args.preset).train.lr)

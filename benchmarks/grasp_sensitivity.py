@@ -12,8 +12,6 @@ benchmarks/results/grasp_sensitivity.json and prints a Markdown table.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 import tempfile
 from collections import defaultdict
@@ -26,6 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from grasp_throughput import machine, make_frames
 
+from aispo import atomic  # noqa: E402
 from aispo.grasp.bench import BenchConfig, run_bench
 from aispo.methods import register
 from aispo.grasp.stats import wilson_interval
@@ -75,9 +74,7 @@ def main() -> int:
                                                                 "ci95": wilson_interval(k, n)}
     result = {"benchmark": "grasp_sensitivity", "machine": machine(), "frames": args.frames,
               "trials": args.trials, "alphas": ALPHAS, "rates": rates}
-    tmp_out = args.out.with_name(f".{args.out.name}.tmp")
-    tmp_out.write_text(json.dumps(result, indent=1) + "\n")
-    os.replace(tmp_out, args.out)
+    atomic.write_json(args.out, result)
     print(markdown(rates))
     return 0
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from collections import Counter
 from dataclasses import asdict
@@ -25,6 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from doc_sections import replace_section
 from grasp_throughput import machine
 
+from aispo import atomic  # noqa: E402
 from aispo.grasp.bench import BenchConfig, format_summary, run_bench, summarize
 from aispo.grasp.frames import parse_data_spec
 from aispo.methods import get_method
@@ -75,10 +75,8 @@ def main() -> int:
     overall = summarize(records, reference)
     per_friction = {f: summarize([r for r in records if r["friction"] == f], reference) for f in frictions}
     text = render(records, overall, per_friction, unavailable, config, root, info)
-    tmp = args.out.with_name(f".{args.out.name}.tmp")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp.write_text(text)
-    os.replace(tmp, args.out)
+    atomic.write_text(args.out, text)
     details = args.out.relative_to(REPO) if args.out.is_relative_to(REPO) else args.out
     replace_section(args.results, "grasp-table", render_main(records, overall, config, root, details, info),
                     header="# Results on this project's data\n")
@@ -87,9 +85,7 @@ def main() -> int:
                "unavailable": unavailable, "frictions": list(frictions), "proposer": args.proposer,
                "trials_per_target": args.trials, "seed": args.seed, "scenes": dict(scenes), "targets": dict(targets),
                "all": overall, "per_friction": {str(f): table for f, table in per_friction.items()}}
-    tmp = args.summary.with_name(f".{args.summary.name}.tmp")
-    tmp.write_text(json.dumps(summary, indent=1) + "\n")
-    os.replace(tmp, args.summary)
+    atomic.write_json(args.summary, summary)
     print(text)
     return 0
 

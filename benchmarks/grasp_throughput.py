@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 import time
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aispo import atomic  # noqa: E402
 from aispo.grasp import toy_scene as ts
 from aispo.grasp.bench import BenchConfig, execute_trials, plan
 from aispo.runtime import git_commit, machine_info
@@ -71,10 +71,7 @@ def main() -> int:
         "success_rate": sum(r["success"] for r in records) / len(records),
         "note": "wall time of the simulation phase incl. worker start-up; planning (depth, proposals, CoACD) excluded",
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp_out = args.out.with_name(f".{args.out.name}.tmp")
-    tmp_out.write_text(json.dumps(result, indent=1) + "\n")
-    os.replace(tmp_out, args.out)
+    atomic.write_json(args.out, result)
     print(json.dumps(result, indent=1))
     return 0
 

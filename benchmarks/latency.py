@@ -8,7 +8,6 @@ Writes benchmarks/results/latency_<preset>_<device>_<dtype>.json with the machin
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import sys
@@ -23,6 +22,7 @@ import torch  # noqa: E402
 from torch.utils.flop_counter import FlopCounterMode  # noqa: E402
 
 import aispo  # noqa: E402
+from aispo import atomic  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--device cuda: no CUDA device is available here")
 
     torch.manual_seed(0)
-    model = aispo.build_model(args.preset).eval().to(args.device)
+    model = aispo.create_model(args.preset).eval().to(args.device)
     cfg = model.cfg
     x = inputs(cfg.input.size, args.device)
     gmacs = count_gmacs(model, x)
@@ -98,10 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
     out = args.out or RESULTS / f"latency_{args.preset}_{args.device}_{args.dtype}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    tmp.replace(out)
+    atomic.write_json(out, result, indent=2)
     print(f"{args.preset} {args.device} {args.dtype}: median {result['median_ms']:.1f} ms "
           f"over {args.runs} runs, {gmacs:.1f} GMAC, {result['parameters']['total'] / 1e6:.1f} M params -> {out}")
     return 0

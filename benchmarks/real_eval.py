@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import gzip
-import json
 import sys
 from datetime import datetime, timezone
 from pathlib import Path

@@ -7,13 +7,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 AISPO=${AISPO:-.venv/bin/aispo}
-DATA=${DATA:-data/synth}
+DATA=${DATA:-data/varied}  # the engine's "varied" recipe at 240x320 (its defaults)
 RUNS=${RUNS:-runs}
-N_TRAIN=${N_TRAIN:-2000}
-N_VAL=${N_VAL:-50}
+N_TRAIN=${N_TRAIN:-20000}
+N_VAL=${N_VAL:-200}
 N_TEST=${N_TEST:-200}
 PRIOR_EPOCHS=${PRIOR_EPOCHS:-4}
-EPOCHS=${EPOCHS:-3}
+EPOCHS=${EPOCHS:-4}
+MAX_VAL=${MAX_VAL:-100}  # validation frames per epoch
 ABLATIONS=${ABLATIONS:-"ablation-no-rgb ablation-no-shape-prior ablation-depth-only"}
 mkdir -p "$RUNS"
 
@@ -22,20 +23,21 @@ synth() {  # synth <split> <n> <seed>: a split that already holds n complete fra
     local have
     have=$( (find "$DATA/$1" -name '*_frame.json' 2>/dev/null || true) | wc -l)
     if [ "$have" -ge "$2" ]; then echo "== $DATA/$1: $have frames"; return; fi
-    $AISPO synth --out "$DATA" --split "$1" --n "$2" --seed "$3" --no-progress
+    $AISPO synth --out "$DATA" --split "$1" --n "$2" --seed "$3" --workers 2 --no-progress
 }
 
-# seeds differ per split; the engine's test split uses shape parameters that never occur in train
-synth train "$N_TRAIN" 1
+# seeds differ per split; the engine's test split uses shape parameters that never occur in train.
+# SKIP_SYNTH=1 trains on the frames already there (a session that renders part of N_TRAIN, then trains).
 synth val "$N_VAL" 2
 synth test "$N_TEST" 3
+[ "${SKIP_SYNTH:-0}" = 1 ] || synth train "$N_TRAIN" 1
 
 train() {  # train <stage-command> <run> <args...>: start, or resume, or skip when finished
     local command=$1 run=$2; shift 2
     if [ -f "$run/model/config.json" ]; then echo "== $run: done"; return; fi
     local resume=""; [ -f "$run/config.yaml" ] && resume="--resume"
     echo "== $command -> $run $resume"
-    $AISPO "$command" --data "synthetic:$DATA" --out "$run" $resume "$@"
+    $AISPO "$command" --data "synthetic:$DATA" --out "$run" --max-val-frames "$MAX_VAL" $resume "$@"
 }
 
 # Stage 1 in float32: the aligned loss leaves the output's scale free, and a prior trained under bf16 autocast

@@ -24,7 +24,7 @@ def real(testdata_dir):
 @pytest.mark.parametrize("method", ["raw", "inpaint"])
 def test_eval_json_matches_per_image_metrics(real, tmp_path, method):
     out = tmp_path / "r.json"
-    assert cli(["eval", "--data", f"cleargrasp:{real}", "--method", method, "--preset", "cleargrasp",
+    assert cli(["eval", "--data", f"cleargrasp:{real}", "--method", method, "--protocol", "cleargrasp",
                 "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert result["protocol"] == "cleargrasp" and result["method"] == method and result["n_images"] == 2
@@ -41,7 +41,7 @@ def test_eval_json_matches_per_image_metrics(real, tmp_path, method):
 def test_inpainting_beats_raw_on_real_glass(real, tmp_path):
     scores = {}
     for method in ("raw", "inpaint"):
-        cli(["eval", "--data", f"cleargrasp:{real}", "--method", method, "--preset", "cleargrasp",
+        cli(["eval", "--data", f"cleargrasp:{real}", "--method", method, "--protocol", "cleargrasp",
              "--json", str(tmp_path / f"{method}.json")])
         scores[method] = json.loads((tmp_path / f"{method}.json").read_text())["object"]
     assert scores["inpaint"]["mae"] < scores["raw"]["mae"]
@@ -49,22 +49,25 @@ def test_inpainting_beats_raw_on_real_glass(real, tmp_path):
 
 def test_eval_of_a_learned_checkpoint_prints_the_table(real, tmp_path, capsys):
     torch.manual_seed(0)
-    save_model(tmp_path / "ck", aispo.build_model("tiny"), load_config("tiny"))
+    save_model(tmp_path / "ck", aispo.create_model("tiny"), load_config("tiny"))
     cli(["eval", "--data", f"cleargrasp:{real}", "--method", "aispo", "--checkpoint", str(tmp_path / "ck"),
-         "--preset", "transcg", "--limit", "1"])
+         "--protocol", "transcg", "--limit", "1"])
     text = capsys.readouterr().out
     assert "protocol 'transcg'" in text and "| aispo | 1 |" in text and "δ1.05" in text
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["--method", "magic", "--preset", "cleargrasp"], "unknown depth method 'magic'"),
-    (["--method", "raw", "--preset", "kitti"], "unknown metric protocol 'kitti'"),
+    (["--method", "magic", "--protocol", "cleargrasp"], "unknown depth method 'magic'"),
+    (["--method", "raw", "--protocol", "kitti"], "unknown metric protocol 'kitti'"),
 ])
-def test_bad_arguments(real, args, message):
-    with pytest.raises(ValueError, match=message):
-        cli(["eval", "--data", f"cleargrasp:{real}", *args])
+def test_bad_arguments(real, args, message, capsys):
+    assert cli(["eval", "--data", f"cleargrasp:{real}", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("aispo eval: error: ") and message in err and "Traceback" not in err
 
 
-def test_bad_data_spec():
-    with pytest.raises(ValueError, match="FORMAT:PATH"):
-        cli(["eval", "--data", "tests/testdata", "--preset", "native"])
+def test_bad_data_spec(capsys):
+    assert cli(["eval", "--data", "tests/testdata", "--protocol", "native"]) == 2
+    assert "FORMAT:PATH" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="FORMAT:PATH"):  # --debug: the exception itself
+        cli(["eval", "--debug", "--data", "tests/testdata", "--protocol", "native"])

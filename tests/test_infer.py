@@ -24,7 +24,7 @@ def checkpoint(tmp_path_factory):
     """A real (untrained) tiny model saved the way training saves it: these tests check I/O, not accuracy."""
     torch.manual_seed(0)
     folder = tmp_path_factory.mktemp("ckpt") / "tiny"
-    save_model(folder, aispo.build_model("tiny"), load_config("tiny"))
+    save_model(folder, aispo.create_model("tiny"), load_config("tiny"))
     return folder
 
 
@@ -77,43 +77,49 @@ def test_cli_writes_files_of_the_right_size_dtype_and_unit(checkpoint, frame_fil
 def test_cli_without_mask_says_so(checkpoint, frame_files, tmp_path, capsys):
     cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
          "--checkpoint", str(checkpoint), "--out", str(tmp_path / "o")])
-    assert "no --mask given: running with an empty mask" in capsys.readouterr().err
+    assert "no --mask given: only the sensor's holes are filled" in capsys.readouterr().err
     assert not (tmp_path / "o" / "cloud.ply").exists()  # no intrinsics, no cloud
 
 
-def test_millimetres_declared_as_metres_is_an_error_and_writes_nothing(checkpoint, frame_files, tmp_path):
+def test_millimetres_declared_as_metres_is_an_error_and_writes_nothing(checkpoint, frame_files, tmp_path, capsys):
     raw = read_depth(frame_files["depth"])
     npy = tmp_path / "mm.npy"
     np.save(npy, raw * 1000)
     out = tmp_path / "out"
-    with pytest.raises(ValueError, match="looks like millimetres"):
-        cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(npy), "--checkpoint", str(checkpoint),
-             "--out", str(out)])
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(npy), "--checkpoint",
+                str(checkpoint), "--out", str(out)]) == 2
+    assert "the values look like mm: state the unit with --depth-unit mm" in capsys.readouterr().err
     assert not out.exists()
+    # stated, the same file is read as millimetres
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(npy), "--depth-unit", "mm",
+                "--checkpoint", str(checkpoint), "--out", str(out)]) == 0
 
 
-def test_mismatched_sizes_are_an_error(checkpoint, frame_files, tmp_path):
+def test_mismatched_sizes_are_an_error(checkpoint, frame_files, tmp_path, capsys):
     import cv2
 
     small = tmp_path / "small.png"
     cv2.imwrite(str(small), np.full((360, 640), 700, np.uint16))
-    with pytest.raises(SystemExit, match="raw_depth is 640x360 but rgb is 1280x720"):
-        cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(small), "--checkpoint",
-             str(checkpoint), "--out", str(tmp_path / "out")])
-    with pytest.raises(SystemExit, match="is 1280x720 but the depth is 640x360"):
-        cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(small), "--mask",
-             str(frame_files["mask"]), "--checkpoint", str(checkpoint), "--out", str(tmp_path / "out")])
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(small), "--checkpoint",
+                str(checkpoint), "--out", str(tmp_path / "out")]) == 2
+    assert "small.png is 640x360 but" in capsys.readouterr().err
+    mask = tmp_path / "mask.png"
+    cv2.imwrite(str(mask), np.full((360, 640), 255, np.uint8))
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
+                str(mask), "--checkpoint", str(checkpoint), "--out", str(tmp_path / "out")]) == 2
+    assert "mask is 640x360 but the frame is 1280x720" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 
-def test_empty_mask_warns(checkpoint, frame_files, tmp_path, capsys):
+def test_empty_mask_is_an_error(checkpoint, frame_files, tmp_path, capsys):
     import cv2
 
     empty = tmp_path / "empty.png"
     cv2.imwrite(str(empty), np.zeros((720, 1280), np.uint8))
-    cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask", str(empty),
-         "--checkpoint", str(checkpoint), "--out", str(tmp_path / "o")])
-    assert "is empty: no object is marked" in capsys.readouterr().err
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
+                str(empty), "--checkpoint", str(checkpoint), "--out", str(tmp_path / "o")]) == 2
+    assert "the mask marks no pixel" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
 
 
 def test_truncated_checkpoint_is_a_clear_error(checkpoint, tmp_path):

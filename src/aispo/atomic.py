@@ -49,10 +49,7 @@ def writing(path: str | Path) -> Iterator[Path]:
 
 def write_bytes(path: str | Path, data: bytes) -> None:
     with writing(path) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+        tmp.write_bytes(data)
 
 
 def write_text(path: str | Path, text: str) -> None:
@@ -73,6 +70,9 @@ def output_set(folder: str | Path) -> Iterator[Path]:
     """
     folder = Path(folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
+    # What a writer killed with SIGKILL left beside `folder` (one writer per folder at a time).
+    for stale in folder.parent.glob(f".{glob_escape(folder.name)}.*{TMP_SUFFIX}"):
+        shutil.rmtree(stale, ignore_errors=True)
     tmp = folder.with_name(f".{folder.name}.{uuid.uuid4().hex[:8]}{TMP_SUFFIX}")
     tmp.mkdir()
     old = None
@@ -87,6 +87,10 @@ def output_set(folder: str | Path) -> Iterator[Path]:
             shutil.rmtree(tmp, ignore_errors=True)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+
+
+def glob_escape(name: str) -> str:
+    return "".join(f"[{c}]" if c in "*?[" else c for c in name)
 
 
 def clean_stale(folder: str | Path) -> int:

@@ -7,7 +7,6 @@ Both files are written under temporary names and renamed, weights first and conf
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -17,6 +16,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 from torch import nn
 
+from . import atomic
 from .config import Config, ConfigError, config_from_dict
 
 CONFIG_NAME = "config.json"
@@ -28,18 +28,10 @@ class CheckpointError(ValueError):
     pass
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def save_tensors(path: str | Path, tensors: dict[str, torch.Tensor], metadata: dict[str, str] | None = None):
     """safetensors file written atomically."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    save_file({k: v.detach().contiguous().cpu() for k, v in tensors.items()}, str(tmp), metadata=metadata)
-    os.replace(tmp, path)
+    with atomic.writing(path) as tmp:
+        save_file({k: v.detach().contiguous().cpu() for k, v in tensors.items()}, str(tmp), metadata=metadata)
 
 
 def load_tensors(path: str | Path) -> dict[str, torch.Tensor]:
@@ -61,7 +53,7 @@ def save_model(folder: str | Path, model: nn.Module, config: Config, kind: str =
     folder.mkdir(parents=True, exist_ok=True)
     save_tensors(folder / WEIGHTS_NAME, model.state_dict(), metadata={"kind": kind})
     record = {"kind": kind, "config": config.to_dict(), "info": info or {}}
-    _atomic_write_text(folder / CONFIG_NAME, json.dumps(record, indent=2) + "\n")
+    atomic.write_json(folder / CONFIG_NAME, record, indent=2)
     return folder
 
 
@@ -107,15 +99,19 @@ def load_state(model: nn.Module, state: dict[str, torch.Tensor], source: str) ->
 
 def load_model(folder: str | Path, kind: str | None = None) -> tuple[nn.Module, Config]:
     """Build the network a checkpoint folder describes and load its weights (never unpickles)."""
-    from .model.aispo import network_from_config  # imported here: the model package imports this module's deps
-    from .model.shape_prior import shape_prior_from_config
+    from .registry import (  # imported here: the networks import torch and timm
+        create_model,
+        create_shape_prior,
+    )
 
     folder = Path(folder)
     found, config, _ = read_checkpoint_config(folder)
     if kind is not None and found != kind:
         raise CheckpointError(f"{folder}: expected a '{kind}' checkpoint, found '{found}'")
     # The weights come from the file: never ask timm for pretrained encoders (or a local file) on the way.
-    model_cfg = replace(config.model, pretrained=False, rgb_weights=None, depth_weights=None)
-    model = network_from_config(model_cfg) if found == "aispo" else shape_prior_from_config(model_cfg)
+    model_cfg = config.model
+    if model_cfg.arch == "aispo":
+        model_cfg = replace(model_cfg, pretrained=False, rgb_weights=None, depth_weights=None)
+    model = create_model(model_cfg) if found == "aispo" else create_shape_prior(model_cfg)
     load_state(model, load_tensors(folder / WEIGHTS_NAME), str(folder / WEIGHTS_NAME))
     return model, config

@@ -80,8 +80,9 @@ class InputConfig:
 
 
 @dataclass
-class ModelConfig:
-    # "aispo" (the paper's network) or "unet" (the learned DFNet-style baseline, same inputs and training)
+class AISPOConfig:
+    """The paper's network (`aispo.model.AISPO`); its defaults are the paper's numbers, read from paper.yaml."""
+
     arch: str = "aispo"
     input: InputConfig = field(default_factory=InputConfig)
     max_depth: float = 3.0
@@ -92,13 +93,27 @@ class ModelConfig:
     pretrained: bool = False
     rgb_weights: str | None = None
     depth_weights: str | None = None
-    rgb_encoder: ViTConfig = field(default_factory=lambda: ViTConfig(768, 12, 12, 14, (2, 5, 8, 11)))
-    shape_encoder: ViTConfig = field(default_factory=lambda: ViTConfig(768, 8, 8, 16, (1, 3, 5, 7)))
+    rgb_encoder: ViTConfig = field(default_factory=ViTConfig)
+    shape_encoder: ViTConfig = field(default_factory=ViTConfig)
     shape_decoder_depth: int = 8
     depth_encoder: SwinConfig = field(default_factory=SwinConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
     decoder: DPTConfig = field(default_factory=DPTConfig)
-    unet_channels: tuple[int, ...] = (24, 48, 96, 192, 256)
+
+
+@dataclass
+class UNetConfig:
+    """The learned baseline of the comparison tables (`aispo.baselines.DepthUNet`)."""
+
+    arch: str = "unet"
+    input: InputConfig = field(default_factory=InputConfig)
+    max_depth: float = 3.0
+    channels: tuple[int, ...] = (24, 48, 96, 192, 256)
+    output: str = "metric"  # as DPTConfig.output
+
+
+MODEL_CONFIGS: dict[str, type] = {"aispo": AISPOConfig, "unet": UNetConfig}
+ModelConfig = AISPOConfig | UNetConfig
 
 
 @dataclass
@@ -123,7 +138,7 @@ class TrainConfig:
 
 @dataclass
 class Config:
-    model: ModelConfig = field(default_factory=ModelConfig)
+    model: AISPOConfig | UNetConfig = field(default_factory=AISPOConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     name: str = "custom"
 
@@ -196,20 +211,45 @@ def _build(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None
         where = f"{prefix}.{key}" if prefix else key
         if key not in names:
             raise ConfigError(f"unknown config key '{where}' (known: {', '.join(sorted(names))})")
-        if dataclasses.is_dataclass(hints[key]) and isinstance(value, dict):
+        if cls is Config and key == "model":
+            changes[key] = _build_model(value, where, getattr(base, key))
+        elif dataclasses.is_dataclass(hints[key]) and isinstance(value, dict):
             changes[key] = _build(hints[key], value, where, getattr(base, key))
         else:
             changes[key] = _convert(value, hints[key], where)
     return dataclasses.replace(base, **changes)
 
 
+def _build_model(values: Any, where: str, base: Any) -> Any:
+    """The model section: its `arch` picks the config type; keys are merged over `base` of the same arch."""
+    if not isinstance(values, dict):
+        raise ConfigError(f"config key '{where}': expected a mapping, got {values!r}")
+    arch = values.get("arch", base.arch)
+    if arch not in MODEL_CONFIGS:
+        raise ConfigError(f"config key '{where}.arch': expected one of {tuple(MODEL_CONFIGS)}, got {arch!r}")
+    cls = MODEL_CONFIGS[arch]
+    if not isinstance(base, cls):  # another architecture: only the input contract carries over
+        base = cls(input=base.input, max_depth=base.max_depth)
+    return _build(cls, values, where, base)
+
+
 def _upgrade(values: dict[str, Any]) -> dict[str, Any]:
     """Configs written before `model.input` and `fusion.stride` existed: a square `resolution` that frames
     were squeezed to, and a fusion `grid` of tokens per side."""
     model = values.get("model")
-    if not isinstance(model, dict) or "resolution" not in model:
+    if not isinstance(model, dict):
         return values
     model = dict(model)
+    if "unet_channels" in model:  # one flat section for both architectures
+        channels = model.pop("unet_channels")
+        if model.get("arch") == "unet":
+            flat = model
+            model = {k: flat[k] for k in ("arch", "resolution", "input", "max_depth") if k in flat}
+            model["channels"] = channels
+            if isinstance(flat.get("decoder"), dict) and "output" in flat["decoder"]:
+                model["output"] = flat["decoder"]["output"]
+    if "resolution" not in model:
+        return {**values, "model": model}
     resolution = model.pop("resolution")
     if isinstance(resolution, int) and not isinstance(resolution, bool):
         model.setdefault("input", {"size": [resolution, resolution], "fit": "squeeze"})
@@ -245,9 +285,9 @@ def _check_choices(config: Config) -> None:
     model = config.model
     if model.input.fit not in INPUT_FITS:
         raise ConfigError(f"config key 'model.input.fit': expected one of {INPUT_FITS}, got {model.input.fit!r}")
-    if model.decoder.output not in DECODER_OUTPUTS:
-        raise ConfigError(f"config key 'model.decoder.output': expected one of {DECODER_OUTPUTS}, "
-                          f"got {model.decoder.output!r}")
+    output, key = (model.decoder.output, "decoder.output") if model.arch == "aispo" else (model.output, "output")
+    if output not in DECODER_OUTPUTS:
+        raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")
     h, w = model.input.size
     if min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple:
         if model.input.fit == "aspect":

@@ -9,15 +9,12 @@ protocol, then averaged over images; the output names the protocol and how many 
 
 from __future__ import annotations
 
-import argparse
-import json
-from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
+from .methods import checked_depth
 from .metrics import METRIC_KEYS, frame_metrics, get_protocol, mean_over_images
-from .methods import available, checked_depth, get_method
 
 LABELS = {"rmse": "RMSE", "mae": "MAE", "rel": "REL", "delta_105": "δ1.05", "delta_110": "δ1.10",
           "delta_125": "δ1.25"}
@@ -65,38 +62,3 @@ def markdown_table(results: list[dict[str, Any]], group: str = "object") -> str:
     rows = [f"| {r['method']} | {r['n_images_with_objects'] if group == 'object' else r['n_images']} | "
             + " | ".join(_cells(r[group])) + " |" for r in results]
     return "\n".join([head, rule, *rows])
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. cleargrasp:tests/testdata/cleargrasp-real-d435")
-    parser.add_argument("--split", default=None, help="split of the format (e.g. test); default: everything")
-    parser.add_argument("--method", default="aispo", help=f"one of {', '.join(available())} or module:factory")
-    parser.add_argument("--checkpoint", type=Path, default=None,
-                        help="model folder for learned methods (default for aispo: the bundled model)")
-    parser.add_argument("--preset", required=True, help="metric protocol: transcg, cleargrasp, dreds or native")
-    parser.add_argument("--json", type=Path, default=None, help="also write the result as JSON here")
-    parser.add_argument("--limit", type=int, default=None, help="evaluate the first N frames only")
-
-
-def run(args: argparse.Namespace) -> int:
-    from .data import open_data_spec
-
-    get_protocol(args.preset)  # fail before loading anything
-    if args.limit is not None and args.limit < 1:
-        raise SystemExit(f"--limit must be >= 1, got {args.limit}")
-    frames = open_data_spec(args.data, split=args.split)
-    if len(frames) == 0:
-        raise SystemExit(f"error: no frames in {args.data} (split {args.split})")
-    method = get_method(args.method, args.checkpoint)
-    result = evaluate(frames, method, args.method, args.preset, args.limit)
-    result.update({"data": args.data, "split": args.split, "checkpoint": str(args.checkpoint or "")})
-    print(f"\n{args.data} (split {args.split or 'all'}), protocol '{result['protocol']}': "
-          f"{result['protocol_description']}\n")
-    for group, title in (("object", "object pixels"), ("all", "whole image")):
-        print(f"{title}:\n{markdown_table([result], group)}\n")
-    if args.json is not None:
-        tmp = args.json.with_name(f".{args.json.name}.tmp")
-        tmp.write_text(json.dumps(result, indent=2) + "\n")
-        tmp.replace(args.json)
-    return 0
-

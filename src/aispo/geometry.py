@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
+from . import atomic
 from .data.intrinsics import check_intrinsics
 
 
@@ -73,11 +73,7 @@ def write_ply(path: str | Path, points: np.ndarray, colors: np.ndarray | None = 
     record["x"], record["y"], record["z"] = points[:, 0], points[:, 1], points[:, 2]
     if colors is not None:
         record["red"], record["green"], record["blue"] = colors[:, 0], colors[:, 1], colors[:, 2]
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as f:
-        f.write(("\n".join(header) + "\n").encode("ascii"))
-        f.write(record.tobytes())
-    os.replace(tmp, path)
+    atomic.write_bytes(path, ("\n".join(header) + "\n").encode("ascii") + record.tobytes())
 
 
 def read_ply(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:

@@ -20,7 +20,7 @@ from .checkpoint import CheckpointError, load_model
 from .config import InputConfig
 from .geometry import backproject
 from .runtime import cpu_has_amx
-from .validation import MAX_PLAUSIBLE_DEPTH_M
+from .inputs import check_frame
 
 
 @dataclass
@@ -28,7 +28,6 @@ class Completion:
     depth: np.ndarray  # (H, W) float32 metres
     points: np.ndarray | None = None  # (N, 3) float32 camera-frame metres, for pixels with depth > 0
     colors: np.ndarray | None = None  # (N, 3) uint8
-    network_depth: np.ndarray | None = None  # (H, W) float32: the network's own output, upsampled
 
 
 def _resolve(dir_or_hub_id: str | Path) -> Path:
@@ -76,40 +75,15 @@ class DepthCompleter:
 
     def complete(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray | None = None,
                  K: np.ndarray | None = None, keep_measured: bool = True) -> Completion:
-        """rgb (H, W, 3) uint8; raw_depth (H, W) float metres, 0 = missing; mask (H, W) bool of the glass or
-        metal objects (None: an empty mask); K (3, 3) at this resolution -> `Completion`."""
+        """rgb (H, W, 3) uint8; raw_depth (H, W) float metres, 0 = missing; mask (H, W) of the glass or metal
+        objects (bool, 0/1, 0/255, soft: the rules of `aispo.inputs.check_mask`; None: an empty mask);
+        K (3, 3) at this resolution -> `Completion`. Bad input raises `aispo.inputs.InputError`."""
         rgb, raw, mask = check_frame(rgb, raw_depth, mask)
+        if mask is None:
+            mask = np.zeros(raw.shape, bool)
         network = self.predict(rgb, raw, mask)
         depth = np.where((raw > 0) & ~mask, raw, network).astype(np.float32) if keep_measured else network
-        result = Completion(depth=depth, network_depth=network)
+        result = Completion(depth=depth)
         if K is not None:
             result.points, result.colors = backproject(depth, K, rgb)
         return result
-
-
-def check_frame(rgb, raw_depth, mask) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Validate one frame's arrays; returns (rgb uint8, raw float32 metres, mask bool)."""
-    rgb = np.asarray(rgb)
-    raw = np.asarray(raw_depth)
-    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-        raise ValueError(f"rgb: expected (H, W, 3) uint8, got {rgb.shape} {rgb.dtype}")
-    if raw.ndim != 2:
-        raise ValueError(f"raw_depth: expected (H, W), got shape {raw.shape}")
-    if raw.shape != rgb.shape[:2]:
-        raise ValueError(f"raw_depth is {raw.shape[1]}x{raw.shape[0]} but rgb is {rgb.shape[1]}x{rgb.shape[0]}; "
-                         f"align the depth to the colour image first")
-    raw = raw.astype(np.float32)
-    if not np.isfinite(raw).all():
-        raise ValueError("raw_depth: contains NaN/inf; use 0 for missing depth")
-    if raw.max(initial=0) > MAX_PLAUSIBLE_DEPTH_M:
-        raise ValueError(f"raw_depth: max {raw.max():.1f} looks like millimetres; depth must be in metres "
-                         f"(pass --depth-scale 0.001 for a RealSense uint16 PNG)")
-    if (raw < 0).any():
-        raise ValueError("raw_depth: negative values; depth must be >= 0 metres (0 = missing)")
-    if mask is None:
-        mask = np.zeros(raw.shape, bool)
-    mask = np.asarray(mask)
-    if mask.shape != raw.shape:
-        raise ValueError(f"mask is {mask.shape[1]}x{mask.shape[0]} but the depth is {raw.shape[1]}x{raw.shape[0]}")
-    return rgb, raw, mask.astype(bool)
-

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from aispo.data import Frame
-
+from aispo.inputs import MAX_PLAUSIBLE_DEPTH_M
 
 DepthMethod = Callable[[Frame], np.ndarray]
 MethodFactory = Callable[[Path | None], DepthMethod]
@@ -59,7 +59,7 @@ def checked_depth(method_name: str, depth: np.ndarray, frame: Frame) -> np.ndarr
         shape = getattr(depth, "shape", type(depth).__name__)
         raise ValueError(f"{where}: method {method_name!r} returned {shape}, expected (H, W) = {frame.size}")
     depth = np.nan_to_num(depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
-    if depth.max(initial=0) > 20.0:
+    if depth.max(initial=0) > MAX_PLAUSIBLE_DEPTH_M:
         raise ValueError(f"{where}: method {method_name!r} returned depth up to {depth.max():.1f}: "
                          f"expected metres, this looks like millimetres")
     depth[depth < 0] = 0
@@ -84,24 +84,25 @@ def _inpaint(checkpoint: Path | None) -> DepthMethod:
     return lambda frame: inpaint_depth(frame.raw_depth, frame.mask)
 
 
-def _learned(default: Path) -> MethodFactory:
+def _learned(default: str) -> MethodFactory:
     """A trained network (AISPO or the U-Net baseline) through aispo.infer: the network's depth on the mask and
     the holes, the sensor's where it measured outside the mask."""
 
     def factory(checkpoint: Path | None) -> DepthMethod:
+        from aispo.bundled import bundled
         from aispo.infer import DepthCompleter
 
-        folder = checkpoint or default
+        folder = checkpoint or bundled(default)
         completer = DepthCompleter.from_pretrained(folder)  # CheckpointError is a ValueError naming the folder
-        return lambda frame: completer.complete(frame.rgb, frame.raw_depth, frame.mask).depth
+        # A frame without objects has an empty mask: the API refuses an empty mask given on purpose.
+        return lambda frame: completer.complete(frame.rgb, frame.raw_depth,
+                                                frame.mask if frame.mask.any() else None).depth
 
     return factory
 
 
-CHECKPOINTS = Path(__file__).resolve().parents[2] / "checkpoints"
-
 register("gt", _gt)
 register("raw", _raw)
 register("inpaint", _inpaint)
-register("aispo", _learned(CHECKPOINTS / "aispo-tiny-synth"))
-register("unet", _learned(CHECKPOINTS / "baseline-unet-synth"))
+register("aispo", _learned("aispo-tiny-synth"))
+register("unet", _learned("baseline-unet-synth"))

@@ -25,7 +25,7 @@ def _inputs(batch: int = 2, seed: int = 0):
 @pytest.fixture(scope="module")
 def paper_model():
     torch.manual_seed(0)
-    return aispo.build_model("paper").eval()
+    return aispo.create_model("paper").eval()
 
 
 def test_paper_preset_parameter_counts(paper_model):
@@ -67,7 +67,7 @@ def test_paper_intermediate_shapes(paper_model):
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_backward_reaches_exactly_the_trainable_parameters(variant):
     torch.manual_seed(0)
-    model = aispo.build_model(variant, freeze_rgb=True).train()
+    model = aispo.create_model(variant, freeze_rgb=True).train()
     rgb, raw, mask = _inputs()
     model(rgb, raw, mask).mean().backward()
     frozen = {id(p) for m in model.frozen_modules() for p in m.parameters()}
@@ -82,7 +82,7 @@ def test_backward_reaches_exactly_the_trainable_parameters(variant):
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_ablation_switches_change_the_wiring(variant):
     cfg = load_config(variant).model
-    model = aispo.build_model(variant)
+    model = aispo.create_model(variant)
     assert (model.rgb_encoder is not None) == cfg.use_rgb
     assert (model.shape_encoder is not None) == cfg.use_shape_prior
     rgb, raw, mask = _inputs(batch=1)
@@ -93,7 +93,7 @@ def test_ablation_switches_change_the_wiring(variant):
 
 def test_output_depends_on_each_input():
     torch.manual_seed(0)
-    model = aispo.build_model("tiny").eval()
+    model = aispo.create_model("tiny").eval()
     rgb, raw, mask = _inputs(batch=1)
     with torch.no_grad():
         base = model(rgb, raw, mask)
@@ -103,14 +103,14 @@ def test_output_depends_on_each_input():
 
 
 def test_frozen_encoders_stay_in_eval_mode():
-    model = aispo.build_model("tiny", freeze_rgb=True).train()
+    model = aispo.create_model("tiny", freeze_rgb=True).train()
     assert not model.shape_encoder.training and not model.rgb_encoder.training
     assert model.depth_encoder.training and model.decoder.training
 
 
 def test_load_shape_prior_copies_the_stage1_encoder():
-    prior = aispo.build_shape_prior("tiny")
-    model = aispo.build_model("tiny")
+    prior = aispo.create_shape_prior("tiny")
+    model = aispo.create_model("tiny")
     model.load_shape_prior(prior)
     for (name, a), (_, b) in zip(prior.encoder.state_dict().items(), model.shape_encoder.state_dict().items()):
         assert torch.equal(a, b), name
@@ -134,7 +134,7 @@ def test_load_shape_prior_copies_the_stage1_encoder():
     ],
 )
 def test_bad_inputs_raise_naming_the_argument(args, message):
-    model = aispo.build_model("tiny").eval()
+    model = aispo.create_model("tiny").eval()
     rgb, raw, mask = _inputs(batch=1)
     rgb = args.get("rgb", rgb)
     raw = args.get("raw", raw)
@@ -144,14 +144,14 @@ def test_bad_inputs_raise_naming_the_argument(args, message):
 
 
 def test_depth_only_model_needs_no_mask():
-    model = aispo.build_model("ablation-depth-only").eval()
+    model = aispo.create_model("ablation-depth-only").eval()
     rgb, raw, _ = _inputs(batch=1)
     with torch.no_grad():
         assert model(rgb, raw, None).shape == (1, 1, SIZE, SIZE)
 
 
 def test_unet_baseline_shares_the_interface():
-    model = aispo.build_model("baseline-unet")
+    model = aispo.create_model("baseline-unet")
     rgb, raw, mask = _inputs(batch=2)
     out = model(rgb, raw, mask)
     assert out.shape == (2, 1, SIZE, SIZE) and (out >= 0).all()
@@ -165,4 +165,4 @@ def test_unknown_arch_names_the_key(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("base: tiny\nmodel:\n  arch: resnet\n")
     with pytest.raises(ValueError, match="model.arch"):
-        aispo.build_model(path)
+        aispo.create_model(path)

@@ -30,11 +30,11 @@ def test_local_rgb_weights_are_loaded(tmp_path):
     path = tmp_path / "dinov2-tiny.safetensors"
     save_file({k: v.contiguous() for k, v in source.vit.state_dict().items()}, str(path))
     torch.manual_seed(2)
-    model = aispo.build_model("tiny", rgb_weights=str(path))
+    model = aispo.create_model("tiny", rgb_weights=str(path))
     for key, value in source.vit.state_dict().items():
         assert torch.equal(model.rgb_encoder.vit.state_dict()[key], value), key
     # and a fresh build without the file differs
-    assert not torch.equal(aispo.build_model("tiny").rgb_encoder.vit.pos_embed, source.vit.pos_embed)
+    assert not torch.equal(aispo.create_model("tiny").rgb_encoder.vit.pos_embed, source.vit.pos_embed)
 
 
 def test_local_depth_weights_are_loaded(tmp_path):
@@ -43,18 +43,18 @@ def test_local_depth_weights_are_loaded(tmp_path):
     source = DepthEncoder(cfg.depth_encoder, cfg.input.size)
     path = tmp_path / "swin-tiny.safetensors"
     save_file({k: v.contiguous() for k, v in source.swin.state_dict().items()}, str(path))
-    model = aispo.build_model("tiny", depth_weights=str(path))
+    model = aispo.create_model("tiny", depth_weights=str(path))
     for key, value in source.swin.state_dict().items():
         assert torch.equal(model.depth_encoder.swin.state_dict()[key], value), key
 
 
 def test_missing_or_pickled_weights_are_refused(tmp_path):
     with pytest.raises(FileNotFoundError, match="nowhere.safetensors"):
-        aispo.build_model("tiny", rgb_weights=str(tmp_path / "nowhere.safetensors"))
+        aispo.create_model("tiny", rgb_weights=str(tmp_path / "nowhere.safetensors"))
     pth = tmp_path / "weights.pth"
     pth.write_bytes(b"not a pickle we will open")
     with pytest.raises(ValueError, match="no pickles"):
-        aispo.build_model("tiny", depth_weights=str(pth))
+        aispo.create_model("tiny", depth_weights=str(pth))
 
 
 def test_depth_encoder_stage_shapes():

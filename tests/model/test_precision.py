@@ -6,8 +6,7 @@ import pytest
 import torch
 
 from aispo.config import load_config
-from aispo.model.aispo import network_from_config
-from aispo.model.shape_prior import shape_prior_from_config
+from aispo.registry import create_model, create_shape_prior
 
 
 def _not_bf16_representable(x: torch.Tensor) -> bool:
@@ -18,7 +17,7 @@ def _not_bf16_representable(x: torch.Tensor) -> bool:
 def test_completion_heads_are_float32_under_bf16_autocast(preset):
     cfg = load_config(preset)
     torch.manual_seed(0)
-    net = network_from_config(cfg.model).eval()
+    net = create_model(cfg.model).eval()
     size = cfg.model.input.size
     rgb, mask = torch.rand(1, 3, *size), torch.zeros(1, 1, *size)
     raw = 0.5 + torch.rand(1, 1, *size)
@@ -31,7 +30,7 @@ def test_completion_heads_are_float32_under_bf16_autocast(preset):
 def test_shape_prior_output_is_float32_under_bf16_autocast():
     cfg = load_config("tiny")
     torch.manual_seed(0)
-    prior = shape_prior_from_config(cfg.model).eval()
+    prior = create_shape_prior(cfg.model).eval()
     rgb, mask = torch.rand(2, 3, 256, 256), torch.zeros(2, 1, 256, 256)
     with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
         shape = prior(rgb, mask)

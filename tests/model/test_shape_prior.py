@@ -6,11 +6,10 @@ import pytest
 import torch
 
 import aispo
-from aispo.model import ShapePriorAutoencoder
 
 
 def test_tiny_autoencoder_shapes():
-    model = aispo.build_shape_prior("tiny")
+    model = aispo.create_shape_prior("tiny")
     rgb, mask = torch.rand(2, 3, 256, 256), torch.zeros(2, 1, 256, 256, dtype=torch.bool)
     out = model(rgb, mask)
     assert out.shape == (2, 1, 256, 256) and torch.isfinite(out).all()
@@ -20,7 +19,7 @@ def test_tiny_autoencoder_shapes():
 
 
 def test_paper_encoder_size():
-    model = aispo.build_shape_prior("paper")  # the paper's epsilon and D
+    model = aispo.create_shape_prior("paper")  # the paper's epsilon and D
     n_enc = sum(p.numel() for p in model.encoder.parameters())
     n_dec = sum(p.numel() for p in model.decoder.parameters())
     print(f"epsilon {n_enc / 1e6:.2f} M, D {n_dec / 1e6:.2f} M")
@@ -29,7 +28,7 @@ def test_paper_encoder_size():
 
 
 def test_unpatchify_places_each_token_on_its_patch():
-    model = aispo.build_shape_prior("tiny")
+    model = aispo.create_shape_prior("tiny")
     dec = model.decoder
     gh, gw = dec.grid
     tokens = torch.zeros(1, gh * gw, dec.unembed.in_features)
@@ -49,7 +48,7 @@ def test_unpatchify_places_each_token_on_its_patch():
 
 
 def test_mask_must_match_rgb():
-    model = aispo.build_shape_prior("tiny")
+    model = aispo.create_shape_prior("tiny")
     with pytest.raises(ValueError, match=r"mask: expected 1 channel"):
         model(torch.rand(1, 3, 256, 256), torch.zeros(1, 2, 256, 256))
     with pytest.raises(ValueError, match=r"rgb: height and width must be multiples of 16"):

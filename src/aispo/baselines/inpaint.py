@@ -5,7 +5,6 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-
 # Inpainting runs on uint16 in units of 0.1 mm (up to 6.5 m): OpenCV's Telea on float32 overshoots wildly
 # (values of -1.3 m and 2.7 m in a 0.4-0.9 m scene, seen with opencv 4.14); on 16-bit it behaves.
 _UNITS_PER_M = 10_000.0

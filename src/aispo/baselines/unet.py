@@ -70,6 +70,11 @@ class DepthUNet(nn.Module):
             return (push_pull_fill(raw_depth.float(), known) + out).clamp(0.0, self.max_depth)
         return torch.sigmoid(out) * self.max_depth
 
+    @classmethod
+    def from_config(cls, cfg) -> DepthUNet:
+        """From a `UNetConfig`."""
+        return cls(cfg.channels, cfg.max_depth, cfg.output)
+
     def count_parameters(self) -> dict[str, int]:
         total = sum(p.numel() for p in self.parameters())
         return {"total": total, "trainable": total}

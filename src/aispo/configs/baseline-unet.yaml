@@ -4,4 +4,5 @@ name: baseline-unet
 base: tiny
 model:
   arch: unet
-  unet_channels: [24, 48, 96, 192, 256]
+  channels: [24, 48, 96, 192, 256]
+  output: fill_residual   # as the tiny AISPO: both learned rows start from the same hole fill

@@ -9,14 +9,10 @@ cannot be opened as that format at all.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from collections import Counter
 
 import numpy as np
 
-from .datasets import add_dataset_arguments, open_from_arguments
 from .record import Frame
 
 
@@ -76,13 +72,12 @@ def _extend(bounds: list[float], depth: np.ndarray) -> None:
         bounds[1] = max(bounds[1], float(present.max()))
 
 
-def check(args: argparse.Namespace) -> dict:
-    """Check the dataset named by `args`; the report as a dict ("first_problem" is None when all is well)."""
-    dataset = open_from_arguments(args)
+def check(dataset, limit: int | None = None, progress: bool = False) -> dict:
+    """Check an opened dataset; the report as a dict ("first_problem" is None when all is well)."""
     problems = [str(p) for p in dataset.problems]
     summary = Summary()
     checked = 0
-    for entry, frame in dataset.scan(args.limit, progress=sys.stderr.isatty(), desc="check"):
+    for entry, frame in dataset.scan(limit, progress=progress, desc="check"):
         checked += 1
         if isinstance(frame, Exception):
             problems.append(f"{entry.id}: {frame}")
@@ -91,43 +86,6 @@ def check(args: argparse.Namespace) -> dict:
         issue = frame_problem(frame)
         if issue:
             problems.append(f"{entry.id}: {issue}")
-    return {"path": str(args.path), "format": args.format, "split": args.split, "frames": len(dataset),
+    return {"path": str(dataset.root), "format": dataset.format, "split": dataset.split, "frames": len(dataset),
             "checked": checked, **summary.report(), "problems": len(problems),
             "first_problem": problems[0] if problems else None}
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_dataset_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
-
-
-def run(args: argparse.Namespace) -> int:
-    try:
-        report = check(args)
-    except (OSError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
-        print(_text(report))
-    return 1 if report["first_problem"] else 0
-
-
-def _text(report: dict) -> str:
-    def pct(value: float | None) -> str:
-        return "-" if value is None else f"{100 * value:.1f} %"
-
-    return "\n".join([
-        f"{report['path']} ({report['format']}{', split ' + report['split'] if report['split'] else ''})",
-        f"  frames:            {report['frames']} ({report['checked']} checked)",
-        f"  resolutions:       {', '.join(f'{k} x{v}' for k, v in report['resolutions'].items()) or '-'}",
-        f"  raw depth range:   {report['raw_depth_range_m'] or '-'} m",
-        f"  GT depth range:    {report['gt_depth_range_m'] or '-'} m",
-        f"  raw missing:       {pct(report['raw_missing_fraction'])}",
-        f"  GT missing:        {pct(report['gt_missing_fraction'])}",
-        (f"  mask coverage:     {pct(report['mask_coverage'])} ({report['frames_with_empty_mask']} frames with an "
-         f"empty mask)"),
-        f"  problems:          {report['problems']}",
-        f"  first problem:     {report['first_problem'] or 'none'}",
-    ])

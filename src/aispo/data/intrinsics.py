@@ -83,7 +83,12 @@ def read_opencv_yaml(path: str | Path, node: str = "camera") -> tuple[np.ndarray
 
     path = Path(path)
     _require_file(path)
-    storage = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    try:
+        storage = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    except (cv2.error, SystemError) as err:
+        detail = str(err).strip().splitlines()[-1] if str(err).strip() else type(err).__name__
+        raise FileFormatError(f"{path}: neither plain YAML with fx, fy, cx, cy (or ROS camera_info) nor an OpenCV "
+                              f"FileStorage file ({detail})") from None
     try:
         if not storage.isOpened():
             raise FileFormatError(f"{path}: not an OpenCV FileStorage file")
@@ -155,6 +160,8 @@ def check_intrinsics(K: np.ndarray, size: Size | None, path: Path | str) -> tupl
 
 
 def _require_file(path: Path) -> None:
+    if path.is_dir():
+        raise FileFormatError(f"{path}: is a folder, expected an intrinsics file")
     if not path.is_file():
         raise FileNotFoundError(f"intrinsics file not found: {path}")
 
@@ -185,6 +192,9 @@ def read_intrinsics(path: str | Path, image_size: Size) -> np.ndarray:
     A file for another resolution of the same aspect ratio is rescaled; another aspect ratio is an error.
     """
     path = Path(path)
+    _require_file(path)
+    if path.stat().st_size == 0:
+        raise FileFormatError(f"{path}: the intrinsics file is empty (0 bytes)")
     suffix = path.suffix.lower()
     size: Size | None = None
     if suffix == ".npy":
@@ -199,20 +209,76 @@ def read_intrinsics(path: str | Path, image_size: Size) -> np.ndarray:
             data = _load_yaml(path)
         except FileFormatError:
             pass  # OpenCV FileStorage YAML ("%YAML:1.0", !!opencv-matrix) is not plain YAML
-        if data is not None and {"fx", "fy", "cx", "cy"} <= set(data):
-            K, size = read_cleargrasp_yaml(path)
+        pinhole = {"fx", "fy", "cx", "cy"}
+        if data is not None and pinhole & set(data):
+            missing = sorted(pinhole - set(data))
+            if missing:
+                raise FileFormatError(f"{path}: camera intrinsics lack the key(s) {missing}")
+            K, size = read_cleargrasp_yaml(path) if {"xres", "yres"} <= set(data) else _read_pinhole(path, data)
+        elif data is not None and _is_ros_camera_info(data):
+            K, size = read_ros_camera_info(path, data)
         else:
             K, size = read_opencv_yaml(path)
     else:
         raise FileFormatError(f"{path}: unknown intrinsics format '{suffix}' (use .yaml, .yml, .xml, .txt, "
                               f".npy or .json)")
-    if size is None or tuple(size) == tuple(image_size):
-        return K
-    (h0, w0), (h1, w1) = size, image_size
-    if abs(w0 / h0 - w1 / h1) > 0.01:
-        raise FileFormatError(f"{path}: intrinsics are for {w0}x{h0} but the image is {w1}x{h1} "
-                              f"(another aspect ratio: a cropped stream needs its own intrinsics)")
-    return scale_intrinsics(K, size, image_size)
+    if size is not None and tuple(size) != tuple(image_size):
+        (h0, w0), (h1, w1) = size, image_size
+        if abs(w0 / h0 - w1 / h1) > 0.01:
+            raise FileFormatError(f"{path}: intrinsics are for {w0}x{h0} but the image is {w1}x{h1} "
+                                  f"(another aspect ratio: a cropped stream needs its own intrinsics)")
+        K = scale_intrinsics(K, size, image_size)
+    return check_for_image(K, image_size, path)
+
+
+def check_for_image(K: np.ndarray, image_size: Size, path: Path | str) -> np.ndarray:
+    """K must fit the frame it is used with: principal point inside the image, a field of view a camera has
+    (10-170 degrees across). Catches intrinsics of another resolution that carry no image size."""
+    h, w = image_size
+    check_intrinsics(K, image_size, path)
+    fov_x = math.degrees(2 * math.atan(w / (2 * K[0, 0])))
+    fov_y = math.degrees(2 * math.atan(h / (2 * K[1, 1])))
+    if not (10 <= fov_x <= 170 and 10 <= fov_y <= 170):
+        raise FileFormatError(f"{path}: fx={K[0, 0]:.1f}, fy={K[1, 1]:.1f} give a {fov_x:.0f} x {fov_y:.0f} degree "
+                              f"field of view on the {w}x{h} image; expected 10-170 (intrinsics of another "
+                              f"resolution?)")
+    if abs(K[0, 2] - (w - 1) / 2) > 0.25 * w or abs(K[1, 2] - (h - 1) / 2) > 0.25 * h:
+        raise FileFormatError(f"{path}: principal point ({K[0, 2]:.1f}, {K[1, 2]:.1f}) is far from the centre of "
+                              f"the {w}x{h} image (intrinsics of another resolution or crop?)")
+    return K
+
+
+def _read_pinhole(path: Path, data: dict) -> tuple[np.ndarray, Size | None]:
+    """Plain YAML with fx, fy, cx, cy (and optionally width/height)."""
+    try:
+        K = intrinsics_matrix(*(float(data[k]) for k in ("fx", "fy", "cx", "cy")))
+    except (TypeError, ValueError):
+        raise FileFormatError(f"{path}: fx, fy, cx, cy must be numbers") from None
+    size = (int(data["height"]), int(data["width"])) if "width" in data and "height" in data else None
+    return check_intrinsics(K, size, path)
+
+
+def _is_ros_camera_info(data: dict) -> bool:
+    return "camera_matrix" in data or ("height" in data and ("K" in data or "k" in data))
+
+
+def read_ros_camera_info(path: Path, data: dict) -> tuple[np.ndarray, Size | None]:
+    """ROS `camera_info`: the calibration YAML (image_width, image_height, camera_matrix: {rows, cols, data})
+    or the message as `rostopic echo` prints it (height, width, K or k: 9 numbers)."""
+    if "camera_matrix" in data:
+        matrix = data["camera_matrix"]
+        values = matrix.get("data") if isinstance(matrix, dict) else None
+        size_keys = ("image_height", "image_width")
+    else:
+        values = data.get("K", data.get("k"))
+        size_keys = ("height", "width")
+    try:
+        K = np.asarray(values, dtype=np.float64).reshape(3, 3)
+    except (TypeError, ValueError):
+        raise FileFormatError(f"{path}: ROS camera_info: the camera matrix must be 9 numbers, got {values!r}") \
+            from None
+    size = (int(data[size_keys[0]]), int(data[size_keys[1]])) if all(k in data for k in size_keys) else None
+    return check_intrinsics(K, size, path)
 
 
 def _read_json_intrinsics(path: Path) -> tuple[np.ndarray, Size | None]:
@@ -222,11 +288,16 @@ def _read_json_intrinsics(path: Path) -> tuple[np.ndarray, Size | None]:
         data = json.loads(_read_text(path))
     except json.JSONDecodeError as err:
         raise FileFormatError(f"{path}: not valid JSON: {err}") from None
+    if not isinstance(data, dict):
+        raise FileFormatError(f"{path}: expected a JSON object with fx, fy, cx, cy or a 3x3 'K'")
     if "K" in data:
         K = np.asarray(data["K"], dtype=np.float64)
         if K.shape != (3, 3):
             raise FileFormatError(f"{path}: 'K' must be 3x3, got shape {K.shape}")
-    elif {"fx", "fy", "cx", "cy"} <= set(data):
+    elif {"fx", "fy", "cx", "cy"} & set(data):
+        missing = sorted({"fx", "fy", "cx", "cy"} - set(data))
+        if missing:
+            raise FileFormatError(f"{path}: camera intrinsics lack the key(s) {missing}")
         K = intrinsics_matrix(float(data["fx"]), float(data["fy"]), float(data["cx"]), float(data["cy"]))
     else:
         raise FileFormatError(f"{path}: expected keys fx, fy, cx, cy or a 3x3 'K'")

@@ -16,6 +16,8 @@ from pathlib import Path  # noqa: E402
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .. import atomic
+
 
 class FileFormatError(ValueError):
     """A file that is missing, unreadable or holds something other than what was expected."""
@@ -90,9 +92,8 @@ def write_depth(path: str | Path, depth: np.ndarray, scale: float = 0.001) -> No
         raise ValueError(f"{path}: depth must be (H, W), got {depth.shape}")
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        tmp = path.with_name(path.name + ".tmp.npy")
-        np.save(tmp, depth)
-        os.replace(tmp, path)
+        with atomic.writing(path) as tmp:
+            np.save(tmp, depth)
     elif suffix == ".exr":
         write_image(path, depth, [cv2.IMWRITE_EXR_TYPE, cv2.IMWRITE_EXR_TYPE_FLOAT])
     elif suffix == ".png":
@@ -127,7 +128,6 @@ def write_image(path: str | Path, image: np.ndarray, params: list[int] | None = 
     """Write an image as OpenCV stores it (BGR channel order), to a temporary name in the same folder,
     then rename: a crash never leaves half a file."""
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    if not cv2.imwrite(str(tmp), image, params or []):
-        raise OSError(f"cannot write {path}")
-    os.replace(tmp, path)
+    with atomic.writing(path) as tmp:
+        if not cv2.imwrite(str(tmp), image, params or []):
+            raise OSError(f"cannot write {path}")

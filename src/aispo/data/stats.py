@@ -14,15 +14,10 @@ transparent for ClearGrasp and TransCG) and every other pixel is background.
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .datasets import add_dataset_arguments, open_from_arguments
 from .record import Frame
 
 CLASSES = ("transparent", "specular", "diffuse", "background")
@@ -101,57 +96,5 @@ def summarise(counts: dict[str, Counts]) -> dict[str, dict]:
     return {name: counts[name].summary() for name in CLASSES}
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_dataset_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print the statistics as JSON")
-    parser.add_argument("--per-frame", action="store_true", help="add each frame's statistics ('frames')")
-
-
-def run(args: argparse.Namespace) -> int:
-    try:
-        dataset = open_from_arguments(args)
-    except (OSError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    total = {name: Counts() for name in CLASSES}
-    frames, failures = [], []
-    for entry, frame in dataset.scan(args.limit, progress=sys.stderr.isatty(), desc="stats"):
-        if isinstance(frame, Exception):
-            failures.append(f"{entry.id}: {frame}")
-            continue
-        counts = frame_counts(frame)
-        for name in CLASSES:
-            total[name].merge(counts[name])
-        if args.per_frame:
-            frames.append({"id": entry.id, **summarise(counts)})
-    result: dict = summarise(total)
-    if args.per_frame:
-        result["frames"] = frames
-    for failure in failures + [str(p) for p in dataset.problems]:
-        print(f"warning: skipped {failure}", file=sys.stderr)
-    if args.json:
-        print(json.dumps(result, indent=2))
-    else:
-        print(_table(result, len(dataset) if args.limit is None else min(args.limit, len(dataset)), len(failures)))
-    return 0 if total_pixels(total) else 1
-
-
 def total_pixels(counts: dict[str, Counts]) -> int:
     return sum(c.n for c in counts.values())
-
-
-def _table(result: dict, n_frames: int, n_failed: int) -> str:
-    def pct(value: float | None) -> str:
-        return "-" if value is None else f"{100 * value:6.1f} %"
-
-    def mm(value: float | None) -> str:
-        return "-" if value is None or math.isnan(value) else f"{1000 * value:7.1f} mm"
-
-    lines = [f"{n_frames - n_failed} frames ({n_failed} unreadable); pixels with valid GT per class",
-             f"{'class':<12} {'pixels':>10} {'missing':>9} {'MAE present':>12} {'median':>10} {'within 1 cm':>11}"]
-    for name in CLASSES:
-        row = result[name]
-        lines.append(f"{name:<12} {row['n_pixels']:>10} {pct(row['missing_fraction']):>9} "
-                     f"{mm(row['mae_present_m']):>12} {mm(row['median_present_m']):>10} "
-                     f"{pct(row['within_1cm_fraction']):>11}")
-    return "\n".join(lines)

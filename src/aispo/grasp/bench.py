@@ -17,7 +17,6 @@ from __future__ import annotations
 import contextlib
 import json
 import multiprocessing
-import os
 import sys
 from collections import defaultdict
 from collections.abc import Iterable
@@ -27,11 +26,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from . import frames as frames_mod
+from .. import atomic
 from ..geometry import backproject_world
+from ..methods import checked_depth, get_method
+from . import frames as frames_mod
 from .decomposition import default_cache_dir
 from .gripper import MAX_OPENING_M, hand_urdf
-from ..methods import checked_depth, get_method
 from .proposer import MIN_POINTS, PROPOSERS, NoProposal, antipodal, top_down
 from .scene import decompose_meshes, narrowest_top_width, prepare_assets, world_mesh
 from .stats import mcnemar_exact, wilson_interval
@@ -155,9 +155,7 @@ def read_records(path: Path) -> list[dict]:
             if number != len(lines):
                 raise ValueError(f"{path}:{number}: not a JSON line (only the last line may be torn)") from None
     if len(records) != len(lines) or (lines and not path.read_text().endswith("\n")):
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
-        os.replace(tmp, path)
+        atomic.write_text(path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
     return records
 
 

@@ -11,22 +11,19 @@ Modes: "coacd" (always decompose), "hull" (one convex hull: fast, only right for
 from __future__ import annotations
 
 import hashlib
-import os
 from pathlib import Path
 
 import numpy as np
 import trimesh
+
+from .. import atomic
+from .options import MODES, default_cache_dir  # noqa: F401 - part of this module's interface
 
 COACD_THRESHOLD = 0.02  # concavity threshold; 0.02 gave IoU 0.96 on a thin-walled cup
 # Fewer tree-search iterations/nodes than CoACD's defaults (150/20): on the engine's 2000-face tumblers the
 # same 68 parts (summed hull volume 1.02 x the mesh's) in half the time (13 s instead of 27 s).
 COACD_SEARCH = {"mcts_iterations": 50, "mcts_nodes": 10}
 CONVEX_FILL = 0.95
-MODES = ("auto", "coacd", "hull")
-
-
-def default_cache_dir() -> Path:
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "aispo" / "coacd"
 
 
 def mesh_key(mesh: trimesh.Trimesh, mode: str) -> str:
@@ -97,6 +94,4 @@ def _write_compound(path: Path, parts: list[tuple[np.ndarray, np.ndarray]]) -> N
         lines.extend(f"f {a + offset} {b + offset} {c + offset}" for a, b, c in faces)
         offset += len(vertices)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
+    atomic.write_text(path, "\n".join(lines) + "\n")

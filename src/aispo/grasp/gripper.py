@@ -10,13 +10,14 @@ PAD_OFFSET_M along z (panda_grasptarget), the fingertips ~7 mm further.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import pybullet as p
 import pybullet_data
 from scipy.spatial.transform import Rotation
+
+from .. import atomic
 
 PAD_OFFSET_M = 0.105
 MAX_OPENING_M = 0.08  # 2 x 0.04 finger travel
@@ -68,9 +69,7 @@ def hand_urdf(cache_dir: Path) -> Path:
     path = Path(cache_dir) / "panda_hand.urdf"
     if not path.is_file() or path.read_text() != text:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        atomic.write_text(path, text)
     return path
 
 

@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .gripper import MAX_OPENING_M
+from .options import PROPOSERS  # noqa: F401 - part of this module's interface
 
 MIN_POINTS = 20
 TOP_PERCENTILE = 98.0
@@ -143,6 +144,3 @@ def antipodal(points: np.ndarray, viewpoint: np.ndarray) -> Grasp:
 def _cosine(vector: np.ndarray, axis: np.ndarray) -> float:
     norm = float(np.linalg.norm(vector))
     return float(vector @ axis / norm) if norm > 1e-9 else -1.0
-
-
-PROPOSERS = ("top-down", "antipodal")

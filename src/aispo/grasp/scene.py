@@ -10,7 +10,6 @@ box whose top is the world plane z = 0.
 from __future__ import annotations
 
 import hashlib
-import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +19,7 @@ import pybullet as p
 import trimesh
 from scipy.spatial.transform import Rotation
 
+from .. import atomic
 from .decomposition import collision_obj
 from .frames import SceneObject
 
@@ -135,9 +135,7 @@ def _write_urdf(folder: Path, collision: Path, com: np.ndarray, mass: float, ine
     path = folder / f"{hashlib.sha256(text.encode()).hexdigest()[:24]}.urdf"
     if not path.is_file():
         folder.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        atomic.write_text(path, text)
     return path
 
 

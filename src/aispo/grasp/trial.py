@@ -30,10 +30,9 @@ import numpy as np
 import pybullet as p
 
 from .gripper import PandaHand
+from .options import APPROACH_POLICIES  # noqa: F401 - part of this module's interface
 from .proposer import Grasp
 from .scene import ObjectAsset, add_table, load_objects
-
-APPROACH_POLICIES = ("stop-and-close", "abort")
 
 
 @dataclass(frozen=True)

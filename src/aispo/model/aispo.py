@@ -16,19 +16,18 @@ import torch
 from safetensors.torch import load_file
 from torch import nn
 
-from ..config import Config, ModelConfig, load_config
+from ..config import AISPOConfig
 from ..validation import check_image, check_metric_depth
 from .dpt import DPTHead
 from .encoders import DepthEncoder, RGBEncoder
 from .fusion import HierarchicalFusion
 from .hole_fill import push_pull_fill
-from .shape_prior import ShapePriorAutoencoder, ShapePriorEncoder, shape_prior_from_config
+from .shape_prior import ShapePriorAutoencoder, ShapePriorEncoder
 
 
 class AISPO(nn.Module):
-    def __init__(self, cfg: ModelConfig | None = None):
+    def __init__(self, cfg: AISPOConfig):
         super().__init__()
-        cfg = cfg or ModelConfig()
         self.cfg = cfg
         size = cfg.input.size
         self.depth_encoder = DepthEncoder(cfg.depth_encoder, size, cfg.max_depth, cfg.pretrained,
@@ -130,33 +129,3 @@ class AISPO(nn.Module):
         counts["total"] = sum(p.numel() for p in self.parameters())
         counts["trainable"] = sum(p.numel() for p in self.parameters() if p.requires_grad)
         return counts
-
-
-# -- factories ------------------------------------------------------------------------------------------
-ARCHS = ("aispo", "unet")
-
-
-def network_from_config(cfg: ModelConfig) -> nn.Module:
-    """The completion network a model config names: AISPO, or the learned U-Net baseline."""
-    if cfg.arch == "aispo":
-        return AISPO(cfg)
-    if cfg.arch == "unet":
-        from ..baselines.unet import DepthUNet
-
-        return DepthUNet(cfg.unet_channels, cfg.max_depth, cfg.decoder.output)
-    raise ValueError(f"config key 'model.arch': expected one of {ARCHS}, got {cfg.arch!r}")
-
-
-def build_model(preset_or_path: str | Path | Config = "tiny", **model_overrides) -> nn.Module:
-    """The network of a preset (`paper`, `tiny`, `ablation-*`, `baseline-unet`) or a config file."""
-    cfg = load_config(preset_or_path)
-    model_cfg = cfg.model
-    if model_overrides:
-        from dataclasses import replace
-        model_cfg = replace(model_cfg, **model_overrides)
-    return network_from_config(model_cfg)
-
-
-def build_shape_prior(preset_or_path: str | Path | Config = "tiny") -> ShapePriorAutoencoder:
-    """The stage-1 autoencoder of a preset or config file."""
-    return shape_prior_from_config(load_config(preset_or_path).model)

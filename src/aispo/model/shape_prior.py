@@ -112,8 +112,3 @@ class ShapePriorAutoencoder(nn.Module):
         """`(B, 3, H, W)` RGB in [0, 1] and `(B, 1, H, W)` mask -> `(B, 1, H, W)` unaligned shape depth."""
         grid = (rgb.shape[-2] // self.encoder.cfg.patch_size, rgb.shape[-1] // self.encoder.cfg.patch_size)
         return self.decoder(self.forward_features(rgb, mask), grid)
-
-
-def shape_prior_from_config(cfg) -> ShapePriorAutoencoder:
-    """The stage-1 network of a `ModelConfig`."""
-    return ShapePriorAutoencoder(cfg.shape_encoder, cfg.shape_decoder_depth, cfg.input.size)

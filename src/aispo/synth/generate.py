@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import atomic
 from . import objects, writer
 from . import scene as scene_module
 from .sensor import StereoConfig
@@ -132,9 +133,7 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
             raise ValueError(f"{split_dir} holds frames made with other settings (differs in: "
                              f"{', '.join(diff)}); use the same settings to resume, or another --out")
     else:
-        tmp = run_file.with_name(f".{RUN_FILE}.tmp")
-        tmp.write_text(json.dumps(wanted, indent=1))
-        os.replace(tmp, run_file)
+        atomic.write_json(run_file, wanted)
     return split_dir
 
 
@@ -226,8 +225,6 @@ def _shard_file(out: Path, settings: RunSettings, n: int, shard: Shard) -> Path:
 
 
 def _record_shard(out: Path, settings: RunSettings, n: int, shard: Shard) -> None:
-    from .. import atomic
-
     frames = [i for i in range(n) if shard.owns(i, settings.views)]
     atomic.write_json(_shard_file(out, settings, n, shard),
                       {"shard": [shard.index, shard.count], "n": n, "frames": len(frames),
@@ -246,8 +243,6 @@ def merge(out: str | Path, n: int, settings: RunSettings, shards: int) -> Path:
     missing = missing_frames(out, settings, n)
     if missing:
         raise ValueError(f"{split_dir}: {len(missing)} of {n} frames are missing (first: {missing[0]})")
-    from .. import atomic
-
     frames = [f"{i // settings.views:05d}/{i % settings.views:04d}" for i in range(n)]
     path = split_dir / MANIFEST
     atomic.write_json(path, {"n": n, "shards": shards, "settings": settings.as_json(), "frames": frames})

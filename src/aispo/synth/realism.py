@@ -10,16 +10,12 @@ and objects with the table and wall), and every class by GT distance.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from itertools import pairwise
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from aispo.data import open_dataset
 from aispo.data.record import Frame
 from aispo.data.stats import CLASSES, Counts, frame_counts, pixel_classes, summarise
 
@@ -124,30 +120,3 @@ def pick_examples(frames: list[Frame], count: int) -> list[Frame]:
     order = sorted(range(len(frames)), key=lambda i: -int(frames[i].mask.sum()))
     picks = [order[int(k * len(order) / (2 * count))] for k in range(count)]
     return [frames[i] for i in picks]
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--synthetic", type=Path, required=True, help="output folder of `aispo synth`")
-    parser.add_argument("--split", default="train")
-    parser.add_argument("--real", type=Path, required=True, help="ClearGrasp real folder (cleargrasp-real-d435)")
-    parser.add_argument("--json", type=Path, default=None)
-    parser.add_argument("--figure", type=Path, default=None)
-    parser.add_argument("--examples", type=int, default=2, help="synthetic frames in the figure")
-    args = parser.parse_args(argv)
-    synthetic = list(open_dataset(args.synthetic, format="synthetic", split=args.split))
-    real = list(open_dataset(args.real, format="cleargrasp"))
-    result = {"synthetic": {"path": str(args.synthetic), **dataset_statistics(synthetic)},
-              "real": {"path": str(args.real), **dataset_statistics(real)}}
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n")
-    if args.figure:
-        figure(pick_examples(synthetic, args.examples), real, args.figure)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

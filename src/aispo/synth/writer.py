@@ -29,6 +29,7 @@ import numpy as np
 from aispo.data import io
 from aispo.data.datasets.dreds import write_instance_mask
 
+from .. import atomic
 from . import materials, meshes, objects
 from .frame import FrameData
 
@@ -152,9 +153,7 @@ def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    atomic.write_text(path, text)
 
 
 def clean_incomplete(folder: Path) -> None:

@@ -24,6 +24,7 @@ from torch import nn
 from torch.utils.data import DataLoader, Sampler
 from tqdm import tqdm
 
+from .. import atomic
 from ..checkpoint import CheckpointError, load_model, read_checkpoint_config, save_model
 from ..config import Config, load_config
 from ..data import open_data_spec
@@ -31,8 +32,7 @@ from ..data.loader import FrameTensorDataset
 from ..data.transforms import FrameTransform
 from ..losses import completion_loss, shape_prior_loss
 from ..metrics import frame_metrics, mean_over_images
-from ..model.aispo import network_from_config
-from ..model.shape_prior import shape_prior_from_config
+from ..registry import create_model, create_shape_prior
 from ..runtime import cpu_has_amx, git_commit
 from .distributed import Distributed, init_distributed
 from .state import latest_checkpoint, load_training_state, save_training_state
@@ -99,8 +99,8 @@ def _prior_folder(prior: Path) -> Path:
 
 def build_stage_model(stage: str, config: Config, prior: Path | None) -> nn.Module:
     if stage == "prior":
-        return shape_prior_from_config(config.model)
-    model = network_from_config(config.model)
+        return create_shape_prior(config.model)
+    model = create_model(config.model)
     if getattr(model, "shape_encoder", None) is None:
         return model
     if prior is None:
@@ -193,14 +193,14 @@ class Trainer:
         if not self.dist.is_main:
             return
         self.run.mkdir(parents=True, exist_ok=True)
-        _write_atomic(cfg_path, yaml.safe_dump(resolved, sort_keys=False))
+        atomic.write_text(cfg_path, yaml.safe_dump(resolved, sort_keys=False))
         info = {
             "stage": self.opts.stage, "data": self.opts.data, "prior": str(self.opts.prior or ""),
             "command": " ".join(sys.argv), "commit": git_commit(), "world_size": self.dist.world_size,
             "device": str(self.device), "amp_bf16": self.amp, "global_batch": self.batch_size, "lr": self.lr,
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         }
-        _write_atomic(self.run / "run.json", json.dumps(info, indent=2) + "\n")
+        atomic.write_text(self.run / "run.json", json.dumps(info, indent=2) + "\n")
 
     def _loader(self, dataset, epoch: int, skip_batches: int) -> DataLoader:
         spec = self.config.model.input
@@ -354,12 +354,6 @@ def _log_val(writer, stage: str, val: dict[str, Any], step: int) -> None:
     for group in ("object", "all"):
         for key, value in (val.get(group) or {}).items():
             writer.add_scalar(f"{stage}/val_{group}_{key}", value, step)
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def _append_jsonl(path: Path, record: dict[str, Any]) -> None:

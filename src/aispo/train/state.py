@@ -12,7 +12,6 @@ renamed onto it, so a kill at any moment leaves `latest` pointing at a checkpoin
 from __future__ import annotations
 
 import json
-import os
 import random
 import shutil
 from pathlib import Path
@@ -22,6 +21,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from .. import atomic
 from ..checkpoint import CheckpointError, load_state, load_tensors, save_tensors
 
 KEEP = 2  # complete checkpoints kept on disk
@@ -53,9 +53,16 @@ def save_training_state(run: Path, model: nn.Module, optimizer: torch.optim.Opti
     root = run / "checkpoints"
     root.mkdir(parents=True, exist_ok=True)
     folder = root / f"step-{info['step']:08d}"
-    tmp = root / f".{folder.name}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
+    with atomic.output_set(folder) as tmp:
+        _write_state(tmp, model, optimizer, scheduler, info)
+    atomic.write_text(root / "latest", folder.name + "\n")
+    for old in sorted(root.glob("step-*"))[:-KEEP]:
+        shutil.rmtree(old, ignore_errors=True)
+    return folder
+
+
+def _write_state(tmp: Path, model: nn.Module, optimizer: torch.optim.Optimizer,
+                 scheduler: torch.optim.lr_scheduler.LRScheduler, info: dict[str, Any]) -> None:
     names = {id(p): n for n, p in model.named_parameters()}
     save_tensors(tmp / "model.safetensors", model.state_dict())
     save_tensors(tmp / "optimizer.safetensors", _optimizer_tensors(optimizer, names))
@@ -73,14 +80,6 @@ def save_training_state(run: Path, model: nn.Module, optimizer: torch.optim.Opti
         "python_rng": [py_state[0], list(py_state[1]), py_state[2]],
     })
     (tmp / "state.json").write_text(json.dumps(state, indent=1, default=_json_default))
-    shutil.rmtree(folder, ignore_errors=True)
-    os.replace(tmp, folder)
-    pointer = root / ".latest.tmp"
-    pointer.write_text(folder.name + "\n")
-    os.replace(pointer, root / "latest")
-    for old in sorted(root.glob("step-*"))[:-KEEP]:
-        shutil.rmtree(old, ignore_errors=True)
-    return folder
 
 
 def _json_default(value: Any) -> Any:

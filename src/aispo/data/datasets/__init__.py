@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import Any
 
@@ -47,29 +46,6 @@ def open_data_spec(spec: str, split: str | None = None, **options: Any) -> Frame
     return open_dataset(path, format=fmt, split=split, **options)
 
 
-def add_dataset_arguments(parser: argparse.ArgumentParser) -> None:
-    """The arguments every `aispo data ...` command takes to name a dataset."""
-    parser.add_argument("path", type=Path, help="dataset folder")
-    parser.add_argument("--format", required=True, choices=sorted(FORMATS), help="on-disk layout")
-    parser.add_argument("--split", default=None, help="split (folder, train/test, or ClearPose sets/scenes)")
-    parser.add_argument("--limit", type=int, default=None, help="look at the first N frames only")
-    parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                        help="format option, e.g. camera=d435 (transcg), kind=real (cleargrasp)")
-
-
-def open_from_arguments(args: argparse.Namespace, strict: bool = False) -> FrameDataset:
-    """`open_dataset` from the arguments of `add_dataset_arguments`."""
-    options = {}
-    for item in args.option:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"--option expects KEY=VALUE, got {item!r}")
-        options[key] = {"true": True, "false": False}.get(value.lower(), value)
-    if args.limit is not None and args.limit < 1:
-        raise ValueError(f"--limit must be >= 1, got {args.limit}")
-    return open_dataset(args.path, args.format, split=args.split, strict=strict, **options)
-
-
 __all__ = [
     "FORMATS",
     "ClearGraspDataset",
@@ -80,7 +56,6 @@ __all__ = [
     "StdDataset",
     "SyntheticDataset",
     "TransCGDataset",
-    "add_dataset_arguments",
+    "open_data_spec",
     "open_dataset",
-    "open_from_arguments",
 ]

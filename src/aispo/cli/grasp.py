@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
 
-from .decomposition import MODES, default_cache_dir
-from .proposer import PROPOSERS
-from .trial import APPROACH_POLICIES, PhysicsParams
+from ..grasp.options import APPROACH_POLICIES, MODES, PROPOSERS, default_cache_dir
 
 
 def _floats(text: str) -> tuple[float, ...]:
@@ -49,7 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true")
 
 
-def _physics(args: argparse.Namespace) -> PhysicsParams:
+def _physics(args: argparse.Namespace):
+    from ..grasp.trial import PhysicsParams
+
     if len(args.noise) != 2 or min(args.noise) < 0:
         raise ValueError(f"--noise expects MM,DEG (two numbers >= 0), got {args.noise}")
     return replace(PhysicsParams(), approach_policy=args.approach, noise_xy_m=args.noise[0] / 1000,
@@ -57,8 +56,9 @@ def _physics(args: argparse.Namespace) -> PhysicsParams:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .bench import BenchConfig, format_summary, run_bench, summarize
-    from .frames import GeometryMissingError, parse_data_spec
+    from .. import atomic
+    from ..grasp.bench import BenchConfig, format_summary, run_bench, summarize
+    from ..grasp.frames import GeometryMissingError, parse_data_spec
 
     methods = [m for m in args.method.split(",") if m]
     try:
@@ -76,5 +76,11 @@ def run(args: argparse.Namespace) -> int:
     summary = summarize(records, reference)
     print(format_summary(summary))
     if args.summary:
-        args.summary.write_text(json.dumps(summary, indent=1))
+        atomic.write_json(args.summary, summary)
     return 0
+
+
+def register(commands, common) -> None:
+    parser = commands.add_parser('grasp-bench', parents=[common], help='simulated grasp success from a depth method', description='simulated grasp success from a depth method')
+    add_arguments(parser)
+    parser.set_defaults(run=run)

@@ -6,8 +6,8 @@ import argparse
 import dataclasses
 import sys
 
-from .objects import SPLITS
-from .scene import RECIPES
+from ..synth.objects import SPLITS
+from ..synth.scene import RECIPES
 
 
 def _positive_int(text: str) -> int:
@@ -33,8 +33,8 @@ def _resolution(text: str) -> tuple[int, int]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .generate import RunSettings
-    from .sensor import StereoConfig
+    from ..synth.generate import RunSettings
+    from ..synth.sensor import StereoConfig
 
     run, stereo = RunSettings(seed=0, split="train", size=(240, 320)), StereoConfig()
     parser.add_argument("--out", required=True, help="output folder (frames go to OUT/<split>/<scene>/)")
@@ -72,9 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .generate import RunSettings, Shard, generate, merge
-    from .mitsuba_setup import RendererUnavailable
-    from .sensor import StereoConfig
+    from ..synth.generate import RunSettings, Shard, generate, merge
+    from ..synth.mitsuba_setup import RendererUnavailable
+    from ..synth.sensor import StereoConfig
 
     settings = RunSettings(seed=args.seed, split=args.split, size=tuple(args.resolution), views=args.views,
                            rgb_spp=args.rgb_spp, save_ir=args.ir, scenes=args.scenes, denoise=args.denoise,
@@ -93,3 +93,9 @@ def run(args: argparse.Namespace) -> int:
     part = "" if args.shard == "0/1" else f" (shard {args.shard})"
     print(f"aispo synth: {made} new frame(s){part}, {args.n} in {args.out}/{args.split}")
     return 0
+
+
+def register(commands, common) -> None:
+    parser = commands.add_parser('synth', parents=[common], help='render synthetic RGB-D frames with a simulated active-stereo camera', description='render synthetic RGB-D frames with a simulated active-stereo camera')
+    add_arguments(parser)
+    parser.set_defaults(run=run)

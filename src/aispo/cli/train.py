@@ -1,11 +1,9 @@
-"""Arguments shared by `aispo train-prior`, `aispo train` and `torchrun -m aispo.train {train-prior,train}`."""
+"""`aispo train-prior`, `aispo train` (and `torchrun -m aispo.train {train-prior,train}`, the same flags)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-
-from .engine import Trainer, TrainOptions
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -39,7 +37,9 @@ def _run(stage: str, args: argparse.Namespace) -> int:
     for name in ("epochs", "max_steps", "batch_size", "workers", "checkpoint_every"):
         value = getattr(args, name)
         if value is not None and value < (0 if name == "workers" else 1):
-            raise SystemExit(f"--{name.replace('_', '-')} must be positive, got {value}")
+            raise ValueError(f"--{name.replace('_', '-')} must be positive, got {value}")
+    from ..train.engine import Trainer, TrainOptions
+
     opts = TrainOptions(
         stage=stage, config=args.config, data=args.data, out=args.out, prior=getattr(args, "prior", None),
         resume=args.resume, epochs=args.epochs, max_steps=args.max_steps, batch_size=args.batch_size,
@@ -58,3 +58,15 @@ def run_prior(args: argparse.Namespace) -> int:
 
 def run_completion(args: argparse.Namespace) -> int:
     return _run("completion", args)
+
+
+def register(commands, common) -> None:
+    prior = commands.add_parser("train-prior", parents=[common], help="stage 1: train the shape-prior autoencoder",
+                                description="stage 1: train the shape-prior autoencoder")
+    add_prior_arguments(prior)
+    prior.set_defaults(run=run_prior)
+    completion = commands.add_parser("train", parents=[common],
+                                     help="stage 2: train the full network on a frozen shape prior",
+                                     description="stage 2: train the full network on a frozen shape prior")
+    add_completion_arguments(completion)
+    completion.set_defaults(run=run_completion)

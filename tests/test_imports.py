@@ -1,0 +1,77 @@
+"""The package's import graph: no cycle anywhere, and `aispo.model` depends on nothing above it."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import aispo
+
+PACKAGE = Path(aispo.__file__).parent
+# What the network may import from the project: its own files, the typed configs and the tensor checks.
+MODEL_MAY_IMPORT = ("aispo.model", "aispo.config", "aispo.validation")
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(path: Path) -> set[str]:
+    """Every aispo module `path` imports, at module level or inside functions."""
+    name = _module_name(path)
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.startswith("aispo")}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.startswith("aispo"):
+                found.add(target)
+                found |= {f"{target}.{a.name}" for a in node.names}
+    # Importing a.b.c runs the __init__ of a and a.b first.
+    return found | {".".join(t.split(".")[:k]) for t in found for k in range(2, t.count(".") + 1)}
+
+
+def _graph() -> dict[str, set[str]]:
+    modules = {_module_name(p): p for p in PACKAGE.rglob("*.py")}
+    return {name: {m for m in _imports(path) if m in modules and m != name} for name, path in modules.items()}
+
+
+def test_no_import_cycle():
+    graph = _graph()
+    state: dict[str, int] = {}
+
+    def visit(node: str, trail: list[str]) -> None:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            # importing a package's submodule runs the package's __init__ first; that edge is not a cycle
+            if node.startswith(nxt + "."):
+                continue
+            if state.get(nxt) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(trail[trail.index(nxt):] + [nxt]))
+            if nxt not in state:
+                visit(nxt, trail + [nxt])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+
+
+def test_the_model_package_depends_on_nothing_above_it():
+    graph = _graph()
+    for name, targets in graph.items():
+        if name.startswith("aispo.model"):
+            above = sorted(t for t in targets if not t.startswith(MODEL_MAY_IMPORT))
+            assert not above, f"{name} imports {above}"
+
+
+def test_the_graph_sees_relative_imports():
+    assert "aispo.model.dpt" in _graph()["aispo.model.aispo"]
