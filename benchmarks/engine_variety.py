@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import cv2
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         "colour": {"engine": summarise(engine_colour), "real": summarise(real_colour),
                    "real_frames": [str(p.relative_to(REPO.parent)) for p in REAL_COLOUR if p.is_file()]},
         "machine": machine_info(), "commit": git_commit(),
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     atomic.write_json(args.json, result, indent=2)
     rows = [np.concatenate(tiles[k:k + 8], axis=1) for k in range(0, len(tiles) - len(tiles) % 8, 8)]

@@ -14,7 +14,7 @@ import argparse
 import json
 import shutil
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
                         for k in ours)
     record = {"info": info, "prior_info": prior_info, "results": results, "target": TARGET, "target_met": met,
               "better_than_inpainting_on_every_metric": beats_inpaint, "machine": machine_info(),
-              "commit": git_commit(), "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+              "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
     (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
     record["limitations"] = limitations(args.prior, args.data, config)
     (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")

@@ -14,7 +14,7 @@ import json
 import statistics
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import torch
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         "peak_memory_gib": torch.cuda.max_memory_allocated() / 2**30,
         "loss_first_last": [losses[0], losses[-1]], "parameters": model.count_parameters(),
         "machine": machine_info(), "commit": git_commit(),
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")

@@ -26,9 +26,9 @@ from grasp_throughput import machine, make_frames
 
 from aispo import atomic  # noqa: E402
 from aispo.grasp.bench import BenchConfig, run_bench
-from aispo.methods import register
 from aispo.grasp.stats import wilson_interval
 from aispo.grasp.trial import PhysicsParams
+from aispo.methods import register
 
 REPO = Path(__file__).resolve().parents[1]
 ALPHAS = (0.9, 0.8, 0.7)

@@ -41,11 +41,12 @@ def make_frames(root: Path, count: int, seed: int, raw: dict[str, str] | None = 
     for i in range(count):
         objects = [ts.ToyObject(ts.cup_mesh(), "transparent", "cup", tuple(rng.uniform(-0.02, 0.02, 2)),
                                 rng.uniform(0, 2 * np.pi)),
-                   ts.ToyObject(ts.can_mesh(), "specular", "can", (0.15 + rng.uniform(-0.02, 0.02),
-                                                                    rng.uniform(-0.02, 0.02)), rng.uniform(0, 2 * np.pi))]
+                   ts.ToyObject(ts.can_mesh(), "specular", "can",
+                                (0.15 + rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02)),
+                                rng.uniform(0, 2 * np.pi))]
         camera = ts.orbit_camera(azimuth_deg=-90 + rng.uniform(-30, 30), target=(0.075, 0.0, 0.05))
-        ts.write_toy_frame(root / "test" / f"{i:05d}", 0, objects, camera_pose=camera, size=(240, 320), focal=307.5,
-                           raw=raw)
+        ts.write_toy_frame(root / "test" / f"{i:05d}", 0, objects, camera_pose=camera, size=(240, 320),
+                           focal=307.5, raw=raw)
 
 
 def main() -> int:

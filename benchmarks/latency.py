@@ -12,7 +12,7 @@ import os
 import statistics
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 # timm's Swin uses PyTorch's fused attention (SDPA) only when asked.
@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         "parameters": model.count_parameters(),
         "machine": machine_info(),
         "commit": git_commit(),
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     out = args.out or RESULTS / f"latency_{args.preset}_{args.device}_{args.dtype}.json"
     atomic.write_json(out, result, indent=2)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import gzip
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import cv2
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         cv2.imwrite(str(tmp), cv2.cvtColor(figure, cv2.COLOR_RGB2BGR))
 
     stamp = {"machine": machine_info(), "commit": git_commit(),
-             "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+             "date": datetime.now(UTC).isoformat(timespec="seconds"),
              "aispo": str(args.aispo), "unet": str(args.unet)}
     atomic.write_json(args.json, {**stamp, "results": results}, indent=2)
     replace_section(args.doc, "real-frames", render(results, stamp), header="# Results on this project's data\n")

@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         tables["ablation"].append(score(test, name, "aispo", ckpt, "native", args.limit))
 
     stamp = {"machine": machine_info(), "commit": git_commit(),
-             "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+             "date": datetime.now(UTC).isoformat(timespec="seconds"),
              "data": str(args.data), "n_test_frames": len(test), "missing": missing}
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({**stamp, "tables": tables}, indent=2) + "\n")

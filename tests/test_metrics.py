@@ -10,7 +10,7 @@ import torch
 
 from aispo.metrics import PROTOCOLS, depth_metrics, frame_metrics, get_protocol, mean_over_images
 
-RANGE = dict(min_depth=0.1, max_depth=10.0)
+RANGE = {"min_depth": 0.1, "max_depth": 10.0}
 
 
 def test_hand_computed_values():
@@ -50,8 +50,8 @@ def test_mask_selects_pixels_and_empty_mask_gives_none():
 
 
 def test_mean_over_images_skips_nones():
-    a = dict(rmse=1.0, mae=1.0, rel=1.0, delta_105=0.0, delta_110=0.0, delta_125=0.0)
-    b = dict(rmse=3.0, mae=3.0, rel=3.0, delta_105=100.0, delta_110=100.0, delta_125=100.0)
+    a = {"rmse": 1.0, "mae": 1.0, "rel": 1.0, "delta_105": 0.0, "delta_110": 0.0, "delta_125": 0.0}
+    b = {"rmse": 3.0, "mae": 3.0, "rel": 3.0, "delta_105": 100.0, "delta_110": 100.0, "delta_125": 100.0}
     mean = mean_over_images([a, None, b])
     assert mean["rmse"] == 2.0 and mean["delta_125"] == 50.0
     assert mean_over_images([None, None]) is None

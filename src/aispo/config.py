@@ -153,7 +153,7 @@ class ConfigError(ValueError):
 def _to_plain(value: Any) -> Any:
     if isinstance(value, dict):
         return {k: _to_plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
+    if isinstance(value, list | tuple):
         return [_to_plain(v) for v in value]
     return value
 
@@ -174,7 +174,7 @@ def _convert(value: Any, annotation: Any, key: str) -> Any:
                 pass
         raise ConfigError(f"config key '{key}': expected {annotation}, got {value!r}")
     if origin is tuple:
-        if not isinstance(value, (list, tuple)):
+        if not isinstance(value, list | tuple):
             raise ConfigError(f"config key '{key}': expected a list, got {value!r}")
         args = typing.get_args(annotation)
         if len(args) == 2 and args[1] is Ellipsis:
@@ -187,7 +187,7 @@ def _convert(value: Any, annotation: Any, key: str) -> Any:
             raise ConfigError(f"config key '{key}': expected a mapping, got {value!r}")
         return _build(annotation, value, key)
     if annotation is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"config key '{key}': expected a number, got {value!r}")
         return float(value)
     if annotation is int:
@@ -289,10 +289,9 @@ def _check_choices(config: Config) -> None:
     if output not in DECODER_OUTPUTS:
         raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")
     h, w = model.input.size
-    if min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple:
-        if model.input.fit == "aspect":
-            raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
-                              f"model.input.multiple ({model.input.multiple})")
+    if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":
+        raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
+                          f"model.input.multiple ({model.input.multiple})")
 
 
 def load_config(preset_or_path: str | Path | Config) -> Config:

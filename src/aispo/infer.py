@@ -19,8 +19,8 @@ from . import preprocess
 from .checkpoint import CheckpointError, load_model
 from .config import InputConfig
 from .geometry import backproject
-from .runtime import cpu_has_amx
 from .inputs import check_frame
+from .runtime import cpu_has_amx
 
 
 @dataclass

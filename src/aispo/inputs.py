@@ -198,10 +198,7 @@ def check_mask(mask: np.ndarray, size: tuple[int, int], where: str, notes: Notes
         raise InputError(f"{where}: expected an (H, W) mask, got shape {mask.shape}")
     if mask.shape != tuple(size):
         raise InputError(f"{where}: mask is {mask.shape[1]}x{mask.shape[0]} but the frame is {size[1]}x{size[0]}")
-    if mask.dtype == bool:
-        out = mask
-    else:
-        out = _mask_from_levels(mask, where, notes)
+    out = mask if mask.dtype == bool else _mask_from_levels(mask, where, notes)
     if not out.any():
         raise InputError(f"{where}: the mask marks no pixel; expected the transparent / specular objects "
                          f"(non-zero = object)")

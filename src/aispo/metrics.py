@@ -106,9 +106,10 @@ def _resize_nearest(x: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     if x.shape[::-1] == tuple(size):
         return x
     dtype = x.dtype
-    src = x.astype(np.uint8) if dtype == bool else x.astype(np.float32)
+    is_bool = dtype == np.bool_
+    src = x.astype(np.uint8) if is_bool else x.astype(np.float32)
     out = cv2.resize(src, size, interpolation=cv2.INTER_NEAREST)
-    return out.astype(bool) if dtype == bool else out
+    return out.astype(bool) if is_bool else out
 
 
 def frame_metrics(pred, gt, mask, protocol: str | Protocol = "native") -> dict[str, dict | None]:
@@ -119,7 +120,7 @@ def frame_metrics(pred, gt, mask, protocol: str | Protocol = "native") -> dict[s
     if proto.eval_size is not None:
         p, g = _resize_nearest(p, proto.eval_size), _resize_nearest(g, proto.eval_size)
         m = _resize_nearest(m, proto.eval_size) if m is not None else None
-    kw = dict(min_depth=proto.min_depth, max_depth=proto.max_depth)
+    kw = {"min_depth": proto.min_depth, "max_depth": proto.max_depth}
     return {
         "object": depth_metrics(p, g, m, **kw) if m is not None else None,
         "all": depth_metrics(p, g, None, **kw),

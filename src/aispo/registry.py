@@ -40,10 +40,7 @@ def available_models() -> list[str]:
 
 def model_config(name_or_config: str | Path | Config | ModelConfig, **overrides: Any) -> ModelConfig:
     """The model config a preset, file, `Config` or model config names, with `overrides` applied."""
-    if isinstance(name_or_config, (AISPOConfig, UNetConfig)):
-        cfg = name_or_config
-    else:
-        cfg = load_config(name_or_config).model
+    cfg = name_or_config if isinstance(name_or_config, AISPOConfig | UNetConfig) else load_config(name_or_config).model
     return dataclasses.replace(cfg, **overrides) if overrides else cfg
 
 

@@ -48,7 +48,7 @@ def test_real_cleargrasp_frames_improve_on_raw(shared_dir):
         gt = read_depth(root / f"{frame}-opaque-depth-img.exr")
         mask = read_mask(root / f"{frame}-mask.png")
         filled = inpaint_depth(raw, mask)
-        assert 0.3 < filled[mask].min() and filled[mask].max() < 1.5
+        assert filled[mask].min() > 0.3 and filled[mask].max() < 1.5
         raw_mae = frame_metrics(raw, gt, mask, "cleargrasp")["object"]["mae"]
         fill_mae = frame_metrics(filled, gt, mask, "cleargrasp")["object"]["mae"]
         assert fill_mae < raw_mae

@@ -88,7 +88,8 @@ def write_std_frame(folder: Path, prefix: str = "0000", gt_name: str = "_gt_dept
     write_rgb(folder / f"{prefix}_color.png", s["rgb"])
     write_exr(folder / f"{prefix}_depth_415.exr", s["raw"])
     write_exr(folder / f"{prefix}{gt_name}", s["gt"])
-    assert cv2.imwrite(str(folder / f"{prefix}_mask.png"), np.where(s["instances"] == 0, 255, s["instances"]).astype(np.uint8))
+    labels = np.where(s["instances"] == 0, 255, s["instances"]).astype(np.uint8)
+    assert cv2.imwrite(str(folder / f"{prefix}_mask.png"), labels)
     if with_meta:
         (folder / f"{prefix}_meta.txt").write_text(meta_lines())
     return s

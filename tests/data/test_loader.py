@@ -25,7 +25,7 @@ def test_item_keys_shapes_and_values(dreds):
     frame = dreds[0]
     item = frame_to_tensors(frame)
     assert item["rgb"].shape == (3, 36, 64) and item["rgb"].dtype == torch.float32
-    assert 0.0 <= float(item["rgb"].min()) and float(item["rgb"].max()) <= 1.0
+    assert float(item["rgb"].min()) >= 0.0 and float(item["rgb"].max()) <= 1.0
     np.testing.assert_allclose(item["rgb"][:, 3, 5].numpy(), frame.rgb[3, 5] / 255.0, rtol=1e-6)
     for key in ("raw_depth", "gt_depth", "mask", "valid"):
         assert item[key].shape == (1, 36, 64) and item[key].dtype == torch.float32
@@ -37,7 +37,7 @@ def test_item_keys_shapes_and_values(dreds):
 
 
 def _batches(loader) -> list[dict]:
-    return [batch for batch in loader]
+    return list(loader)
 
 
 def test_loader_batches_and_reproducibility(dreds):

@@ -22,7 +22,7 @@ def test_stats_exact_on_fixture(tmp_path, capsys):
     write_dreds_frame(tmp_path / "train" / "00000")
     result = stats(capsys, str(tmp_path), "--format", "dreds")
     assert set(result) == {"transparent", "specular", "diffuse", "background"}
-    assert all(KEYS <= set(row) for row in result.values())
+    assert all(set(row) >= KEYS for row in result.values())
     (r0, r1, c0, c1), _ = BOXES[1]
     assert result["transparent"] == {"missing_fraction": 1.0, "mae_present_m": None, "median_present_m": None,
                                      "within_1cm_fraction": 0.0, "n_pixels": (r1 - r0) * (c1 - c0)}

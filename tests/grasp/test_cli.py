@@ -13,8 +13,8 @@ def test_cli_runs_and_writes_json(glass_root, grasp_cache, tmp_path, capsys):
     assert code == 0
     records = [json.loads(line) for line in out.read_text().splitlines()]
     assert len(records) == 4
-    assert {k for k in ("method", "frame", "object_id", "material", "friction", "seed", "proposal", "outcome",
-                        "reason")} <= set(records[0])
+    assert {"method", "frame", "object_id", "material", "friction", "seed", "proposal", "outcome",
+                        "reason"} <= set(records[0])
     table = capsys.readouterr().out
     assert "| gt | 1.00" in table and "| raw | 0.00" in table
 

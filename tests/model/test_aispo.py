@@ -121,16 +121,16 @@ def test_load_shape_prior_copies_the_stage1_encoder():
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (dict(rgb=torch.rand(1, 4, SIZE, SIZE)), r"rgb: expected 3 channel"),
-        (dict(rgb=torch.rand(3, SIZE, SIZE)), r"rgb: expected shape"),
-        (dict(raw=torch.rand(1, 1, 128, 128)), r"raw_depth: expected spatial size \(256, 256\)"),
-        (dict(raw=torch.randint(0, 5, (1, 1, SIZE, SIZE))), r"raw_depth: expected a floating-point"),
-        (dict(raw=torch.full((1, 1, SIZE, SIZE), float("nan"))), r"raw_depth: contains 65536 NaN"),
-        (dict(raw=torch.full((1, 1, SIZE, SIZE), 650.0)), r"raw_depth: .*millimetres"),
-        (dict(raw=torch.full((1, 1, SIZE, SIZE), -1.0)), r"raw_depth: depth must be >= 0"),
-        (dict(mask=torch.rand(1, 1, SIZE, SIZE)), r"mask: a mask must be bool or hold only 0 and 1"),
-        (dict(mask=torch.zeros(2, 1, SIZE, SIZE)), r"mask: expected batch size 1"),
-        (dict(mask=None), r"mask: this model uses the shape prior"),
+        ({"rgb": torch.rand(1, 4, SIZE, SIZE)}, r"rgb: expected 3 channel"),
+        ({"rgb": torch.rand(3, SIZE, SIZE)}, r"rgb: expected shape"),
+        ({"raw": torch.rand(1, 1, 128, 128)}, r"raw_depth: expected spatial size \(256, 256\)"),
+        ({"raw": torch.randint(0, 5, (1, 1, SIZE, SIZE))}, r"raw_depth: expected a floating-point"),
+        ({"raw": torch.full((1, 1, SIZE, SIZE), float("nan"))}, r"raw_depth: contains 65536 NaN"),
+        ({"raw": torch.full((1, 1, SIZE, SIZE), 650.0)}, r"raw_depth: .*millimetres"),
+        ({"raw": torch.full((1, 1, SIZE, SIZE), -1.0)}, r"raw_depth: depth must be >= 0"),
+        ({"mask": torch.rand(1, 1, SIZE, SIZE)}, r"mask: a mask must be bool or hold only 0 and 1"),
+        ({"mask": torch.zeros(2, 1, SIZE, SIZE)}, r"mask: expected batch size 1"),
+        ({"mask": None}, r"mask: this model uses the shape prior"),
     ],
 )
 def test_bad_inputs_raise_naming_the_argument(args, message):
@@ -138,7 +138,7 @@ def test_bad_inputs_raise_naming_the_argument(args, message):
     rgb, raw, mask = _inputs(batch=1)
     rgb = args.get("rgb", rgb)
     raw = args.get("raw", raw)
-    mask = args["mask"] if "mask" in args else mask
+    mask = args.get("mask", mask)
     with pytest.raises(ValueError, match=message):
         model(rgb, raw, mask)
 

@@ -47,8 +47,8 @@ def dataset(tmp_path_factory) -> Path:
 
 
 def _opts(stage, data, out, **kw) -> TrainOptions:
-    base = dict(stage=stage, config=MICRO, data=f"synthetic:{data}", out=out, device="cpu", amp="off",
-                workers=0, checkpoint_every=2, max_val_frames=2)
+    base = {"stage": stage, "config": MICRO, "data": f"synthetic:{data}", "out": out, "device": "cpu", "amp": "off",
+                "workers": 0, "checkpoint_every": 2, "max_val_frames": 2}
     base.update(kw)
     return TrainOptions(**base)
 

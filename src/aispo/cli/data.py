@@ -103,7 +103,8 @@ def run_stats(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
     else:
-        print(_stats_table(result, len(dataset) if args.limit is None else min(args.limit, len(dataset)), len(failures)))
+        shown = len(dataset) if args.limit is None else min(args.limit, len(dataset))
+        print(_stats_table(result, shown, len(failures)))
     return 0 if total_pixels(total) else 1
 
 

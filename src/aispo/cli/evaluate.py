@@ -7,7 +7,8 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. cleargrasp:tests/testdata/cleargrasp-real-d435")
+    parser.add_argument("--data", required=True,
+                        help="FORMAT:PATH, e.g. cleargrasp:tests/testdata/cleargrasp-real-d435")
     parser.add_argument("--split", default=None, help="split of the format (e.g. test); default: everything")
     parser.add_argument("--method", default="aispo", help="gt, raw, inpaint, aispo, unet or module:factory")
     parser.add_argument("--checkpoint", type=Path, default=None,

@@ -81,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands, common) -> None:
-    parser = commands.add_parser('grasp-bench', parents=[common], help='simulated grasp success from a depth method', description='simulated grasp success from a depth method')
+    help_text = "simulated grasp success from a depth method"
+    parser = commands.add_parser("grasp-bench", parents=[common], help=help_text, description=help_text)
     add_arguments(parser)
     parser.set_defaults(run=run)

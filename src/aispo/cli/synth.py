@@ -96,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands, common) -> None:
-    parser = commands.add_parser('synth', parents=[common], help='render synthetic RGB-D frames with a simulated active-stereo camera', description='render synthetic RGB-D frames with a simulated active-stereo camera')
+    help_text = "render synthetic RGB-D frames with a simulated active-stereo camera"
+    parser = commands.add_parser("synth", parents=[common], help=help_text, description=help_text)
     add_arguments(parser)
     parser.set_defaults(run=run)

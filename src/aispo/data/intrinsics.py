@@ -7,6 +7,7 @@ horizontal flip maps x to W - 1 - x. Every K here is (3, 3) float64 at the resol
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 from pathlib import Path
@@ -205,10 +206,8 @@ def read_intrinsics(path: str | Path, image_size: Size) -> np.ndarray:
         K, size = _read_json_intrinsics(path)
     elif suffix in (".yaml", ".yml", ".xml"):
         data = None
-        try:
+        with contextlib.suppress(FileFormatError):  # OpenCV FileStorage YAML (!!opencv-matrix) is not plain YAML
             data = _load_yaml(path)
-        except FileFormatError:
-            pass  # OpenCV FileStorage YAML ("%YAML:1.0", !!opencv-matrix) is not plain YAML
         pinhole = {"fx", "fy", "cx", "cy"}
         if data is not None and pinhole & set(data):
             missing = sorted(pinhole - set(data))

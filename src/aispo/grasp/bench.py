@@ -8,8 +8,8 @@ client each), results in plan order, one JSON line per trial appended as it arri
 Targets no depth method can be judged on get one "skipped" record per trial key, with the reason, and are
 excluded from the rates: those whose true geometry at the grasp height does not fit the open gripper with
 5 mm to spare on each side (wider than 7 cm),
-those the camera does not see (fewer than 20 pixels in the instance mask), and those that are not at rest in simulation as saved (they move > 1 cm while the scene settles, e.g. a
-lying cylinder that rolls).
+those the camera does not see (fewer than 20 pixels in the instance mask), and those that are not at rest in
+simulation as saved (they move > 1 cm while the scene settles, e.g. a lying cylinder that rolls).
 """
 
 from __future__ import annotations

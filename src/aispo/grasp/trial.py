@@ -14,8 +14,8 @@ force between the hand and anything exceeds 20 N, the hand stops where it is and
 Success (all required): the target's centre of mass rises >= 10 cm above its settled height after the hold;
 both fingers touch the target at the end; finger gap > 2 mm; no other object rose more than 2 cm.
 Failure reasons: no_proposal, target_unstable (moved > 1 cm while settling, before the hand came; the
-benchmark skips such targets up front with `settle_shifts`), aborted_on_contact, missed (fingers closed on nothing of the target), one_finger_contact, dropped (rose
-< 10 cm), other_object_lifted.
+benchmark skips such targets up front with `settle_shifts`), aborted_on_contact, missed (fingers closed on
+nothing of the target), one_finger_contact, dropped (rose < 10 cm), other_object_lifted.
 
 Each trial resets the simulation, so a record depends only on its inputs (bitwise, on one machine).
 """

@@ -71,7 +71,7 @@ class AISPO(nn.Module):
         """Copy the stage-1 encoder ε into `shape_encoder` (an autoencoder, its state dict or a file)."""
         if self.shape_encoder is None:
             raise ValueError("this model was built with use_shape_prior=False; it has no shape encoder")
-        if isinstance(prior, (str, Path)):
+        if isinstance(prior, str | Path):
             prior = load_file(str(prior))
         state = prior.state_dict() if isinstance(prior, nn.Module) else prior
         encoder_state = {k.removeprefix("encoder."): v for k, v in state.items() if k.startswith("encoder.")}

@@ -61,7 +61,8 @@ class RunSettings:
         if self.scenes not in scene_module.RECIPES:
             raise ValueError(f"unknown scene recipe {self.scenes!r}; expected one of {', '.join(scene_module.RECIPES)}")
         if self.denoise not in DENOISE_QUALITIES:
-            raise ValueError(f"unknown denoise quality {self.denoise!r}; expected one of {', '.join(DENOISE_QUALITIES)}")
+            raise ValueError(f"unknown denoise quality {self.denoise!r}; "
+                             f"expected one of {', '.join(DENOISE_QUALITIES)}")
         if self.stereo.sgbm_mode not in ("sgbm", "3way"):
             raise ValueError(f"unknown SGBM mode {self.stereo.sgbm_mode!r}; expected sgbm or 3way")
         if not 0 <= self.seed < 2 ** 32:

@@ -22,8 +22,9 @@ TRAIN_BANDS = tuple(b for b in range(10) if b not in TEST_BANDS)
 SPLITS = ("train", "val", "test")
 
 # DREDS class labels (0 other, 1 bottle, 2 bowl, 3 camera, 4 can, 5 car, 6 mug, 7 aeroplane).
-DREDS_CLASS = {"bottle": 1, "bowl": 2, "dish": 2, "plate": 2, "pot": 2, "lid": 0, "tray": 0, "clear_box": 0, "can": 4, "mug": 6, "cup": 6, "tumbler": 6,
-               "wine_glass": 6, "jar": 0, "box": 0, "cylinder": 0, "blob": 0}
+DREDS_CLASS = {"bottle": 1, "bowl": 2, "dish": 2, "plate": 2, "pot": 2, "lid": 0, "tray": 0, "clear_box": 0,
+               "can": 4, "mug": 6, "cup": 6, "tumbler": 6, "wine_glass": 6, "jar": 0, "box": 0, "cylinder": 0,
+               "blob": 0}
 
 
 @dataclass
@@ -212,7 +213,8 @@ def _box_object(rng: np.random.Generator, category: str, code: float):
 REVOLVED: dict[str, tuple[str, Callable]] = {
     "cup": ("glassware", cup), "tumbler": ("glassware", tumbler), "wine_glass": ("glassware", wine_glass),
     "bottle": ("glassware", bottle), "bowl": ("glassware", bowl), "dish": ("glassware", dish),
-    "jar": ("glassware", jar), "plate": ("glassware", plate), "lid": ("glassware", lid), "can": ("metal", can), "mug": ("metal", mug), "pot": ("metal", pot),
+    "jar": ("glassware", jar), "plate": ("glassware", plate), "lid": ("glassware", lid), "can": ("metal", can),
+    "mug": ("metal", mug), "pot": ("metal", pot),
     "cylinder": ("diffuse", cylinder),
 }
 # The first categories (the "tabletop" recipe draws from these only, so its runs stay reproducible).

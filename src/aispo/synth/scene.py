@@ -51,7 +51,7 @@ class Recipe:
 def json_ready(value: Any) -> Any:
     if isinstance(value, dict):
         return {k: json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
+    if isinstance(value, list | tuple):
         return [json_ready(v) for v in value]
     return value
 

@@ -85,7 +85,7 @@ def _write_state(tmp: Path, model: nn.Module, optimizer: torch.optim.Optimizer,
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return value.tolist()
-    if isinstance(value, (np.integer, np.floating)):
+    if isinstance(value, np.integer | np.floating):
         return value.item()
     raise TypeError(f"cannot store {type(value).__name__} in state.json")
 

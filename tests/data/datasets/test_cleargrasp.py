@@ -61,7 +61,7 @@ def test_real_cleargrasp_d435_frames(testdata_dir):
         assert frame.rgb.shape == (720, 1280, 3)
         for depth in (frame.raw_depth, frame.gt_depth):
             present = depth[depth > 0]
-            assert 0.3 <= present.min() and present.max() <= 1.5
+            assert present.min() >= 0.3 and present.max() <= 1.5
         assert 0.01 < frame.mask.mean() < 0.2
         missing = (frame.raw_depth[frame.mask & (frame.gt_depth > 0)] == 0).mean()
         assert 0.22 <= missing <= 0.75

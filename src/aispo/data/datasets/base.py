@@ -64,7 +64,7 @@ class FrameDataset(Sequence):
         return len(self.entries)
 
     def __getitem__(self, index: int) -> Frame:  # type: ignore[override]
-        if not isinstance(index, (int, np.integer)):
+        if not isinstance(index, int | np.integer):
             raise TypeError(f"{type(self).__name__} indices must be integers, got {type(index).__name__}")
         if not -len(self) <= index < len(self):
             raise IndexError(f"frame {index} out of range: {self.root} has {len(self)} {self.format} frames")

@@ -140,8 +140,8 @@ class DredsDataset(FrameDataset):
     """ROOT/<split>/<scene>/NNNN_color.png, _simDepthImage.exr, _depth_120.exr, _mask.exr, _meta.txt"""
 
     format = "dreds"
-    roles: ClassVar[dict[str, str]] = {"rgb": "_color.png", "raw": "_simDepthImage.exr", "gt": "_depth_120.exr", "mask": "_mask.exr",
-             "meta": "_meta.txt"}
+    roles: ClassVar[dict[str, str]] = {"rgb": "_color.png", "raw": "_simDepthImage.exr", "gt": "_depth_120.exr",
+                                       "mask": "_mask.exr", "meta": "_meta.txt"}
     required: ClassVar[tuple[str, ...]] = ("rgb", "raw", "gt", "mask", "meta")
     base_K, base_size = DREDS_K, (360, 640)
 
@@ -170,8 +170,8 @@ class StdDataset(DredsDataset):
     """ROOT/<scene>/NNNN_color.png, _depth_415.exr, _gt_depth.exr (or _depth_0.exr), _mask.png [, _meta.txt]"""
 
     format = "std"
-    roles: ClassVar[dict[str, str]] = {"rgb": "_color.png", "raw": "_depth_415.exr", "gt": "_gt_depth.exr", "gt0": "_depth_0.exr",
-             "mask": "_mask.png", "meta": "_meta.txt"}
+    roles: ClassVar[dict[str, str]] = {"rgb": "_color.png", "raw": "_depth_415.exr", "gt": "_gt_depth.exr",
+                                       "gt0": "_depth_0.exr", "mask": "_mask.png", "meta": "_meta.txt"}
     required = ("rgb", "raw", "mask")
     base_K, base_size = STD_K, (720, 1280)
 

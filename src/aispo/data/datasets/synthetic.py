@@ -30,7 +30,8 @@ class SyntheticDataset(DredsDataset):
     """ROOT/<split>/<scene>/NNNN_color.png, _simDepthImage.exr, _depth_120.exr, _mask.exr, _meta.txt, _frame.json"""
 
     format = "synthetic"
-    roles: ClassVar[dict[str, str]] = {**DredsDataset.roles, "json": "_frame.json", "ir_l": "_ir_l.png", "ir_r": "_ir_r.png"}
+    roles: ClassVar[dict[str, str]] = {**DredsDataset.roles, "json": "_frame.json", "ir_l": "_ir_l.png",
+                                       "ir_r": "_ir_r.png"}
     required = ("rgb", "raw", "gt", "mask", "meta", "json")
 
     def __init__(self, root: str | Path, split: str | None = None, strict: bool = True,
