@@ -77,3 +77,20 @@ def test_stale_partial_folder_is_removed_on_resume(tiny_run):
     (stale / "0000_color.part.png").write_bytes(b"half a file")
     assert generate(tiny_run, 2, TINY, show_progress=False) == 1
     assert not stale.exists() and (folder / "0000_frame.json").is_file()
+
+
+def test_workers_stop_when_the_parent_is_killed(tmp_path):
+    """kill -9 of `aispo synth --workers 2`: its worker processes notice and stop after their current frame
+    instead of rendering on as orphans."""
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "aispo.cli", *COMMAND[:2], "200", *COMMAND[3:], "--workers", "2",
+               "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while len(_complete(out)) < 4 and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.01)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    at_kill = len(_complete(out))
+    time.sleep(6)  # an orphan would render many 48 px frames in this time
+    assert len(_complete(out)) <= at_kill + 2  # at most the frame each worker was on

@@ -256,7 +256,7 @@ def _run_workers(out: Path, settings: RunSettings, todo: list[int], workers: int
     threads = max(1, (os.cpu_count() or 1) // workers)
     # Whole scenes per worker: the views of a scene share its folder (and its one-off scene upload).
     parts = [[i for i in todo if (i // settings.views) % workers == k] for k in range(workers)]
-    processes = [context.Process(target=_worker, args=(str(out), settings, part, threads, done),
+    processes = [context.Process(target=_worker, args=(str(out), settings, part, threads, done, os.getpid()),
                                  name=f"aispo-synth-{k}") for k, part in enumerate(parts) if part]
     for p in processes:
         p.start()
@@ -284,9 +284,15 @@ def _run_workers(out: Path, settings: RunSettings, todo: list[int], workers: int
         raise RuntimeError(f"synthetic generation failed: {detail}; rerun the same command to resume")
 
 
-def _worker(out: str, settings: RunSettings, indices: list[int], threads: int, done: mp.Queue) -> None:
+def _worker(out: str, settings: RunSettings, indices: list[int], threads: int, done: mp.Queue,
+            parent: int) -> None:
+    def report(i: int, _timings: dict) -> None:
+        done.put(i)
+        if os.getppid() != parent:  # the parent was killed: stop instead of rendering on as an orphan
+            sys.exit(1)
+
     try:
-        render_frames(Path(out), settings, indices, threads=threads, progress=lambda i, _: done.put(i))
+        render_frames(Path(out), settings, indices, threads=threads, progress=report)
     except Exception as err:  # noqa: BLE001 - any failure is reported to the parent, which stops the others
         done.put(f"{type(err).__name__}: {err}")
         sys.exit(1)
