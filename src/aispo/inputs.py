@@ -72,6 +72,16 @@ def _decode(path: Path, what: str) -> np.ndarray:
     return image
 
 
+def _load(path: Path, what: str) -> np.ndarray:
+    """An image file decoded as stored, or a `.npy` array (never unpickled)."""
+    if path.suffix.lower() != ".npy":
+        return _decode(path, what)
+    try:
+        return np.load(path, allow_pickle=False)
+    except (ValueError, OSError) as err:
+        raise InputError(f"{path}: cannot read the {what.split()[0]} array ({err})") from None
+
+
 def _check_jpeg_complete(path: Path, data: np.ndarray, what: str) -> None:
     """OpenCV decodes a truncated JPEG without an error, greying the missing rows: the file must start with
     the SOI marker and end with EOI (trailing padding allowed)."""
@@ -112,13 +122,7 @@ def read_depth(path: str | Path, depth_scale: float | None = None, unit: str | N
     if depth_scale is not None and not (np.isfinite(depth_scale) and depth_scale > 0):
         raise InputError(f"--depth-scale {depth_scale}: expected a positive number of metres per unit "
                          f"(0.001 for millimetres)")
-    if path.suffix.lower() == ".npy":
-        try:
-            depth = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as err:
-            raise InputError(f"{path}: cannot read the depth array ({err})") from None
-    else:
-        depth = _decode(path, "depth image")
+    depth = _load(path, "depth image")
     if depth.ndim == 3 and depth.shape[2] in (3, 4) and np.all(depth[..., 0:1] == depth[..., :3]):
         depth = depth[..., 0]  # EXR depth often stores three equal channels
     if depth.ndim != 2:
@@ -179,13 +183,7 @@ def read_mask(path: str | Path, size: tuple[int, int], notes: Notes | None = Non
     """A mask file -> (H, W) bool: any channel of a colour mask, 0/1, 0/255, any two levels (the higher one
     is the object), a soft mask thresholded at 0.5 of its range."""
     path = readable_file(path, "mask", IMAGE_SUFFIXES + (".npy",))
-    if path.suffix.lower() == ".npy":
-        try:
-            mask = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as err:
-            raise InputError(f"{path}: cannot read the mask array ({err})") from None
-    else:
-        mask = _decode(path, "mask")
+    mask = _load(path, "mask")
     return check_mask(mask, size, str(path), notes)
 
 

@@ -34,6 +34,15 @@ def common_options() -> argparse.ArgumentParser:
     return parent
 
 
+def add_command(commands, common: argparse.ArgumentParser, name: str, help_text: str, add_arguments,
+                run) -> argparse.ArgumentParser:
+    """A sub-command `name` whose options `add_arguments(parser)` declares and whose `run(args)` does the work."""
+    parser = commands.add_parser(name, parents=[common], help=help_text, description=help_text)
+    add_arguments(parser)
+    parser.set_defaults(run=run)
+    return parser
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="aispo", description="AISPO: depth completion for transparent and "
                                      "specular objects", parents=[common_options()])

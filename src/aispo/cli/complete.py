@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands, common) -> None:
-    help_text = "complete the depth of one RGB-D frame (PNG/EXR/NPY) with a trained model"
-    parser = commands.add_parser("complete", parents=[common], help=help_text, description=help_text)
-    add_arguments(parser)
-    parser.set_defaults(run=run)
+    from . import add_command
+
+    add_command(commands, common, "complete", add_arguments=add_arguments, run=run,
+                help_text="complete the depth of one RGB-D frame (PNG/EXR/NPY) with a trained model")

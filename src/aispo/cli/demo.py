@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands, common) -> None:
-    help_text = "the bundled model on a shipped real D435 frame: metrics and outputs"
-    parser = commands.add_parser("demo", parents=[common], help=help_text, description=help_text)
-    add_arguments(parser)
-    parser.set_defaults(run=run)
+    from . import add_command
+
+    add_command(commands, common, "demo", add_arguments=add_arguments, run=run,
+                help_text="the bundled model on a shipped real D435 frame: metrics and outputs")

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands, common) -> None:
-    help_text = "the paper's depth table for one method on one dataset, with the protocol named"
-    parser = commands.add_parser("eval", parents=[common], help=help_text, description=help_text)
-    add_arguments(parser)
-    parser.set_defaults(run=run)
+    from . import add_command
+
+    add_command(commands, common, "eval", add_arguments=add_arguments, run=run,
+                help_text="the paper's depth table for one method on one dataset, with the protocol named")

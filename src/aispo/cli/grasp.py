@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands, common) -> None:
-    help_text = "simulated grasp success from a depth method"
-    parser = commands.add_parser("grasp-bench", parents=[common], help=help_text, description=help_text)
-    add_arguments(parser)
-    parser.set_defaults(run=run)
+    from . import add_command
+
+    add_command(commands, common, "grasp-bench", add_arguments=add_arguments, run=run,
+                help_text="simulated grasp success from a depth method")

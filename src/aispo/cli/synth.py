@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def register(commands, common) -> None:
-    help_text = "render synthetic RGB-D frames with a simulated active-stereo camera"
-    parser = commands.add_parser("synth", parents=[common], help=help_text, description=help_text)
-    add_arguments(parser)
-    parser.set_defaults(run=run)
+    from . import add_command
+
+    add_command(commands, common, "synth", add_arguments=add_arguments, run=run,
+                help_text="render synthetic RGB-D frames with a simulated active-stereo camera")
