@@ -1,7 +1,7 @@
 """Where the bundled models are: `bundled("aispo-tiny-synth")` -> its folder.
 
-Looked up in `$AISPO_CHECKPOINTS` (a folder of model folders) if set, then in the source checkout's
-`checkpoints/` folder next to `src/`.
+Looked up in `$AISPO_CHECKPOINTS` (a folder of model folders) if set, then in the package's own
+`aispo/checkpoints/` (installed with it as package data; the source checkout's `checkpoints/` links there).
 """
 
 from __future__ import annotations
@@ -9,12 +9,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-SOURCE_CHECKPOINTS = Path(__file__).resolve().parents[2] / "checkpoints"
+PACKAGE_CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints"
 
 
 def search_path() -> list[Path]:
     folders = [Path(p) for p in os.environ.get("AISPO_CHECKPOINTS", "").split(os.pathsep) if p]
-    return folders + [SOURCE_CHECKPOINTS]
+    return folders + [PACKAGE_CHECKPOINTS]
 
 
 def bundled(name: str) -> Path:

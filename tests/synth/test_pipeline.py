@@ -120,3 +120,29 @@ def test_a_run_recorded_before_the_scene_recipe_existed_still_resumes(tiny_run):
             generate(tiny_run, 2, dataclasses.replace(TINY, scenes="grasp"), show_progress=False)
     finally:
         run_file.write_text(json.dumps(recorded))
+
+
+def test_shards_build_the_same_frames_and_merge_checks_them(tmp_path):
+    """Two shards into one folder = the unsharded run, frame for frame; --merge names a missing shard."""
+    import dataclasses
+    import json
+
+    from aispo.synth.generate import MANIFEST, Shard, generate, merge
+
+    settings = dataclasses.replace(TINY, size=(48, 48), views=2, save_ir=False)
+    n = 6  # 3 scenes of 2 views
+    sharded, whole = tmp_path / "sharded", tmp_path / "whole"
+    assert generate(sharded, n, settings, show_progress=False, shard=Shard.parse("1/2")) == 2  # scene 1
+    with pytest.raises(ValueError, match=r"shard\(s\) 0/2 of 2 have not finished"):
+        merge(sharded, n, settings, 2)
+    assert generate(sharded, n, settings, show_progress=False, shard=Shard(0, 2)) == 4  # scenes 0 and 2
+    manifest = json.loads(merge(sharded, n, settings, 2).read_text())
+    assert manifest["frames"] == ["00000/0000", "00000/0001", "00001/0000", "00001/0001", "00002/0000",
+                                  "00002/0001"] and (sharded / settings.split / MANIFEST).is_file()
+    generate(whole, n, settings, show_progress=False)
+    for js in sorted((whole / settings.split).glob("*/*_frame.json")):
+        assert js.read_text() == (sharded / js.relative_to(whole)).read_text()
+    with pytest.raises(ValueError, match="expected 0 <= I < N"):
+        Shard.parse("2/2")
+    with pytest.raises(ValueError, match="I/N"):
+        Shard.parse("half")
