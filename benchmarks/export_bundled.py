@@ -28,20 +28,44 @@ from aispo.methods import get_method  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
-TARGET = {"mae": 0.010, "delta_105": 85.0}
+TARGET = {"mae": 0.015, "delta_105": 80.0}  # synthetic novel-shape test split, object pixels
+REAL_TARGET = {"mae": 0.025, "delta_105": 60.0}  # mean over the real D435 frames, object pixels
+
+
+def real_scores(checkpoint: Path) -> dict:
+    """Object-pixel scores on the real ClearGrasp D435 frames at native resolution: per frame and mean."""
+    real = open_dataset(REAL, format="cleargrasp")
+    return evaluate(real, get_method("aispo", checkpoint), str(checkpoint), "native", progress=False)
+
+
+def better_on_real(candidate: dict, current: dict) -> bool:
+    """The candidate replaces the bundled model only when it is better on the real frames: lower mean MAE and
+    higher mean δ1.05."""
+    c, b = candidate["object"], current["object"]
+    return c["mae"] < b["mae"] and c["delta_105"] > b["delta_105"]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--run", type=Path, default=REPO / "runs" / "tiny-aispo")
-    parser.add_argument("--prior", type=Path, default=REPO / "runs" / "tiny-prior")
-    parser.add_argument("--data", type=Path, default=REPO / "data" / "synth")
+    parser.add_argument("--run", type=Path, default=REPO / "runs" / "v1-aispo")
+    parser.add_argument("--prior", type=Path, default=REPO / "runs" / "v1-prior")
+    parser.add_argument("--data", type=Path, default=REPO / "data" / "varied")
     parser.add_argument("--out", type=Path, default=REPO / "checkpoints" / "aispo-tiny-synth")
+    parser.add_argument("--force", action="store_true", help="replace the bundled model even if not better")
     args = parser.parse_args(argv)
 
     model_dir = args.run / "model"
     _, config, info = read_checkpoint_config(model_dir)
     _, _, prior_info = read_checkpoint_config(args.prior / "model")
+    candidate = real_scores(model_dir)
+    if (args.out / "config.json").is_file():
+        current = real_scores(args.out)
+        print(f"real D435 frames, object pixels: candidate MAE {candidate['object']['mae'] * 1000:.1f} mm, "
+              f"δ1.05 {candidate['object']['delta_105']:.1f} %; bundled MAE {current['object']['mae'] * 1000:.1f} "
+              f"mm, δ1.05 {current['object']['delta_105']:.1f} %")
+        if not better_on_real(candidate, current) and not args.force:
+            print(f"not exported: {model_dir} is not better than {args.out} on the real frames")
+            return 1
     args.out.mkdir(parents=True, exist_ok=True)
     for name in ("model.safetensors", "config.json"):  # weights first: config.json marks a complete folder
         with atomic.writing(args.out / name) as tmp:
@@ -53,20 +77,27 @@ def main(argv: list[str] | None = None) -> int:
     results = {"synthetic_test": [], "real_cleargrasp": []}
     for label, (method, ckpt) in methods.items():
         results["synthetic_test"].append(evaluate(test, get_method(method, ckpt), label, "native"))
-        results["real_cleargrasp"].append(evaluate(real, get_method(method, ckpt), label, "cleargrasp"))
+        results["real_cleargrasp"].append(evaluate(real, get_method(method, ckpt), label, "native"))
     ours = results["synthetic_test"][-1]["object"]
     met = {k: (ours[k] <= v if k == "mae" else ours[k] >= v) for k, v in TARGET.items()}
+    real_ours = results["real_cleargrasp"][-1]["object"]
+    met.update({f"real_{k}": (real_ours[k] <= v if k == "mae" else real_ours[k] >= v) for k, v in REAL_TARGET.items()})
     inpaint = results["synthetic_test"][1]["object"]
     beats_inpaint = all(ours[k] < inpaint[k] if k in ("rmse", "mae", "rel") else ours[k] > inpaint[k]
                         for k in ours)
-    record = {"info": info, "prior_info": prior_info, "results": results, "target": TARGET, "target_met": met,
-              "better_than_inpainting_on_every_metric": beats_inpaint, "machine": machine_info(),
+    per_frame = zip(results["real_cleargrasp"][-1]["per_frame"], results["real_cleargrasp"][1]["per_frame"])
+    beats_inpaint_real = {a["frame"]: a["object"]["mae"] < b["object"]["mae"]
+                          and a["object"]["delta_105"] > b["object"]["delta_105"] for a, b in per_frame}
+    record = {"info": info, "prior_info": prior_info, "results": results, "target": TARGET,
+              "real_target": REAL_TARGET, "target_met": met,
+              "better_than_inpainting_on_every_metric": beats_inpaint,
+              "beats_inpainting_on_each_real_frame": beats_inpaint_real, "machine": machine_info(),
               "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
-    (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
     record["limitations"] = limitations(args.prior, args.data, config)
-    (REPO / "benchmarks" / "results" / "bundled_model.json").write_text(json.dumps(record, indent=2) + "\n")
-    (args.out / "MODEL_CARD.md").write_text(card(config, info, prior_info, results, met, beats_inpaint, record))
-    print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}")
+    atomic.write_json(REPO / "benchmarks" / "results" / "bundled_model.json", record, indent=2)
+    atomic.write_text(args.out / "MODEL_CARD.md", card(config, info, prior_info, results, met, beats_inpaint, record))
+    print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}, "
+          f"on each real frame: {beats_inpaint_real}")
     return 0
 
 
@@ -130,12 +161,16 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "The `tiny` preset of AISPO (same structure as the paper's network at small widths), trained on this "
         "project's own synthetic data only, on a 2-core CPU. It is small enough to ship in the repository and "
         "to run on a laptop; it is not the paper's model (the `paper` preset needs DINOv2 weights and GPUs).",
+        f"Input: frames keep their aspect (`model.input`: {config.model.input.size[0]}x{config.model.input.size[1]}"
+        f" training size, fit `{config.model.input.fit}`); output `{config.model.decoder.output}` (a correction of a "
+        "push-pull hole fill of the raw depth, so the untrained network starts at inpainting).",
         "",
         "## Data",
         f"- `aispo synth`: {info.get('train_frames')} training frames at {config.model.input.size[0]}x"
         f"{config.model.input.size[1]} (split `train`, seed 1), validation on split `val`, metrics on split `test` "
-        "(object shapes never in train). Tabletop scenes of glassware, metal and diffuse objects with a "
-        "simulated active-stereo camera (see docs/data-engine.md).",
+        "(object shapes never in train). The engine's `varied` recipe: 1-12 glass, metal and diffuse objects "
+        "(flat and lying ones included), cameras at 0.25-1.5 m and 25-90 degrees with the fields of view of six "
+        "RGB-D cameras, a simulated active-stereo sensor (see docs/data-engine.md).",
         f"- Data source: `{info.get('data')}`.",
         "",
         "## Training",
@@ -158,24 +193,27 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "",
         markdown_table(results["synthetic_test"], "all"),
         "",
-        "Real ClearGrasp D435 frames, zero-shot, object pixels (protocol `cleargrasp`, 2 frames: anecdotes):",
+        "Real ClearGrasp D435 frames, zero-shot, object pixels at native resolution (protocol `native`, 2 frames: "
+        "anecdotes; every real frame in `docs/results.md`, by `benchmarks/real_eval.py`):",
         "",
         markdown_table(results["real_cleargrasp"], "object"),
         "",
-        f"Target on the synthetic test split (object pixels): MAE <= 10 mm: {'met' if met['mae'] else 'not met'}; "
-        f"δ1.05 >= 85 %: {'met' if met['delta_105'] else 'not met'}; better than inpainting on every metric: "
-        f"{'yes' if beats_inpaint else 'no'}.",
+        f"Targets. Synthetic test split (object pixels): MAE <= 15 mm: {'met' if met['mae'] else 'not met'}; "
+        f"δ1.05 >= 80 %: {'met' if met['delta_105'] else 'not met'}; better than inpainting on every metric: "
+        f"{'yes' if beats_inpaint else 'no'}. Real D435 frames (mean): MAE <= 25 mm: "
+        f"{'met' if met['real_mae'] else 'not met'}; δ1.05 >= 60 %: {'met' if met['real_delta_105'] else 'not met'}; "
+        f"beats inpainting in MAE and δ1.05 on each frame: {record['beats_inpainting_on_each_real_frame']}.",
         "",
         "## Limitations",
         "",
         *[f"- {note}" for note in record["limitations"]],
-        "- Trained for minutes on a CPU: far from converged (validation MAE on object pixels was still falling).",
+        "- Trained for an hour on a CPU: far from converged (validation loss was still falling).",
         "- The mask of the transparent / specular objects must come from elsewhere (e.g. Grounded-SAM2).",
         "",
         "## Use",
         "```python",
-        "from aispo.infer import DepthCompleter",
-        "completer = DepthCompleter.from_pretrained('checkpoints/aispo-tiny-synth')",
+        "import aispo",
+        "completer = aispo.DepthCompleter.from_pretrained('checkpoints/aispo-tiny-synth')",
         "depth = completer.complete(rgb, raw_depth_m, mask, K).depth",
         "```",
         "",

@@ -23,19 +23,22 @@ from .geometry import backproject, write_ply
 from .visualize import preview
 
 SUMMARY = "summary.json"
+BATCH = "batch.json"  # marks a folder of output sets (`aispo complete` on a folder or glob)
 
 
 class OutputError(ValueError):
     """An output folder that cannot take a result set."""
 
 
-def check_output_folder(folder: str | Path) -> Path:
-    """Before any work: `folder` must be new, empty, or a previous output set (it will be replaced whole);
-    its parent must be a writable folder."""
+def check_output_folder(folder: str | Path, marker: str = SUMMARY) -> Path:
+    """Before any work: `folder` must be new, empty, or what a previous run wrote there (its `marker` file:
+    an output set is replaced whole); its parent must be a writable folder."""
+    import os
+
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise OutputError(f"--out {folder}: is a file; expected a folder for the outputs")
-    if folder.is_dir() and any(folder.iterdir()) and not (folder / SUMMARY).is_file():
+    if folder.is_dir() and any(folder.iterdir()) and not (folder / marker).is_file():
         raise OutputError(f"--out {folder}: the folder holds other files; give a new or empty folder, or one "
                           f"that a previous run wrote (it is replaced as a whole)")
     parent = folder.resolve().parent
@@ -44,8 +47,6 @@ def check_output_folder(folder: str | Path) -> Path:
     if not parent.is_dir():
         raise OutputError(f"--out {folder}: {parent} is not a folder")
     probe = parent if not folder.exists() else folder
-    import os
-
     if not os.access(probe, os.W_OK | os.X_OK):
         raise OutputError(f"--out {folder}: permission denied ({probe} is not writable)")
     return folder

@@ -4,6 +4,7 @@ traceback, and the output folder exactly as it was (here: a previous run's compl
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 import cv2
@@ -22,7 +23,7 @@ def _valid(files: dict[str, Path]) -> dict[str, str]:
 
 CATALOGUE = [  # (what, argument overrides (None = drop the argument), extra flags, message fragment)
     ("depth missing", {"--depth": "nowhere.png"}, [], "no such file (the depth)"),
-    ("depth is a folder", {"--depth": "a_folder"}, [], "is a folder; expected the depth file"),
+    ("depth is an empty folder", {"--depth": "a_folder"}, [], "a_folder: no depth files there"),
     ("depth empty file", {"--depth": "empty.png"}, [], "empty (0 bytes)"),
     ("depth garbage", {"--depth": "garbage.png"}, [], "cannot decode the depth image"),
     ("depth truncated png", {"--depth": "truncated.png"}, [], "cannot decode the depth image"),
@@ -52,7 +53,8 @@ CATALOGUE = [  # (what, argument overrides (None = drop the argument), extra fla
     ("depth of another size", {"--depth": "depth_small.png"}, [], "depth_small.png is 160x90 but"),
     ("depth text file", {"--depth": "depth.txt"}, [], "unknown depth format '.txt'"),
     ("rgb missing", {"--rgb": "nowhere.png"}, [], "no such file (the colour image)"),
-    ("rgb is a folder", {"--rgb": "a_folder"}, [], "is a folder; expected the colour image file"),
+    ("rgb is an empty folder", {"--rgb": "a_folder"}, [], "a_folder: no colour image files there"),
+    ("rgb glob matching nothing", {"--rgb": "nothing*.png"}, [], "no colour image files there"),
     ("rgb empty", {"--rgb": "empty.png"}, [], "empty (0 bytes)"),
     ("rgb garbage", {"--rgb": "garbage.png"}, [], "cannot decode the colour image"),
     ("rgb truncated jpeg", {"--rgb": "truncated.jpg"}, [], "JPEG is truncated or corrupt"),
@@ -199,3 +201,28 @@ def test_ros_camera_info_yaml_is_read(files, tmp_path):
     message = tmp_path / "message.yaml"  # `rostopic echo` form
     message.write_text(f"height: {H}\nwidth: {W}\nK: {K.ravel().tolist()}\n")
     np.testing.assert_allclose(read_intrinsics(message, (H, W)), K)
+
+
+def test_a_folder_of_frames_is_completed_with_one_model_load(files, tmp_path, capsys):
+    """Batch mode: globs paired in natural order, one output set per frame, a bad frame skipped and named."""
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for i in (2, 10, 1):
+        (frames / f"f{i}_color.png").write_bytes(files["rgb.png"].read_bytes())
+        (frames / f"f{i}_depth.png").write_bytes(files["depth.png"].read_bytes())
+    out = tmp_path / "batch"
+    assert main(["complete", "--rgb", str(frames / "*_color.png"), "--depth", str(frames / "*_depth.png"),
+                 "--intrinsics", str(files["K.json"]), "--out", str(out)]) == 0
+    assert json.loads((out / "batch.json").read_text())["frames"] == ["f1_color", "f2_color", "f10_color"]
+    assert all((out / f"f{i}_color" / "cloud.ply").is_file() for i in (1, 2, 10))
+    (frames / "f2_depth.png").write_bytes(files["depth_cm.png"].read_bytes())
+    assert main(["complete", "--rgb", str(frames / "*_color.png"), "--depth", str(frames / "*_depth.png"),
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "skipped f2_color" in err and "look like cm" in err
+    record = json.loads((out / "batch.json").read_text())
+    assert record["frames"] == ["f1_color", "f10_color"] and record["failed"][0]["frame"] == "f2_color"
+    (frames / "extra_color.png").write_bytes(files["rgb.png"].read_bytes())
+    assert main(["complete", "--rgb", str(frames / "*_color.png"), "--depth", str(frames / "*_depth.png"),
+                 "--out", str(out)]) == 2
+    assert "4 colour images, 3 depth files" in capsys.readouterr().err
