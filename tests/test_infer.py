@@ -146,3 +146,21 @@ def test_unknown_hub_id_offline_is_a_clear_error(monkeypatch):
     monkeypatch.setenv("HF_HUB_OFFLINE", "1")
     with pytest.raises(CheckpointError, match="Hugging Face Hub"):
         DepthCompleter.from_pretrained("aispo/does-not-exist")
+
+
+def test_changed_pixels_and_the_workspace_limit(checkpoint, frame_files, tmp_path):
+    import cv2
+
+    out = tmp_path / "o"
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
+                str(frame_files["mask"]), "--intrinsics", str(frame_files["intrinsics"]), "--max-depth", "0.8",
+                "--checkpoint", str(checkpoint), "--out", str(out)]) == 0
+    raw = read_depth(frame_files["depth"])
+    depth = np.load(out / "depth.npy")
+    changed = cv2.imread(str(out / "changed.png"), cv2.IMREAD_GRAYSCALE) > 0
+    assert depth.max() <= 0.8 and (depth == 0).sum() > (raw == 0).sum()  # the far part is cut
+    kept = (depth > 0) & ~changed
+    np.testing.assert_array_equal(depth[kept], raw[kept])  # unchanged pixels are the sensor's
+    assert changed[(raw == 0) & (depth > 0)].all()  # every filled hole is marked
+    points, _ = read_ply(out / "cloud.ply")
+    assert len(points) == (depth > 0).sum() and points[:, 2].max() <= 0.8 + 1e-6

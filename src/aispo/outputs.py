@@ -3,6 +3,7 @@ previous one's, never a mix (`atomic.output_set`).
 
     depth.png        uint16 millimetres (ROS 16UC1, RealSense convention), 0 = no depth
     depth.npy        float32 metres
+    changed.png      255 where the depth is not the sensor's (filled holes, corrected mask pixels), else 0
     preview.png      RGB | raw | completed (| ground truth) on one colour scale, the mask overlaid
     cloud.ply        the completed point cloud in the camera frame (when K is known)
     camera_info.yaml the intrinsics as ROS camera_info (when K is known)
@@ -18,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import atomic
-from .data.io import write_depth, write_rgb
+from .data.io import write_depth, write_image, write_rgb
 from .geometry import backproject, write_ply
 from .visualize import preview
 
@@ -67,21 +68,28 @@ def camera_info_yaml(K: np.ndarray, size: tuple[int, int]) -> str:
 
 def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth: np.ndarray,
                      mask: np.ndarray | None, K: np.ndarray | None, summary: dict[str, Any],
-                     gt: np.ndarray | None = None) -> list[str]:
-    """Write every output of one frame into `folder` as a set; returns the names written."""
+                     gt: np.ndarray | None = None, max_depth: float | None = None) -> list[str]:
+    """Write every output of one frame into `folder` as a set; returns the names written. `max_depth`: the
+    workspace limit in metres; farther depth is written as 0 (no depth) and left out of the cloud."""
     written = []
+    if max_depth is not None:
+        depth = np.where(depth <= max_depth, depth, np.float32(0.0)).astype(np.float32)
+    changed = (depth != raw) & (depth > 0)
     with atomic.output_set(folder) as tmp:
         write_depth(tmp / "depth.png", depth, scale=0.001)
         write_depth(tmp / "depth.npy", depth)
+        write_image(tmp / "changed.png", changed.astype(np.uint8) * 255)
         panels = {"raw": raw, "completed": depth}
         if gt is not None:
             panels["ground truth"] = gt
         write_rgb(tmp / "preview.png", preview(rgb, panels, mask if mask is not None and mask.any() else None))
-        written += ["depth.png (uint16 mm)", "depth.npy (float32 m)", "preview.png"]
+        written += ["depth.png (uint16 mm)", "depth.npy (float32 m)", f"changed.png ({changed.mean():.1%} filled)",
+                    "preview.png"]
         if K is not None:
             points, colours = backproject(depth, K, rgb)
             write_ply(tmp / "cloud.ply", points, colours)
             (tmp / "camera_info.yaml").write_text(camera_info_yaml(K, depth.shape))
             written += [f"cloud.ply ({len(points)} points)", "camera_info.yaml"]
-        (tmp / SUMMARY).write_text(json.dumps({**summary, "written": written}, indent=2) + "\n")
+        record = {**summary, "max_depth_m": max_depth, "changed_fraction": float(changed.mean()), "written": written}
+        (tmp / SUMMARY).write_text(json.dumps(record, indent=2) + "\n")
     return written

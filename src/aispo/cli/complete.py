@@ -45,6 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "npy or json")
     parser.add_argument("--checkpoint", default=None,
                         help="checkpoint folder or Hugging Face Hub id (default: the bundled model)")
+    parser.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
+                        help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
@@ -132,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device)
     result = completer.complete(rgb, raw, mask, K=K)
     summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, mask)
-    written = write_output_set(out, rgb, raw, result.depth, mask, K, summary)
+    written = write_output_set(out, rgb, raw, result.depth, mask, K, summary, max_depth=args.max_depth)
     print(f"wrote {out}: " + ", ".join(written))
     return 0
 
@@ -162,8 +164,8 @@ def run_batch(args: argparse.Namespace) -> int:
             failed.append({"frame": name, "error": str(err)})
             continue
         result = completer.complete(rgb, raw, mask, K=K)
-        write_output_set(out / name, rgb, raw, result.depth, mask, K,
-                         _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask))
+        summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask)
+        write_output_set(out / name, rgb, raw, result.depth, mask, K, summary, max_depth=args.max_depth)
         done.append(name)
     atomic.write_json(out / BATCH, {"checkpoint": str(checkpoint), "frames": done, "failed": failed}, indent=2)
     print(f"wrote {len(done)} output set(s) to {out}" + (f"; {len(failed)} frame(s) skipped" if failed else ""))
