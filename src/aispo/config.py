@@ -2,6 +2,8 @@
 
 A config file has two sections, ``model`` and ``train``. Every key is declared below; an unknown key or a
 value of the wrong type is an error naming the key, so a typo never silently falls back to a default.
+The dataclasses hold no architecture or training numbers: those live in the presets. `paper.yaml` is the
+only place with the paper's numbers; it must set every key, and a config without a `base:` key starts from it.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,31 +24,31 @@ PRESET_DIR = Path(__file__).parent / "configs"
 class ViTConfig:
     """A plain ViT (the DINOv2 RGB encoder and the shape-prior encoder/decoder)."""
 
-    embed_dim: int = 768
-    depth: int = 12
-    num_heads: int = 12
-    patch_size: int = 16
-    out_indices: tuple[int, ...] = (2, 5, 8, 11)
+    embed_dim: int
+    depth: int
+    num_heads: int
+    patch_size: int
+    out_indices: tuple[int, ...]
 
 
 @dataclass
 class SwinConfig:
-    embed_dim: int = 128
-    depths: tuple[int, ...] = (2, 2, 18, 2)
-    num_heads: tuple[int, ...] = (4, 8, 16, 32)
-    window_size: int = 16
-    patch_size: int = 4
-    drop_path_rate: float = 0.1
+    embed_dim: int
+    depths: tuple[int, ...]
+    num_heads: tuple[int, ...]
+    window_size: int
+    patch_size: int
+    drop_path_rate: float
 
 
 @dataclass
 class FusionConfig:
-    dim: int = 1024
-    num_heads: int = 8
-    mlp_ratio: float = 4.0
+    dim: int
+    num_heads: int
+    mlp_ratio: float
     # Every stream is resampled to one token grid before the cross-attention, one token per `stride` input
     # pixels: the shape-prior grid (16 x 16 at 256 px, 15 x 20 at 240 x 320).
-    stride: int = 16
+    stride: int
 
 
 DECODER_OUTPUTS = ("metric", "fill_residual")
@@ -54,8 +56,8 @@ DECODER_OUTPUTS = ("metric", "fill_residual")
 
 @dataclass
 class DPTConfig:
-    branch_channels: tuple[int, int, int, int] = (256, 512, 1024, 1024)
-    features: int = 192
+    branch_channels: tuple[int, int, int, int]
+    features: int
     # "metric": sigmoid(x) * max_depth, as the paper. "fill_residual": a correction added to a hole fill of the
     # raw depth (measured pixels outside the mask, pulled into the holes), zero at initialisation, so training
     # starts from inpainting instead of from a constant.
@@ -74,18 +76,24 @@ class InputConfig:
     fit "squeeze": resized to `size` whatever its aspect (the first bundled models were trained so).
     """
 
-    size: tuple[int, int] = (256, 256)  # (H, W) of the training input
+    size: tuple[int, int]  # (H, W) of the training input
     fit: str = "aspect"
     multiple: int = 16  # input sides are padded to this (the ViT patch; Swin pads its own windows)
 
 
 @dataclass
 class AISPOConfig:
-    """The paper's network (`aispo.model.AISPO`); its defaults are the paper's numbers, read from paper.yaml."""
+    """The paper's network (`aispo.model.AISPO`); the paper's numbers are in paper.yaml."""
 
+    input: InputConfig
+    max_depth: float
+    rgb_encoder: ViTConfig
+    shape_encoder: ViTConfig
+    shape_decoder_depth: int
+    depth_encoder: SwinConfig
+    fusion: FusionConfig
+    decoder: DPTConfig
     arch: str = "aispo"
-    input: InputConfig = field(default_factory=InputConfig)
-    max_depth: float = 3.0
     use_rgb: bool = True
     use_shape_prior: bool = True
     freeze_rgb: bool = True
@@ -93,22 +101,16 @@ class AISPOConfig:
     pretrained: bool = False
     rgb_weights: str | None = None
     depth_weights: str | None = None
-    rgb_encoder: ViTConfig = field(default_factory=ViTConfig)
-    shape_encoder: ViTConfig = field(default_factory=ViTConfig)
-    shape_decoder_depth: int = 8
-    depth_encoder: SwinConfig = field(default_factory=SwinConfig)
-    fusion: FusionConfig = field(default_factory=FusionConfig)
-    decoder: DPTConfig = field(default_factory=DPTConfig)
 
 
 @dataclass
 class UNetConfig:
     """The learned baseline of the comparison tables (`aispo.baselines.DepthUNet`)."""
 
+    input: InputConfig
+    max_depth: float
+    channels: tuple[int, ...]
     arch: str = "unet"
-    input: InputConfig = field(default_factory=InputConfig)
-    max_depth: float = 3.0
-    channels: tuple[int, ...] = (24, 48, 96, 192, 256)
     output: str = "metric"  # as DPTConfig.output
 
 
@@ -118,28 +120,28 @@ ModelConfig = AISPOConfig | UNetConfig
 
 @dataclass
 class TrainConfig:
-    lr: float = 8e-5
-    weight_decay: float = 0.05
-    batch_size: int = 64
-    epochs: int = 300
-    warmup_steps: int = 500
-    grad_clip: float = 1.0
-    prior_batch_size: int = 128
-    prior_epochs: int = 300
+    lr: float
+    weight_decay: float
+    batch_size: int
+    epochs: int
+    warmup_steps: int
+    grad_clip: float
+    prior_batch_size: int
+    prior_epochs: int
     # stage-1 loss weights (alpha) and stage-2 loss weights (beta), as in the paper
-    alpha_full: float = 1.0
-    alpha_masked: float = 0.8
-    alpha_sobel: float = 0.5
-    beta_full: float = 1.0
-    beta_masked: float = 0.8
-    num_workers: int = 2
-    seed: int = 0
+    alpha_full: float
+    alpha_masked: float
+    alpha_sobel: float
+    beta_full: float
+    beta_masked: float
+    num_workers: int
+    seed: int
 
 
 @dataclass
 class Config:
-    model: AISPOConfig | UNetConfig = field(default_factory=AISPOConfig)
-    train: TrainConfig = field(default_factory=TrainConfig)
+    model: AISPOConfig | UNetConfig
+    train: TrainConfig
     name: str = "custom"
 
     def to_dict(self) -> dict[str, Any]:
@@ -202,9 +204,11 @@ def _convert(value: Any, annotation: Any, key: str) -> Any:
 
 
 def _build(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None) -> Any:
-    """Build `cls` from `values`, each key merged over `base` (the defaults), so a file may set only some keys."""
-    base = cls() if base is None else base
+    """Build `cls` from `values`, each key merged over `base`, so a file may set only some keys. Without a base
+    (the paper preset itself) every field without a default must be given."""
     hints = typing.get_type_hints(cls)
+    if base is None:
+        return _build_complete(cls, values, prefix, hints)
     names = {f.name for f in dataclasses.fields(cls)}
     changes = {}
     for key, value in values.items():
@@ -220,6 +224,35 @@ def _build(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None
     return dataclasses.replace(base, **changes)
 
 
+def _build_complete(cls: type, values: dict[str, Any], prefix: str, hints: dict[str, Any]) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        where = f"{prefix}.{unknown[0]}" if prefix else unknown[0]
+        raise ConfigError(f"unknown config key '{where}' (known: {', '.join(sorted(fields))})")
+    required = [n for n, f in fields.items()
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    missing = [n for n in required if n not in values]
+    if missing:
+        raise ConfigError(f"config section '{prefix or '<top>'}' lacks the key(s) {missing} (start from a preset "
+                          f"with 'base:')")
+    kwargs = {}
+    for key, value in values.items():
+        where = f"{prefix}.{key}" if prefix else key
+        if cls is Config and key == "model":
+            arch = value.get("arch", "aispo") if isinstance(value, dict) else None
+            if arch not in MODEL_CONFIGS:
+                raise ConfigError(f"config key '{where}.arch': expected one of {tuple(MODEL_CONFIGS)}, got {arch!r}")
+            kwargs[key] = _build(MODEL_CONFIGS[arch], value, where)
+        elif dataclasses.is_dataclass(hints[key]):
+            if not isinstance(value, dict):
+                raise ConfigError(f"config key '{where}': expected a mapping, got {value!r}")
+            kwargs[key] = _build(hints[key], value, where)
+        else:
+            kwargs[key] = _convert(value, hints[key], where)
+    return cls(**kwargs)
+
+
 def _build_model(values: Any, where: str, base: Any) -> Any:
     """The model section: its `arch` picks the config type; keys are merged over `base` of the same arch."""
     if not isinstance(values, dict):
@@ -229,7 +262,8 @@ def _build_model(values: Any, where: str, base: Any) -> Any:
         raise ConfigError(f"config key '{where}.arch': expected one of {tuple(MODEL_CONFIGS)}, got {arch!r}")
     cls = MODEL_CONFIGS[arch]
     if not isinstance(base, cls):  # another architecture: only the input contract carries over
-        base = cls(input=base.input, max_depth=base.max_depth)
+        shared = {k: _to_plain(dataclasses.asdict(base))[k] for k in ("input", "max_depth") if k not in values}
+        return _build(cls, {**shared, **values}, where)
     return _build(cls, values, where, base)
 
 
@@ -265,8 +299,12 @@ def _upgrade(values: dict[str, Any]) -> dict[str, Any]:
     return {**values, "model": model}
 
 
-def config_from_dict(values: dict[str, Any], source: str = "<dict>") -> Config:
-    """A config from a mapping; a `base: <preset or path>` key starts from that config instead of defaults."""
+PAPER = "paper"
+
+
+def config_from_dict(values: dict[str, Any], source: str = "<dict>", complete: bool = False) -> Config:
+    """A config from a mapping, merged over the config its `base: <preset or path>` names (default: the paper
+    preset). With `complete`, the mapping is the whole config (the paper preset itself)."""
     if not isinstance(values, dict):
         raise ConfigError(f"{source}: a config must be a mapping with 'model' and/or 'train' sections")
     values = _upgrade(dict(values))
@@ -274,7 +312,10 @@ def config_from_dict(values: dict[str, Any], source: str = "<dict>") -> Config:
     if base is not None and not isinstance(base, str):
         raise ConfigError(f"{source}: config key 'base': expected a preset name or path, got {base!r}")
     try:
-        config = _build(Config, values, base=load_config(base) if base else None)
+        if complete and base is None:
+            config = _build(Config, values)
+        else:
+            config = _build(Config, values, base=load_config(base or PAPER))
         _check_choices(config)
         return config
     except ConfigError as err:
@@ -310,7 +351,8 @@ def load_config(preset_or_path: str | Path | Config) -> Config:
         values = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML/JSON: {err}") from None
-    config = config_from_dict(values or {}, str(path))
+    is_paper = path.resolve() == (PRESET_DIR / f"{PAPER}.yaml").resolve()
+    config = config_from_dict(values or {}, str(path), complete=is_paper)
     if "name" not in (values or {}):
         config.name = path.stem
     return config
