@@ -58,34 +58,25 @@ def backproject_world(depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
 
 
 def write_ply(path: str | Path, points: np.ndarray, colors: np.ndarray | None = None) -> None:
-    """Binary little-endian PLY, written under a temporary name and renamed."""
-    path = Path(path)
-    points = np.asarray(points, dtype="<f4")
-    n = len(points)
-    header = ["ply", "format binary_little_endian 1.0", f"element vertex {n}",
-              "property float x", "property float y", "property float z"]
-    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
-    if colors is not None:
-        header += ["property uchar red", "property uchar green", "property uchar blue"]
-        fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
-    header.append("end_header")
-    record = np.empty(n, dtype=fields)
-    record["x"], record["y"], record["z"] = points[:, 0], points[:, 1], points[:, 2]
-    if colors is not None:
-        record["red"], record["green"], record["blue"] = colors[:, 0], colors[:, 1], colors[:, 2]
-    atomic.write_bytes(path, ("\n".join(header) + "\n").encode("ascii") + record.tobytes())
+    """A binary PLY point cloud (trimesh's writer), written under a temporary name and renamed."""
+    import trimesh
+
+    cloud = trimesh.PointCloud(np.asarray(points, dtype=np.float32),
+                               colors=None if colors is None else np.asarray(colors, dtype=np.uint8))
+    atomic.write_bytes(path, cloud.export(file_type="ply", encoding="binary"))
 
 
 def read_ply(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """Read back a PLY written by `write_ply` (points, colours)."""
-    data = Path(path).read_bytes()
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    header = data[:end].decode("ascii").splitlines()
-    n = int(next(line.split()[2] for line in header if line.startswith("element vertex")))
-    has_color = any("red" in line for line in header)
-    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")] + (
-        [("red", "u1"), ("green", "u1"), ("blue", "u1")] if has_color else [])
-    record = np.frombuffer(data[end:], dtype=fields, count=n)
-    points = np.stack([record["x"], record["y"], record["z"]], axis=1)
-    colors = np.stack([record["red"], record["green"], record["blue"]], axis=1) if has_color else None
-    return points, colors
+    """A PLY point cloud -> (points (N, 3) float32, colours (N, 3) uint8 or None)."""
+    import trimesh
+
+    cloud = trimesh.load(str(path), file_type="ply", process=False)
+    colors = getattr(cloud, "colors", None)
+    has_colors = colors is not None and len(colors) == len(cloud.vertices) and "red" in _ply_header(path)
+    return np.asarray(cloud.vertices, np.float32), (np.asarray(colors)[:, :3].astype(np.uint8) if has_colors
+                                                     else None)
+
+
+def _ply_header(path: str | Path) -> str:
+    with open(path, "rb") as f:
+        return f.read(1024).split(b"end_header")[0].decode("ascii", "replace")
