@@ -57,26 +57,30 @@ def backproject_world(depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
     return points @ pose[:3, :3].T + pose[:3, 3]
 
 
-def write_ply(path: str | Path, points: np.ndarray, colors: np.ndarray | None = None) -> None:
-    """A binary PLY point cloud (trimesh's writer), written under a temporary name and renamed."""
-    import trimesh
+PLY_FIELDS = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
+PLY_COLOURS = [("red", "u1"), ("green", "u1"), ("blue", "u1")]
 
-    cloud = trimesh.PointCloud(np.asarray(points, dtype=np.float32),
-                               colors=None if colors is None else np.asarray(colors, dtype=np.uint8))
-    atomic.write_bytes(path, cloud.export(file_type="ply", encoding="binary"))
+
+def write_ply(path: str | Path, points: np.ndarray, colors: np.ndarray | None = None) -> None:
+    """A binary little-endian PLY point cloud (plyfile), written under a temporary name and renamed."""
+    from plyfile import PlyData, PlyElement
+
+    points = np.asarray(points, dtype=np.float32)
+    record = np.empty(len(points), dtype=PLY_FIELDS + (PLY_COLOURS if colors is not None else []))
+    record["x"], record["y"], record["z"] = points.T
+    if colors is not None:
+        record["red"], record["green"], record["blue"] = np.asarray(colors, dtype=np.uint8).T
+    with atomic.writing(path) as tmp:
+        PlyData([PlyElement.describe(record, "vertex")], byte_order="<").write(str(tmp))
 
 
 def read_ply(path: str | Path) -> tuple[np.ndarray, np.ndarray | None]:
     """A PLY point cloud -> (points (N, 3) float32, colours (N, 3) uint8 or None)."""
-    import trimesh
+    from plyfile import PlyData
 
-    cloud = trimesh.load(str(path), file_type="ply", process=False)
-    colors = getattr(cloud, "colors", None)
-    has_colors = colors is not None and len(colors) == len(cloud.vertices) and "red" in _ply_header(path)
-    return np.asarray(cloud.vertices, np.float32), (np.asarray(colors)[:, :3].astype(np.uint8) if has_colors
-                                                     else None)
-
-
-def _ply_header(path: str | Path) -> str:
-    with open(path, "rb") as f:
-        return f.read(1024).split(b"end_header")[0].decode("ascii", "replace")
+    vertex = PlyData.read(str(path), mmap=True)["vertex"].data
+    points = np.stack([np.asarray(vertex[k], np.float32) for k in ("x", "y", "z")], axis=1)
+    names = vertex.dtype.names
+    colors = (np.stack([np.asarray(vertex[k], np.uint8) for k in ("red", "green", "blue")], axis=1)
+              if "red" in names else None)
+    return points, colors
