@@ -11,7 +11,7 @@ import pyoidn
 
 from . import sensor
 from .render import Renderer
-from .scene import Camera, Scene
+from .scene import Camera, CameraLook, Scene
 
 EXPOSURE_KEY = 0.18  # mean linear luminance the auto-exposure aims at (before a random factor)
 
@@ -42,7 +42,7 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
     rng = np.random.default_rng([seed, 7])
     times: dict[str, float] = {}
     t = time.perf_counter()
-    rgb = render_rgb(renderer, camera, seed, rng, scene.photometric)
+    rgb = render_rgb(renderer, camera, seed, rng, scene.look)
     times["rgb"] = time.perf_counter() - t
     t = time.perf_counter()
     gt_depth, instances = renderer.render_gt(camera)
@@ -61,17 +61,17 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
 
 
 def render_rgb(renderer: Renderer, camera: Camera, seed: int, rng: np.random.Generator,
-               photometric: bool = False) -> np.ndarray:
+               look: CameraLook | None = None) -> np.ndarray:
     """(H, W, 3) uint8: path tracing, OIDN with albedo and normal guides (box filter: OIDN needs
-    uncorrelated pixels), then auto-exposure and sRGB, or a sampled camera pipeline when `photometric`."""
+    uncorrelated pixels), then auto-exposure and sRGB, or the sampled camera pipeline `look`."""
     hdr = renderer.render_rgb(camera, seed)
     color = pyoidn.denoise(np.ascontiguousarray(hdr["color"]), np.ascontiguousarray(np.clip(hdr["albedo"], 0, 1)),
                            np.ascontiguousarray(np.clip(hdr["normal"], -1, 1)), hdr=True,
                            quality=renderer.denoise)
-    return camera_look(color, rng) if photometric else tonemap(color, rng)
+    return camera_look(color, rng, look) if look is not None else tonemap(color, rng)
 
 
-def camera_look(color: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def camera_look(color: np.ndarray, rng: np.random.Generator, look: CameraLook) -> np.ndarray:
     """Linear HDR (H, W, 3) -> 8-bit sRGB through a sampled colour-camera pipeline.
 
     Renders are flat, soft and evenly exposed next to real RealSense colour frames (docs/data-engine.md has
@@ -79,23 +79,23 @@ def camera_look(color: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     contrast curve, sharpening, sensor noise, sometimes motion blur, and JPEG compression.
     """
     luminance = color @ np.array([0.2126, 0.7152, 0.0722], np.float32)
-    key = EXPOSURE_KEY * float(np.exp(rng.normal(0.0, 0.45)))
+    key = EXPOSURE_KEY * float(np.exp(rng.normal(0.0, look.exposure_log_sigma)))
     exposure = key / max(float(np.mean(np.clip(luminance, 0, 10))), 1e-6)
-    white_balance = np.exp(rng.normal(0.0, 0.06, size=3)).astype(np.float32)
+    white_balance = np.exp(rng.normal(0.0, look.white_balance_sigma, size=3)).astype(np.float32)
     x = np.clip(color * exposure * white_balance, 0, 1)
     srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055).astype(np.float32)
     # Contrast about the image mean, then saturation about the pixel's grey.
-    srgb = srgb.mean() + (srgb - srgb.mean()) * rng.uniform(1.2, 2.2)
+    srgb = srgb.mean() + (srgb - srgb.mean()) * rng.uniform(*look.contrast)
     grey = srgb @ np.array([0.299, 0.587, 0.114], np.float32)
-    srgb = grey[..., None] + (srgb - grey[..., None]) * rng.uniform(0.8, 1.3)
-    if rng.uniform() < 0.2:  # motion blur along a random direction, 2-5 px
+    srgb = grey[..., None] + (srgb - grey[..., None]) * rng.uniform(*look.saturation)
+    if rng.uniform() < look.motion_blur_p:  # motion blur along a random direction, 2-5 px
         srgb = _motion_blur(srgb, rng)
     sigma = rng.uniform(0.6, 1.4)
-    srgb = srgb + rng.uniform(0.5, 2.0) * (srgb - cv2.GaussianBlur(srgb, (0, 0), sigma))  # in-camera sharpening
-    srgb = srgb + rng.normal(0.0, rng.uniform(0.004, 0.02), size=srgb.shape).astype(np.float32)
+    srgb = srgb + rng.uniform(*look.sharpen) * (srgb - cv2.GaussianBlur(srgb, (0, 0), sigma))  # in-camera sharpening
+    srgb = srgb + rng.normal(0.0, rng.uniform(*look.noise_sigma), size=srgb.shape).astype(np.float32)
     out = np.clip(np.round(srgb * 255), 0, 255).astype(np.uint8)
-    if rng.uniform() < 0.7:
-        quality = int(rng.integers(60, 96))
+    if rng.uniform() < look.jpeg_p:
+        quality = int(rng.integers(look.jpeg_quality[0], look.jpeg_quality[1] + 1))
         ok, data = cv2.imencode(".jpg", out[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
         out = np.ascontiguousarray(cv2.imdecode(data, cv2.IMREAD_COLOR)[..., ::-1])
     return out

@@ -127,6 +127,10 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
             raise ValueError(f"{run_file} is not valid JSON ({err}); delete it or use another --out") from None
         if isinstance(existing.get("stereo"), dict):
             existing["stereo"] = {**STEREO_ADDED_LATER, **existing["stereo"]}
+        recipe = existing.get("recipe")
+        if isinstance(recipe, dict) and "photometric" in recipe:  # recorded before the look had parameters
+            used = recipe.pop("photometric")
+            recipe["look"] = scene_module.RECIPES["varied"].as_json()["look"] if used else None
         if "recipe" not in existing and existing["scenes"] in scene_module.RECIPES:
             existing["recipe"] = scene_module.RECIPES[existing["scenes"]].as_json()
         if existing != wanted:

@@ -24,6 +24,30 @@ CAMERA_MODELS_HFOV_DEG = {"d415": 65.0, "d435": 69.0, "l515": 70.0, "kinect_v1":
 
 
 @dataclass(frozen=True)
+class CameraLook:
+    """The colour-camera pipeline a frame's RGB goes through (`frame.camera_look`); ranges sampled uniformly.
+
+    Calibrated against real RealSense / Kinect colour frames (`benchmarks/engine_variety.py`).
+    """
+
+    exposure_log_sigma: float = 0.45  # exposure = target * exp(N(0, sigma)): the spread of real frames
+    white_balance_sigma: float = 0.06  # per-channel gains exp(N(0, sigma))
+    contrast: tuple[float, float] = (1.2, 2.2)  # about the image mean, in sRGB
+    saturation: tuple[float, float] = (0.8, 1.3)
+    motion_blur_p: float = 0.2
+    sharpen: tuple[float, float] = (0.5, 2.0)  # unsharp-mask amount (in-camera sharpening)
+    noise_sigma: tuple[float, float] = (0.004, 0.02)  # sensor noise, fraction of full scale
+    jpeg_p: float = 0.7
+    jpeg_quality: tuple[int, int] = (60, 95)
+
+
+# The first look, measured against real frames (engine_variety.json at commit 2b1ed95): luminance and its
+# spread matched, but saturation 0.49 (real 0.38) and sharpness 742 (real 411) too high, contrast 0.12 (0.19) low.
+LOOK_V1 = CameraLook()
+LOOK_V2 = CameraLook(contrast=(1.4, 2.6), saturation=(0.6, 1.05), sharpen=(0.2, 1.0), noise_sigma=(0.002, 0.01))
+
+
+@dataclass(frozen=True)
 class Recipe:
     """The distributions a scene is drawn from. Ranges are (low, high), sampled uniformly."""
 
@@ -42,7 +66,7 @@ class Recipe:
     first_families: tuple[str, ...] = ("glassware",)  # families every scene starts with
     min_clearance_m: float = 0.25  # nearest object point along the optical axis (sensor minimum range)
     log_distance: bool = False  # camera distance log-uniform (as many close views as far ones)
-    photometric: bool = False  # sample white balance, contrast, noise, blur and JPEG like a real colour camera
+    look: CameraLook | None = None  # a sampled colour-camera pipeline; None: plain auto-exposure and sRGB
 
     def as_json(self) -> dict[str, Any]:
         return json_ready(dataclasses.asdict(self))
@@ -75,7 +99,7 @@ RECIPES: dict[str, Recipe] = {
     "varied": Recipe(object_count=(1, 12), family_p=(0.5, 0.2, 0.3), camera_distance_m=(0.25, 1.5),
                      camera_pitch_deg=(25.0, 90.0), camera_hfov_deg=None, spread_m=(0.06, 0.3),
                      touching_p=0.3, lying_p=0.35, wall_p=0.6, wall_distance_m=(0.15, 1.5),
-                     min_clearance_m=0.2, log_distance=True, photometric=True),
+                     min_clearance_m=0.2, log_distance=True, look=LOOK_V1),
 }
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
@@ -116,7 +140,7 @@ class Scene:
     environment_scale: float
     light: dict[str, Any]  # {"center" (3,), "size" m, "radiance" (3,)}
     ir: dict[str, float] = field(default_factory=dict)  # projector power, ambient IR, noise, exposure
-    photometric: bool = False  # colour rendered through a sampled real-camera pipeline (frame.camera_look)
+    look: CameraLook | None = None  # the colour-camera pipeline of the recipe (frame.camera_look)
 
 
 def recipe_of(name: str) -> Recipe:
@@ -155,7 +179,7 @@ def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1, r
         table_texture=materials.procedural_texture(rng, materials.TEXTURE_SIZE["table"], (0.08, 0.8)),
         table_tile_m=float(rng.uniform(0.15, 1.0)), wall=wall,
         environment=materials.environment(rng), environment_scale=float(rng.uniform(0.3, 1.5)),
-        light=light, ir=ir, photometric=spec.photometric,
+        light=light, ir=ir, look=spec.look,
     )
 
 
