@@ -41,8 +41,9 @@ class CameraLook:
     jpeg_quality: tuple[int, int] = (60, 95)
 
 
-# The first look, measured against real frames (engine_variety.json at commit 2b1ed95): luminance and its
-# spread matched, but saturation 0.49 (real 0.38) and sharpness 742 (real 411) too high, contrast 0.12 (0.19) low.
+# The first look, measured against 4 real colour frames on 200 val frames (benchmarks/engine_variety.py):
+# luminance and its spread match (0.45 +- 0.10 vs 0.44 +- 0.10), saturation 0.49 (real 0.38) and sharpness
+# 742 (real 411) are too high, contrast 0.12 (real 0.19) too low. LOOK_V2 is the correction, not yet measured.
 LOOK_V1 = CameraLook()
 LOOK_V2 = CameraLook(contrast=(1.4, 2.6), saturation=(0.6, 1.05), sharpen=(0.2, 1.0), noise_sigma=(0.002, 0.01))
 
