@@ -45,6 +45,21 @@ def better_on_real(candidate: dict, current: dict) -> bool:
     return c["mae"] < b["mae"] and c["delta_105"] > b["delta_105"]
 
 
+def compare(data: Path, models: dict[str, Path], info: dict, prior_info: dict) -> dict:
+    """Raw depth, inpainting and each model on the synthetic test split and the real D435 frames."""
+    test = open_dataset(data, format="synthetic", split="test")
+    real = open_dataset(REAL, format="cleargrasp")
+    methods = {"raw depth": ("raw", None), "OpenCV inpainting": ("inpaint", None),
+               **{name: ("aispo", folder) for name, folder in models.items()}}
+    results = {"synthetic_test": [], "real_cleargrasp": []}
+    for label, (method, ckpt) in methods.items():
+        results["synthetic_test"].append(evaluate(test, get_method(method, ckpt), label, "native", progress=False))
+        results["real_cleargrasp"].append(evaluate(real, get_method(method, ckpt), label, "native", progress=False))
+    return {"models": {k: str(v) for k, v in models.items()}, "data": str(data), "info": info,
+            "prior_info": prior_info, "results": results, "machine": machine_info(), "commit": git_commit(),
+            "date": datetime.now(UTC).isoformat(timespec="seconds")}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--run", type=Path, default=REPO / "runs" / "v1-aispo")
@@ -64,7 +79,10 @@ def main(argv: list[str] | None = None) -> int:
               f"δ1.05 {candidate['object']['delta_105']:.1f} %; bundled MAE {current['object']['mae'] * 1000:.1f} "
               f"mm, δ1.05 {current['object']['delta_105']:.1f} %")
         if not better_on_real(candidate, current) and not args.force:
-            print(f"not exported: {model_dir} is not better than {args.out} on the real frames")
+            record = compare(args.data, {"candidate": model_dir, "bundled": args.out}, info, prior_info)
+            atomic.write_json(REPO / "benchmarks" / "results" / "candidate_model.json", record, indent=2)
+            print(f"not exported: {model_dir} is not better than {args.out} on the real frames; both measured in "
+                  f"benchmarks/results/candidate_model.json")
             return 1
     args.out.mkdir(parents=True, exist_ok=True)
     for name in ("model.safetensors", "config.json"):  # weights first: config.json marks a complete folder

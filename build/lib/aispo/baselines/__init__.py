@@ -1,0 +1,5 @@
+"""Non-learned and learned baselines for the comparison tables."""
+
+from .inpaint import inpaint_depth
+
+__all__ = ["inpaint_depth"]

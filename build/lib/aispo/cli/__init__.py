@@ -1,0 +1,74 @@
+"""The `aispo` command line: one argparse parser, one module per command group (`register(commands)` adds its
+sub-commands with `run=` set). Modules import their heavy libraries inside `run`, so `aispo --help` is fast and
+a missing optional extra (rendering, physics) only breaks the command that needs it.
+
+Errors a user can fix (a bad file, argument, config or checkpoint) end as one line on stderr and exit
+status 2; anything else as one line naming the exception and exit status 1. `--debug` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+COMMAND_MODULES = ("demo", "complete", "evaluate", "synth", "data", "train", "grasp")
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """Exception types that describe a bad input rather than a bug."""
+    from ..checkpoint import CheckpointError
+    from ..config import ConfigError
+    from ..data.io import FileFormatError
+    from ..inputs import InputError
+    from ..outputs import OutputError
+
+    return (InputError, OutputError, ConfigError, CheckpointError, FileFormatError, FileNotFoundError,
+            PermissionError, IsADirectoryError, NotADirectoryError, ValueError)
+
+
+def common_options() -> argparse.ArgumentParser:
+    """Options every command takes (a parent parser, so they work after the command's name too)."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--debug", action="store_true", help="show the full traceback of an error")
+    return parent
+
+
+def add_command(commands, common: argparse.ArgumentParser, name: str, help_text: str, add_arguments,
+                run) -> argparse.ArgumentParser:
+    """A sub-command `name` whose options `add_arguments(parser)` declares and whose `run(args)` does the work."""
+    parser = commands.add_parser(name, parents=[common], help=help_text, description=help_text)
+    add_arguments(parser)
+    parser.set_defaults(run=run)
+    return parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="aispo", description="AISPO: depth completion for transparent and "
+                                     "specular objects", parents=[common_options()])
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        importlib.import_module(f"{__name__}.{name}").register(commands, common_options())
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    prog = f"aispo {args.command}"
+    try:
+        return int(args.run(args) or 0)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    except SystemExit:
+        raise
+    except Exception as err:  # noqa: BLE001 - the one place that turns errors into messages
+        if args.debug:
+            raise
+        if isinstance(err, user_errors()):
+            print(f"{prog}: error: {err}", file=sys.stderr)
+            return 2
+        print(f"{prog}: internal error: {type(err).__name__}: {err} (rerun with --debug for the traceback)",
+              file=sys.stderr)
+        return 1

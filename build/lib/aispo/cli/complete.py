@@ -1,0 +1,179 @@
+"""`aispo complete`: completed depth, a preview, a point cloud and ROS-friendly files for one RGB-D frame.
+
+    aispo complete --rgb color.png --depth depth.png [--depth-scale 0.001 | --depth-unit mm] [--mask mask.png]
+                   [--intrinsics camera.yaml] [--checkpoint DIR] --out DIR
+    aispo complete --rgb 'frames/*_color.png' --depth 'frames/*_depth.png' [--mask 'frames/*_mask.png'] --out DIR
+
+Every argument, input file and the output folder is checked before the model is loaded; the outputs are
+written as one set (`aispo.outputs`), so --out holds this run's complete set or the previous one's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number of metres per unit (0.001 = mm), got {text}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..inputs import UNITS
+
+    parser.add_argument("--rgb", required=True, type=Path,
+                        help="colour image (PNG/JPEG, 8 or 16 bit), or a folder / quoted glob of them (batch)")
+    parser.add_argument("--depth", required=True, type=Path,
+                        help="raw depth aligned to the colour image: 16-bit PNG (millimetres unless --depth-scale), "
+                             "EXR or NPY (metres); a folder / glob for a batch, paired with --rgb in name order")
+    parser.add_argument("--depth-scale", type=_positive_float, default=None,
+                        help="metres per unit of an integer depth image (default 0.001: millimetres, RealSense)")
+    parser.add_argument("--depth-unit", choices=sorted(UNITS), default=None,
+                        help="the unit the depth file holds, stated: skips the plausibility check of its values")
+    parser.add_argument("--mask", type=Path,
+                        help="mask of the transparent / specular objects: any channel, 0/1, 0/255 or two levels "
+                             "(the higher is object); a soft mask is thresholded at 0.5")
+    parser.add_argument("--intrinsics", type=Path,
+                        help="camera intrinsics: ClearGrasp/OpenCV/ROS camera_info YAML, rs-enumerate-devices txt, "
+                             "npy or json")
+    parser.add_argument("--checkpoint", default=None,
+                        help="checkpoint folder or Hugging Face Hub id (default: the bundled model)")
+    parser.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
+                        help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
+
+
+GLOB_CHARS = "*?["
+
+
+def is_batch(path: Path) -> bool:
+    return path.is_dir() or any(c in str(path) for c in GLOB_CHARS)
+
+
+def expand(path: Path, what: str) -> list[Path]:
+    """The files a folder or glob names, in natural order (frame_2 before frame_10)."""
+    import glob
+    import re
+
+    from ..inputs import DEPTH_SUFFIXES, IMAGE_SUFFIXES, InputError
+
+    if path.is_dir():
+        suffixes = set(IMAGE_SUFFIXES) | set(DEPTH_SUFFIXES) | {".npy"}
+        files = [p for p in path.iterdir() if p.is_file() and p.suffix.lower() in suffixes]
+    else:
+        files = [Path(p) for p in glob.glob(str(path)) if Path(p).is_file()]
+    if not files:
+        raise InputError(f"{path}: no {what} files there")
+    key = lambda p: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", p.name)]  # noqa: E731
+    return sorted(files, key=key)
+
+
+def frame_pairs(args: argparse.Namespace) -> list[tuple[str, Path, Path, Path | None]]:
+    """(name, rgb, depth, mask) per frame of a batch: the n-th RGB with the n-th depth (and mask)."""
+    from ..inputs import InputError
+
+    rgbs, depths = expand(args.rgb, "colour image"), expand(args.depth, "depth")
+    masks = expand(args.mask, "mask") if args.mask is not None and is_batch(args.mask) else None
+    if len(rgbs) != len(depths) or (masks is not None and len(masks) != len(rgbs)):
+        counts = f"{len(rgbs)} colour images, {len(depths)} depth files" + (
+            f", {len(masks)} masks" if masks is not None else "")
+        raise InputError(f"--rgb {args.rgb} / --depth {args.depth}: {counts}; expected one of each per frame")
+    names = [p.stem for p in rgbs]
+    if len(set(names)) != len(names):
+        names = [f"{i:06d}_{p.stem}" for i, p in enumerate(rgbs)]
+    return [(name, r, d, masks[i] if masks else args.mask) for i, (name, r, d) in enumerate(zip(names, rgbs, depths))]
+
+
+def read_frame(rgb_path: Path, depth_path: Path, mask_path: Path | None, args: argparse.Namespace, notes):
+    """One frame's files, checked: (rgb, raw depth, mask or None, K or None)."""
+    from .. import inputs
+    from ..data.intrinsics import read_intrinsics
+
+    rgb = inputs.read_rgb(rgb_path)
+    raw = inputs.read_depth(depth_path, args.depth_scale, args.depth_unit)
+    if raw.shape != rgb.shape[:2]:
+        raise inputs.InputError(f"{depth_path} is {raw.shape[1]}x{raw.shape[0]} but {rgb_path} is "
+                                f"{rgb.shape[1]}x{rgb.shape[0]}; align the depth to the colour image first")
+    mask = inputs.read_mask(mask_path, raw.shape, notes) if mask_path is not None else None
+    K = read_intrinsics(args.intrinsics, raw.shape) if args.intrinsics is not None else None
+    return rgb, raw, mask, K
+
+
+def _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask) -> dict:
+    return {"rgb": str(rgb_path), "depth": str(depth_path), "mask": str(mask_path) if mask_path else None,
+            "intrinsics": str(args.intrinsics) if args.intrinsics else None, "checkpoint": str(checkpoint),
+            "size": list(raw.shape), "mask_fraction": float(mask.mean()) if mask is not None else 0.0,
+            "raw_missing_fraction": float((raw == 0).mean())}
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import inputs
+    from ..bundled import bundled
+    from ..infer import DepthCompleter
+    from ..outputs import check_output_folder, write_output_set
+
+    if is_batch(args.rgb) or is_batch(args.depth):
+        return run_batch(args)
+    notes = inputs.Notes([])
+    out = check_output_folder(args.out)
+    rgb, raw, mask, K = read_frame(args.rgb, args.depth, args.mask, args, notes)
+    if args.mask is None:
+        notes.add("note: no --mask given: only the sensor's holes are filled (glass that returns the table's "
+                  "depth is not corrected)")
+    checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
+    for line in notes.lines:
+        print(line, file=sys.stderr)
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device)
+    result = completer.complete(rgb, raw, mask, K=K)
+    summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, mask)
+    written = write_output_set(out, rgb, raw, result.depth, mask, K, summary, max_depth=args.max_depth)
+    print(f"wrote {out}: " + ", ".join(written))
+    return 0
+
+
+def run_batch(args: argparse.Namespace) -> int:
+    """Every frame of a folder or glob pair: the model loaded once, one output set per frame in OUT/<name>/,
+    OUT/batch.json listing them. A frame with a bad file is reported and skipped (exit status 2 at the end)."""
+    from tqdm import tqdm
+
+    from .. import atomic, inputs
+    from ..bundled import bundled
+    from ..infer import DepthCompleter
+    from ..outputs import BATCH, check_output_folder, write_output_set
+
+    pairs = frame_pairs(args)
+    out = check_output_folder(args.out, marker=BATCH)
+    checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device)
+    out.mkdir(parents=True, exist_ok=True)
+    done, failed = [], []
+    for name, rgb_path, depth_path, mask_path in tqdm(pairs, desc="complete", unit="frame", dynamic_ncols=True):
+        notes = inputs.Notes([])
+        try:
+            rgb, raw, mask, K = read_frame(rgb_path, depth_path, mask_path, args, notes)
+        except (inputs.InputError, ValueError) as err:
+            print(f"aispo complete: skipped {name}: {err}", file=sys.stderr)
+            failed.append({"frame": name, "error": str(err)})
+            continue
+        result = completer.complete(rgb, raw, mask, K=K)
+        summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask)
+        write_output_set(out / name, rgb, raw, result.depth, mask, K, summary, max_depth=args.max_depth)
+        done.append(name)
+    atomic.write_json(out / BATCH, {"checkpoint": str(checkpoint), "frames": done, "failed": failed}, indent=2)
+    print(f"wrote {len(done)} output set(s) to {out}" + (f"; {len(failed)} frame(s) skipped" if failed else ""))
+    return 2 if failed else 0
+
+
+def register(commands, common) -> None:
+    from . import add_command
+
+    add_command(commands, common, "complete", add_arguments=add_arguments, run=run,
+                help_text="complete the depth of one RGB-D frame (PNG/EXR/NPY) with a trained model")

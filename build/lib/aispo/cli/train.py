@@ -1,0 +1,72 @@
+"""`aispo train-prior`, `aispo train` (and `torchrun -m aispo.train {train-prior,train}`, the same flags)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", required=True, help="preset name (paper, tiny, ablation-*) or YAML file")
+    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/synth or dreds:/data/DREDS")
+    parser.add_argument("--out", required=True, type=Path, help="run folder (created)")
+    parser.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    parser.add_argument("--epochs", type=int, help="override the config's epochs")
+    parser.add_argument("--max-steps", type=int, help="stop after this many optimiser steps")
+    parser.add_argument("--batch-size", type=int, help="global batch (split across DDP ranks)")
+    parser.add_argument("--lr", type=float, help="override the config's learning rate")
+    parser.add_argument("--workers", type=int, help="data-loader workers per process")
+    parser.add_argument("--device", default="auto", help="auto, cpu or cuda")
+    parser.add_argument("--amp", default="auto", choices=["auto", "bf16", "off"],
+                        help="bf16 autocast (auto: on GPU and on CPUs with AMX)")
+    parser.add_argument("--checkpoint-every", type=int, default=200, help="steps between checkpoints")
+    parser.add_argument("--val-split", default="val", help="split validated each epoch ('' for none)")
+    parser.add_argument("--max-val-frames", type=int, default=64)
+
+
+def add_prior_arguments(parser: argparse.ArgumentParser) -> None:
+    _common(parser)
+
+
+def add_completion_arguments(parser: argparse.ArgumentParser) -> None:
+    _common(parser)
+    parser.add_argument("--prior", type=Path, help="stage-1 run folder (from `aispo train-prior`)")
+
+
+def _run(stage: str, args: argparse.Namespace) -> int:
+    for name in ("epochs", "max_steps", "batch_size", "workers", "checkpoint_every"):
+        value = getattr(args, name)
+        if value is not None and value < (0 if name == "workers" else 1):
+            raise ValueError(f"--{name.replace('_', '-')} must be positive, got {value}")
+    from ..train.engine import Trainer, TrainOptions
+
+    opts = TrainOptions(
+        stage=stage, config=args.config, data=args.data, out=args.out, prior=getattr(args, "prior", None),
+        resume=args.resume, epochs=args.epochs, max_steps=args.max_steps, batch_size=args.batch_size,
+        lr=args.lr, workers=args.workers, device=args.device, amp=args.amp,
+        checkpoint_every=args.checkpoint_every, val_split=args.val_split or None,
+        max_val_frames=args.max_val_frames,
+    )
+    result = Trainer(opts).fit()
+    print(f"{stage}: {result['steps']} steps, final loss {result['final_loss']:.4f}, model in {result['model']}")
+    return 0
+
+
+def run_prior(args: argparse.Namespace) -> int:
+    return _run("prior", args)
+
+
+def run_completion(args: argparse.Namespace) -> int:
+    return _run("completion", args)
+
+
+def register(commands, common) -> None:
+    prior = commands.add_parser("train-prior", parents=[common], help="stage 1: train the shape-prior autoencoder",
+                                description="stage 1: train the shape-prior autoencoder")
+    add_prior_arguments(prior)
+    prior.set_defaults(run=run_prior)
+    completion = commands.add_parser("train", parents=[common],
+                                     help="stage 2: train the full network on a frozen shape prior",
+                                     description="stage 2: train the full network on a frozen shape prior")
+    add_completion_arguments(completion)
+    completion.set_defaults(run=run_completion)

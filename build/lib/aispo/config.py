@@ -1,0 +1,358 @@
+"""Typed configuration: presets as YAML files, read into dataclasses with strict key and type checks.
+
+A config file has two sections, ``model`` and ``train``. Every key is declared below; an unknown key or a
+value of the wrong type is an error naming the key, so a typo never silently falls back to a default.
+The dataclasses hold no architecture or training numbers: those live in the presets. `paper.yaml` is the
+only place with the paper's numbers; it must set every key, and a config without a `base:` key starts from it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+PRESET_DIR = Path(__file__).parent / "configs"
+
+
+@dataclass
+class ViTConfig:
+    """A plain ViT (the DINOv2 RGB encoder and the shape-prior encoder/decoder)."""
+
+    embed_dim: int
+    depth: int
+    num_heads: int
+    patch_size: int
+    out_indices: tuple[int, ...]
+
+
+@dataclass
+class SwinConfig:
+    embed_dim: int
+    depths: tuple[int, ...]
+    num_heads: tuple[int, ...]
+    window_size: int
+    patch_size: int
+    drop_path_rate: float
+
+
+@dataclass
+class FusionConfig:
+    dim: int
+    num_heads: int
+    mlp_ratio: float
+    # Every stream is resampled to one token grid before the cross-attention, one token per `stride` input
+    # pixels: the shape-prior grid (16 x 16 at 256 px, 15 x 20 at 240 x 320).
+    stride: int
+
+
+DECODER_OUTPUTS = ("metric", "fill_residual")
+
+
+@dataclass
+class DPTConfig:
+    branch_channels: tuple[int, int, int, int]
+    features: int
+    # "metric": sigmoid(x) * max_depth, as the paper. "fill_residual": a correction added to a hole fill of the
+    # raw depth (measured pixels outside the mask, pulled into the holes), zero at initialisation, so training
+    # starts from inpainting instead of from a constant.
+    output: str = "metric"
+
+
+INPUT_FITS = ("aspect", "squeeze")
+
+
+@dataclass
+class InputConfig:
+    """How a frame becomes the network's input (`aispo.preprocess`); travels in every checkpoint's config.
+
+    fit "aspect": the frame is scaled so that its short side matches the short side of `size`, keeping its
+    aspect, and padded up to a multiple of `multiple` (training frames are cropped to `size`'s aspect first).
+    fit "squeeze": resized to `size` whatever its aspect (the first bundled models were trained so).
+    """
+
+    size: tuple[int, int]  # (H, W) of the training input
+    fit: str = "aspect"
+    multiple: int = 16  # input sides are padded to this (the ViT patch; Swin pads its own windows)
+
+
+@dataclass
+class AISPOConfig:
+    """The paper's network (`aispo.model.AISPO`); the paper's numbers are in paper.yaml."""
+
+    input: InputConfig
+    max_depth: float
+    rgb_encoder: ViTConfig
+    shape_encoder: ViTConfig
+    shape_decoder_depth: int
+    depth_encoder: SwinConfig
+    fusion: FusionConfig
+    decoder: DPTConfig
+    arch: str = "aispo"
+    use_rgb: bool = True
+    use_shape_prior: bool = True
+    freeze_rgb: bool = True
+    # pretrained: ask timm for the public DINOv2 and Swin weights (needs network or a filled HF cache).
+    pretrained: bool = False
+    rgb_weights: str | None = None
+    depth_weights: str | None = None
+
+
+@dataclass
+class UNetConfig:
+    """The learned baseline of the comparison tables (`aispo.baselines.DepthUNet`)."""
+
+    input: InputConfig
+    max_depth: float
+    channels: tuple[int, ...]
+    arch: str = "unet"
+    output: str = "metric"  # as DPTConfig.output
+
+
+MODEL_CONFIGS: dict[str, type] = {"aispo": AISPOConfig, "unet": UNetConfig}
+ModelConfig = AISPOConfig | UNetConfig
+
+
+@dataclass
+class TrainConfig:
+    lr: float
+    weight_decay: float
+    batch_size: int
+    epochs: int
+    warmup_steps: int
+    grad_clip: float
+    prior_batch_size: int
+    prior_epochs: int
+    # stage-1 loss weights (alpha) and stage-2 loss weights (beta), as in the paper
+    alpha_full: float
+    alpha_masked: float
+    alpha_sobel: float
+    beta_full: float
+    beta_masked: float
+    num_workers: int
+    seed: int
+
+
+@dataclass
+class Config:
+    model: AISPOConfig | UNetConfig
+    train: TrainConfig
+    name: str = "custom"
+
+    def to_dict(self) -> dict[str, Any]:
+        return _to_plain(dataclasses.asdict(self))
+
+
+class ConfigError(ValueError):
+    pass
+
+
+def _to_plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _to_plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_to_plain(v) for v in value]
+    return value
+
+
+def _convert(value: Any, annotation: Any, key: str) -> Any:
+    """Check `value` against a (resolved) type annotation and convert lists to tuples."""
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(annotation)
+        if value is None and type(None) in options:
+            return None
+        for option in options:
+            if option is type(None):
+                continue
+            try:
+                return _convert(value, option, key)
+            except ConfigError:
+                pass
+        raise ConfigError(f"config key '{key}': expected {annotation}, got {value!r}")
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"config key '{key}': expected a list, got {value!r}")
+        args = typing.get_args(annotation)
+        if len(args) == 2 and args[1] is Ellipsis:
+            args = (args[0],) * len(value)
+        if len(args) != len(value):
+            raise ConfigError(f"config key '{key}': expected {len(args)} values, got {len(value)}")
+        return tuple(_convert(v, a, f"{key}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if dataclasses.is_dataclass(annotation):
+        if not isinstance(value, dict):
+            raise ConfigError(f"config key '{key}': expected a mapping, got {value!r}")
+        return _build(annotation, value, key)
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"config key '{key}': expected a number, got {value!r}")
+        return float(value)
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"config key '{key}': expected an integer, got {value!r}")
+        return value
+    if annotation in (bool, str):
+        if not isinstance(value, annotation):
+            raise ConfigError(f"config key '{key}': expected {annotation.__name__}, got {value!r}")
+        return value
+    raise ConfigError(f"config key '{key}': unsupported type {annotation}")
+
+
+def _build(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None) -> Any:
+    """Build `cls` from `values`, each key merged over `base`, so a file may set only some keys. Without a base
+    (the paper preset itself) every field without a default must be given."""
+    hints = typing.get_type_hints(cls)
+    if base is None:
+        return _build_complete(cls, values, prefix, hints)
+    names = {f.name for f in dataclasses.fields(cls)}
+    changes = {}
+    for key, value in values.items():
+        where = f"{prefix}.{key}" if prefix else key
+        if key not in names:
+            raise ConfigError(f"unknown config key '{where}' (known: {', '.join(sorted(names))})")
+        if cls is Config and key == "model":
+            changes[key] = _build_model(value, where, getattr(base, key))
+        elif dataclasses.is_dataclass(hints[key]) and isinstance(value, dict):
+            changes[key] = _build(hints[key], value, where, getattr(base, key))
+        else:
+            changes[key] = _convert(value, hints[key], where)
+    return dataclasses.replace(base, **changes)
+
+
+def _build_complete(cls: type, values: dict[str, Any], prefix: str, hints: dict[str, Any]) -> Any:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        where = f"{prefix}.{unknown[0]}" if prefix else unknown[0]
+        raise ConfigError(f"unknown config key '{where}' (known: {', '.join(sorted(fields))})")
+    required = [n for n, f in fields.items()
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    missing = [n for n in required if n not in values]
+    if missing:
+        raise ConfigError(f"config section '{prefix or '<top>'}' lacks the key(s) {missing} (start from a preset "
+                          f"with 'base:')")
+    kwargs = {}
+    for key, value in values.items():
+        where = f"{prefix}.{key}" if prefix else key
+        if cls is Config and key == "model":
+            arch = value.get("arch", "aispo") if isinstance(value, dict) else None
+            if arch not in MODEL_CONFIGS:
+                raise ConfigError(f"config key '{where}.arch': expected one of {tuple(MODEL_CONFIGS)}, got {arch!r}")
+            kwargs[key] = _build(MODEL_CONFIGS[arch], value, where)
+        elif dataclasses.is_dataclass(hints[key]):
+            if not isinstance(value, dict):
+                raise ConfigError(f"config key '{where}': expected a mapping, got {value!r}")
+            kwargs[key] = _build(hints[key], value, where)
+        else:
+            kwargs[key] = _convert(value, hints[key], where)
+    return cls(**kwargs)
+
+
+def _build_model(values: Any, where: str, base: Any) -> Any:
+    """The model section: its `arch` picks the config type; keys are merged over `base` of the same arch."""
+    if not isinstance(values, dict):
+        raise ConfigError(f"config key '{where}': expected a mapping, got {values!r}")
+    arch = values.get("arch", base.arch)
+    if arch not in MODEL_CONFIGS:
+        raise ConfigError(f"config key '{where}.arch': expected one of {tuple(MODEL_CONFIGS)}, got {arch!r}")
+    cls = MODEL_CONFIGS[arch]
+    if not isinstance(base, cls):  # another architecture: only the input contract carries over
+        shared = {k: _to_plain(dataclasses.asdict(base))[k] for k in ("input", "max_depth") if k not in values}
+        return _build(cls, {**shared, **values}, where)
+    return _build(cls, values, where, base)
+
+
+def _upgrade(values: dict[str, Any]) -> dict[str, Any]:
+    """Configs written before `model.input` and `fusion.stride` existed: a square `resolution` that frames
+    were squeezed to, and a fusion `grid` of tokens per side."""
+    model = values.get("model")
+    if not isinstance(model, dict):
+        return values
+    model = dict(model)
+    if "unet_channels" in model:  # one flat section for both architectures
+        channels = model.pop("unet_channels")
+        if model.get("arch") == "unet":
+            flat = model
+            model = {k: flat[k] for k in ("arch", "resolution", "input", "max_depth") if k in flat}
+            model["channels"] = channels
+            if isinstance(flat.get("decoder"), dict) and "output" in flat["decoder"]:
+                model["output"] = flat["decoder"]["output"]
+    if "resolution" not in model:
+        return {**values, "model": model}
+    resolution = model.pop("resolution")
+    if isinstance(resolution, int) and not isinstance(resolution, bool):
+        model.setdefault("input", {"size": [resolution, resolution], "fit": "squeeze"})
+        fusion = model.get("fusion")
+        if isinstance(fusion, dict) and "grid" in fusion:
+            fusion = dict(fusion)
+            grid = fusion.pop("grid")
+            if isinstance(grid, int) and grid > 0:
+                fusion["stride"] = resolution // grid
+            model["fusion"] = fusion
+    else:
+        model["resolution"] = resolution  # left for the type check to report
+    return {**values, "model": model}
+
+
+PAPER = "paper"
+
+
+def config_from_dict(values: dict[str, Any], source: str = "<dict>", complete: bool = False) -> Config:
+    """A config from a mapping, merged over the config its `base: <preset or path>` names (default: the paper
+    preset). With `complete`, the mapping is the whole config (the paper preset itself)."""
+    if not isinstance(values, dict):
+        raise ConfigError(f"{source}: a config must be a mapping with 'model' and/or 'train' sections")
+    values = _upgrade(dict(values))
+    base = values.pop("base", None)
+    if base is not None and not isinstance(base, str):
+        raise ConfigError(f"{source}: config key 'base': expected a preset name or path, got {base!r}")
+    try:
+        if complete and base is None:
+            config = _build(Config, values)
+        else:
+            config = _build(Config, values, base=load_config(base or PAPER))
+        _check_choices(config)
+        return config
+    except ConfigError as err:
+        raise ConfigError(f"{source}: {err}") from None
+
+
+def _check_choices(config: Config) -> None:
+    model = config.model
+    if model.input.fit not in INPUT_FITS:
+        raise ConfigError(f"config key 'model.input.fit': expected one of {INPUT_FITS}, got {model.input.fit!r}")
+    output, key = (model.decoder.output, "decoder.output") if model.arch == "aispo" else (model.output, "output")
+    if output not in DECODER_OUTPUTS:
+        raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")
+    h, w = model.input.size
+    if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":
+        raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
+                          f"model.input.multiple ({model.input.multiple})")
+
+
+def load_config(preset_or_path: str | Path | Config) -> Config:
+    """Load a preset by name (``paper``, ``tiny``, ...) or a YAML/JSON file by path."""
+    if isinstance(preset_or_path, Config):
+        return preset_or_path
+    path = Path(preset_or_path)
+    if not path.suffix and not path.exists():
+        path = PRESET_DIR / f"{preset_or_path}.yaml"
+        if not path.exists():
+            known = ", ".join(sorted(p.stem for p in PRESET_DIR.glob("*.yaml")))
+            raise ConfigError(f"unknown preset '{preset_or_path}' (known presets: {known})")
+    if not path.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    try:
+        values = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML/JSON: {err}") from None
+    is_paper = path.resolve() == (PRESET_DIR / f"{PAPER}.yaml").resolve()
+    config = config_from_dict(values or {}, str(path), complete=is_paper)
+    if "name" not in (values or {}):
+        config.name = path.stem
+    return config

@@ -1,0 +1,267 @@
+"""The grasp benchmark loop: frames x targets x friction grid x trial seeds, for one or more depth methods.
+
+Planning (main process): per frame, run each depth method once, back-project the target's masked depth,
+propose a grasp, prepare the collision assets (cached). Execution: trials in worker processes (one pybullet
+client each), results in plan order, one JSON line per trial appended as it arrives. A rerun with the same
+--json file resumes: finished trials are kept, a torn last line (interrupted write) is dropped.
+
+Targets no depth method can be judged on get one "skipped" record per trial key, with the reason, and are
+excluded from the rates: those whose true geometry at the grasp height does not fit the open gripper with
+5 mm to spare on each side (wider than 7 cm),
+those the camera does not see (fewer than 20 pixels in the instance mask), and those that are not at rest in
+simulation as saved (they move > 1 cm while the scene settles, e.g. a lying cylinder that rolls).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import multiprocessing
+import sys
+from collections import defaultdict
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from .. import atomic
+from ..geometry import backproject_world
+from ..methods import checked_depth, get_method
+from . import frames as frames_mod
+from .decomposition import default_cache_dir
+from .gripper import MAX_OPENING_M, hand_urdf
+from .proposer import MIN_POINTS, PROPOSERS, NoProposal, antipodal, top_down
+from .scene import decompose_meshes, narrowest_top_width, prepare_assets, world_mesh
+from .stats import mcnemar_exact, wilson_interval
+from .trial import PhysicsParams, TrialSpec, run_trial, settle_shifts, trial_seed
+
+KEY_FIELDS = ("method", "proposer", "frame", "object_id", "friction", "trial")
+PAIR_FIELDS = ("proposer", "frame", "object_id", "friction", "trial")
+NON_LAMBERTIAN = ("transparent", "specular")
+# A target is judged only if its true top width leaves this much room per side in the open gripper: execution
+# noise (up to 6 mm at 3 sigma) and ~1 mm collision margins put a fingertip on the rim of anything wider.
+# Measured on 16 engine frames: GT-depth success was 0.55 on transparent targets with the bare 8 cm rule,
+# nearly all failures on 7.3-7.9 cm objects whose rim a finger landed on.
+FIT_MARGIN_M = 0.005
+GRASPABLE_WIDTH_M = MAX_OPENING_M - 2 * FIT_MARGIN_M
+
+
+@dataclass
+class BenchConfig:
+    root: Path
+    methods: list[str] = field(default_factory=lambda: ["gt"])
+    checkpoint: Path | None = None
+    trials: int = 1
+    seed: int = 0
+    frictions: tuple[float, ...] = (0.3, 0.5, 1.0)
+    proposer: str = "top-down"
+    workers: int = 2
+    cache_dir: Path = field(default_factory=default_cache_dir)
+    collision: str = "auto"
+    physics: PhysicsParams = field(default_factory=PhysicsParams)
+    max_frames: int | None = None
+    json_path: Path | None = None
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.proposer not in PROPOSERS:
+            raise ValueError(f"proposer must be one of {PROPOSERS}, got {self.proposer!r}")
+        if self.trials < 1:
+            raise ValueError(f"trials must be >= 1, got {self.trials}")
+        if not self.frictions or any(not 0 < f <= 10 for f in self.frictions):
+            raise ValueError(f"frictions must be in (0, 10], got {self.frictions}")
+
+
+def record_key(record: dict) -> tuple:
+    return tuple(record[k] for k in KEY_FIELDS)
+
+
+def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
+    """All trial specs (not yet run) and the records that need no simulation (skipped targets)."""
+    decompose_meshes(frames_mod.mesh_paths(config.root, config.max_frames), config.cache_dir, config.collision,
+                     config.workers, config.progress)
+    count, frames = frames_mod.iter_frames(config.root, config.max_frames)
+    methods = {name: get_method(name, config.checkpoint) for name in config.methods}
+    urdf = str(hand_urdf(config.cache_dir))
+    specs: list[TrialSpec] = []
+    skipped: list[dict] = []
+    for name, frame in tqdm(frames, total=count, desc="planning frames", unit="frame",
+                            disable=not config.progress):
+        objects = frames_mod.scene_objects(frame)
+        assets = tuple(prepare_assets(objects, config.cache_dir, config.collision))
+        widths = {obj.id: narrowest_top_width(world_mesh(obj)) for obj in objects}  # true geometry
+        shifts = {f: settle_shifts(assets, f, config.physics) for f in config.frictions}
+        for method_name, method in methods.items():
+            depth = checked_depth(method_name, method(frame), frame)
+            for obj in objects:
+                key = {"method": method_name, "proposer": config.proposer, "frame": name, "object_id": obj.id,
+                       "material": obj.material, "category": obj.category, "true_width_m": widths[obj.id],
+                       "visible_px": int((frame.instances == obj.id).sum())}
+                grasp, reason = _propose(config.proposer, depth, frame, obj.id)
+                for friction in config.frictions:
+                    for t in range(config.trials):
+                        full = dict(key, friction=friction, trial=t, seed=trial_seed(config.seed, name, obj.id, t))
+                        why = _not_judgeable(full, shifts[friction][obj.id], config.physics)
+                        if why:
+                            skipped.append(_skip_record(full, why, config.physics))
+                        else:
+                            specs.append(TrialSpec(full, grasp, reason, obj.id, assets, urdf, config.physics))
+    return specs, skipped
+
+
+def _propose(proposer: str, depth: np.ndarray, frame, target: int):
+    camera_pose = frame.extra["camera_pose"]
+    points = backproject_world(depth, frame.K, camera_pose, mask=frame.instances == target)
+    try:
+        if proposer == "top-down":
+            return top_down(points), None
+        return antipodal(points, camera_pose[:3, 3]), None
+    except NoProposal as err:
+        return None, str(err)
+
+
+def _not_judgeable(key: dict, shift: float, physics: PhysicsParams) -> str | None:
+    """Why no depth method can be judged on this target (from the true geometry and physics), or None."""
+    what = f"object {key['object_id']} ({key['category']})"
+    if key["true_width_m"] > GRASPABLE_WIDTH_M:
+        return (f"object_too_wide: {what} is {key['true_width_m'] * 100:.1f} cm across at the grasp height; the "
+                f"gripper's {MAX_OPENING_M * 100:.1f} cm opening needs {FIT_MARGIN_M * 1000:.0f} mm to spare on "
+                f"each side (at most {GRASPABLE_WIDTH_M * 100:.1f} cm)")
+    if key["visible_px"] < MIN_POINTS:
+        return (f"not_visible: {what} covers {key['visible_px']} pixels of the frame's instance mask; "
+                f"no depth method can be judged on fewer than {MIN_POINTS}")
+    if shift > physics.unstable_m:
+        return (f"target_unstable: {what} moved {shift * 100:.1f} cm while the scene settled without the hand "
+                f"(friction {key['friction']}); its saved pose is not at rest in simulation")
+    return None
+
+
+def _skip_record(key: dict, reason: str, physics: PhysicsParams) -> dict:
+    return dict(key, proposal=None, physics=asdict(physics), success=False, outcome="skipped", reason=reason)
+
+
+def read_records(path: Path) -> list[dict]:
+    """Complete JSON lines of an earlier run; a torn last line is dropped and the file rewritten atomically."""
+    if not path.is_file():
+        return []
+    lines = path.read_text().splitlines()
+    records = []
+    for number, line in enumerate(lines, start=1):
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            if number != len(lines):
+                raise ValueError(f"{path}:{number}: not a JSON line (only the last line may be torn)") from None
+    if len(records) != len(lines) or (lines and not path.read_text().endswith("\n")):
+        atomic.write_text(path, "".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
+    return records
+
+
+def run_bench(config: BenchConfig) -> list[dict]:
+    """Plan, run (resuming from config.json_path) and return every record, in plan order."""
+    specs, skipped = plan(config)
+    done = {record_key(r): r for r in read_records(config.json_path)} if config.json_path else {}
+    for message in sorted({r["reason"] for r in skipped}):
+        tqdm.write(f"note: {message}; skipped", file=sys.stderr)
+    if config.json_path:
+        _check_resumable(config.json_path, done, specs, skipped)
+    todo = [s for s in specs if record_key(s.key) not in done]
+    new_skips = [r for r in skipped if record_key(r) not in done]
+    with open(config.json_path, "a") if config.json_path else contextlib.nullcontext() as out:
+        for record in new_skips:
+            _emit(out, record, done)
+        bar = tqdm(total=len(todo), desc="grasp trials", unit="trial", disable=not config.progress)
+        for record in execute_trials(todo, config.workers):
+            _emit(out, record, done)
+            bar.update()
+        bar.close()
+    order = [record_key(s.key) for s in specs] + [record_key(r) for r in skipped]
+    return [done[k] for k in order]
+
+
+def _check_resumable(path: Path, done: dict, specs: list[TrialSpec], skipped: list[dict]) -> None:
+    """Refuse to mix trials run under other settings into one file (their keys would collide)."""
+    planned = [(s.key, asdict(s.physics)) for s in specs] + [(r, r["physics"]) for r in skipped]
+    for key, physics in planned:
+        old = done.get(record_key(key))
+        if old is None:
+            continue
+        if old["seed"] != key["seed"] or old["physics"] != json.loads(json.dumps(physics)):
+            raise ValueError(f"{path} holds trial {record_key(key)} run with another seed or other physics "
+                             f"parameters; write this run to another --json file")
+
+
+def _emit(out, record: dict, done: dict) -> None:
+    line = json.dumps(record, sort_keys=True)
+    done[record_key(record)] = json.loads(line)  # returned records equal what a resumed run reads back
+    if out:
+        out.write(line + "\n")
+        out.flush()
+
+
+def execute_trials(specs: list[TrialSpec], workers: int) -> Iterable[dict]:
+    if workers <= 1 or len(specs) < 2:
+        yield from map(run_trial, specs)
+        return
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        yield from pool.imap(run_trial, specs, chunksize=4)
+
+
+def summarize(records: list[dict], reference: str | None = None) -> dict:
+    """Success per method x material, Wilson 95 % intervals, exact McNemar vs `reference` (all trials paired).
+
+    'total' pools the transparent and specular targets (the paper's objects); diffuse ones have their own
+    column only.
+    """
+    rows: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(lambda: [0, 0]))
+    outcomes: dict[str, dict[tuple, bool]] = defaultdict(dict)
+    skipped: dict[str, int] = defaultdict(int)
+    for r in records:
+        if r["outcome"] == "skipped":
+            skipped[r["reason"].split(":")[0]] += 1
+            continue
+        for group in (r["material"], "total") if r["material"] in NON_LAMBERTIAN else (r["material"],):
+            rows[r["method"]][group][0] += int(r["success"])
+            rows[r["method"]][group][1] += 1
+        outcomes[r["method"]][tuple(r[k] for k in PAIR_FIELDS)] = bool(r["success"])
+    table = {}
+    for method, groups in rows.items():
+        table[method] = {g: {"successes": k, "n": n, "rate": k / n, "ci95": wilson_interval(k, n)}
+                         for g, (k, n) in sorted(groups.items())}
+    tests = {}
+    if reference in outcomes:
+        ref = outcomes[reference]
+        for method, mine in outcomes.items():
+            if method == reference:
+                continue
+            shared = mine.keys() & ref.keys()
+            only_m = sum(mine[k] and not ref[k] for k in shared)
+            only_r = sum(ref[k] and not mine[k] for k in shared)
+            tests[method] = {"pairs": len(shared), "only_method": only_m, "only_reference": only_r,
+                             "p_value": mcnemar_exact(only_m, only_r)}
+    return {"table": table, "mcnemar": tests, "reference": reference, "skipped": dict(skipped)}
+
+
+def format_summary(summary: dict) -> str:
+    """A Markdown table: one row per method, success rate [95 % CI] (n) per material."""
+    groups = sorted({g for row in summary["table"].values() for g in row}, key=lambda g: (g == "total", g))
+    ref = summary["reference"]
+    header = "| method | " + " | ".join(groups) + (f" | McNemar vs {ref} (p) |" if summary["mcnemar"] else " |")
+    lines = [header, "|" + "---|" * (len(groups) + 1 + bool(summary["mcnemar"]))]
+    for method, row in summary["table"].items():
+        cells = []
+        for g in groups:
+            if g in row:
+                c = row[g]
+                cells.append(f"{c['rate']:.2f} [{c['ci95'][0]:.2f}, {c['ci95'][1]:.2f}] (n={c['n']})")
+            else:
+                cells.append("–")
+        if summary["mcnemar"]:
+            test = summary["mcnemar"].get(method)
+            cells.append(f"{test['p_value']:.3g} ({test['only_method']}/{test['only_reference']})" if test else "–")
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    for why, count in sorted(summary["skipped"].items()):
+        lines.append(f"\n{count} trial(s) skipped, {why.replace('_', ' ')} (not counted above).")
+    return "\n".join(lines)

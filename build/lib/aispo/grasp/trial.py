@@ -1,0 +1,224 @@
+"""Execute one grasp in a fresh pybullet world and apply the strict success test.
+
+Sequence (240 Hz, gravity 9.81): table + all objects of the frame at their saved poses, settle 0.25 s; the
+hand appears with its pad centre 10 cm above the proposed grasp, fingers open to the proposed opening;
+descends at 15 cm/s; closes both fingers at `finger_force_n` (30 N) for 0.5 s; lifts 15 cm at 15 cm/s;
+holds 1 s.
+
+Approach-contact policy (fixed; recorded per trial): the descent is a guarded move. When the total normal
+force between the hand and anything exceeds 20 N, the hand stops where it is and
+
+  * "stop-and-close" (default): closes there, as a robot's guarded move would, and the trial goes on;
+  * "abort": the trial ends as a failure, reason "aborted_on_contact".
+
+Success (all required): the target's centre of mass rises >= 10 cm above its settled height after the hold;
+both fingers touch the target at the end; finger gap > 2 mm; no other object rose more than 2 cm.
+Failure reasons: no_proposal, target_unstable (moved > 1 cm while settling, before the hand came; the
+benchmark skips such targets up front with `settle_shifts`), aborted_on_contact, missed (fingers closed on
+nothing of the target), one_finger_contact, dropped (rose < 10 cm), other_object_lifted.
+
+Each trial resets the simulation, so a record depends only on its inputs (bitwise, on one machine).
+"""
+
+from __future__ import annotations
+
+import os
+import zlib
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import pybullet as p
+
+from .gripper import PandaHand
+from .options import APPROACH_POLICIES  # noqa: F401 - part of this module's interface
+from .proposer import Grasp
+from .scene import ObjectAsset, add_table, load_objects
+
+
+@dataclass(frozen=True)
+class PhysicsParams:
+    timestep_s: float = 1 / 240
+    settle_s: float = 0.25
+    pregrasp_m: float = 0.10
+    descend_m_s: float = 0.15
+    contact_stop_n: float = 20.0
+    approach_policy: str = "stop-and-close"
+    finger_force_n: float = 30.0
+    close_s: float = 0.5
+    lift_m: float = 0.15
+    lift_m_s: float = 0.15
+    hold_s: float = 1.0
+    success_rise_m: float = 0.10
+    other_rise_m: float = 0.02
+    min_gap_m: float = 0.002
+    unstable_m: float = 0.01
+    noise_xy_m: float = 0.002  # execution noise per trial seed (paired across methods)
+    noise_yaw_deg: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.approach_policy not in APPROACH_POLICIES:
+            raise ValueError(f"approach_policy must be one of {APPROACH_POLICIES}, got {self.approach_policy!r}")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """Everything one trial needs; picklable so it can go to a worker process."""
+
+    key: dict  # method, frame, object_id, material, category, friction, trial, seed, proposer
+    grasp: Grasp | None
+    no_proposal: str | None
+    target: int
+    assets: tuple[ObjectAsset, ...]
+    hand_urdf: str
+    physics: PhysicsParams = field(default_factory=PhysicsParams)
+
+
+def trial_seed(seed: int, frame: str, object_id: int, trial: int) -> int:
+    """Seed of one trial: the same for every method and friction, so outcomes pair."""
+    return zlib.crc32(f"{seed}|{frame}|{object_id}|{trial}".encode())
+
+
+def executed_pose(grasp: Grasp, seed: int, physics: PhysicsParams) -> tuple[np.ndarray, float]:
+    """The proposal plus the trial's execution noise (pad centre (3,), yaw)."""
+    rng = np.random.default_rng(seed)
+    dx, dy = np.clip(rng.normal(0.0, physics.noise_xy_m, 2), -3 * physics.noise_xy_m, 3 * physics.noise_xy_m)
+    dyaw = np.deg2rad(np.clip(rng.normal(0.0, physics.noise_yaw_deg), -3 * physics.noise_yaw_deg,
+                              3 * physics.noise_yaw_deg))
+    center = np.asarray(grasp.center, dtype=np.float64) + np.array([dx, dy, 0.0])
+    return center, float(grasp.yaw + dyaw)
+
+
+_CLIENT: dict[int, int] = {}
+
+
+def _client() -> int:
+    """One DIRECT client per process, keyed by pid so a forked child never reuses its parent's connection."""
+    pid = os.getpid()
+    if pid not in _CLIENT:
+        _CLIENT[pid] = p.connect(p.DIRECT)
+    return _CLIENT[pid]
+
+
+def run_trial(spec: TrialSpec) -> dict:
+    """One JSON-ready record: key fields, proposal, executed pose, forces, outcome, reason."""
+    record = dict(spec.key)
+    record.update(proposal=spec.grasp.to_dict() if spec.grasp else None, physics=asdict(spec.physics))
+    if spec.grasp is None:
+        return _finish(record, False, f"no_proposal: {spec.no_proposal}")
+    world = _World(_client(), spec.assets, float(spec.key["friction"]), spec.physics)
+    return world.execute(record, spec)
+
+
+def settle_shifts(assets: tuple[ObjectAsset, ...], friction: float, physics: PhysicsParams) -> dict[int, float]:
+    """How far (metres) each object's centre of mass moves while the scene settles with no hand present.
+
+    Deterministic and independent of any depth method: a target that moves more than `unstable_m` is not at
+    rest in simulation as the frame saved it, so no method can be judged on it.
+    """
+    return _World(_client(), assets, friction, physics).settle()
+
+
+def _finish(record: dict, success: bool, reason: str | None) -> dict:
+    record["success"] = success
+    record["outcome"] = "success" if success else ("no_proposal" if reason and reason.startswith("no_proposal")
+                                                   else "failure")
+    record["reason"] = reason
+    return record
+
+
+class _World:
+    """A fresh simulation of one frame's table and objects at one friction."""
+
+    def __init__(self, client: int, assets: tuple[ObjectAsset, ...], friction: float, physics: PhysicsParams):
+        self.client, self.physics = client, physics
+        p.resetSimulation(physicsClientId=client)
+        p.setPhysicsEngineParameter(fixedTimeStep=physics.timestep_s, deterministicOverlappingPairs=1,
+                                    physicsClientId=client)
+        p.setGravity(0, 0, -9.81, physicsClientId=client)
+        add_table(client)
+        self.bodies = load_objects(client, list(assets), friction)
+
+    def steps(self, seconds: float) -> int:
+        return max(1, round(seconds / self.physics.timestep_s))
+
+    def run(self, seconds: float) -> None:
+        for _ in range(self.steps(seconds)):
+            p.stepSimulation(physicsClientId=self.client)
+
+    def positions(self) -> dict[int, np.ndarray]:
+        return {i: np.array(p.getBasePositionAndOrientation(b, physicsClientId=self.client)[0])
+                for i, b in self.bodies.items()}
+
+    def settle(self) -> dict[int, float]:
+        start = self.positions()
+        self.run(self.physics.settle_s)
+        return {i: float(np.linalg.norm(x - start[i])) for i, x in self.positions().items()}
+
+    def execute(self, record: dict, spec: TrialSpec) -> dict:
+        phys = self.physics
+        self.target = self.bodies[spec.target]
+        record["settle_shift_m"] = self.settle()[spec.target]
+        if record["settle_shift_m"] > phys.unstable_m:
+            return _finish(record, False, "target_unstable")
+        base_heights = {i: x[2] for i, x in self.positions().items()}
+        center, yaw = executed_pose(spec.grasp, int(spec.key["seed"]), phys)
+        record["executed"] = {"center": [float(c) for c in center], "yaw": yaw}
+        hand = PandaHand(self.client, spec.hand_urdf, center + (0, 0, phys.pregrasp_m), yaw, spec.grasp.opening_m)
+        approach = self._descend(hand, center)
+        record["approach"] = approach
+        if approach["contact"] and phys.approach_policy == "abort":
+            return _finish(record, False, "aborted_on_contact")
+        hand.close(phys.finger_force_n)
+        self.run(phys.close_s)
+        gap = hand.gap_m()
+        left, right = (hand.contact_force_n(self.target, link) for link in (0, 1))
+        record["after_close"] = {"gap_m": gap, "left_n": left, "right_n": right}
+        if gap <= phys.min_gap_m or (left == 0 and right == 0):
+            return _finish(record, False, "missed")
+        self._lift(hand)
+        rise = {i: x[2] - base_heights[i] for i, x in self.positions().items()}
+        gap = hand.gap_m()
+        left, right = (hand.contact_force_n(self.target, link) for link in (0, 1))
+        others = {i: r for i, r in rise.items() if i != spec.target and r > phys.other_rise_m}
+        record["after_hold"] = {"gap_m": gap, "left_n": left, "right_n": right, "rise_m": rise[spec.target],
+                                "others_lifted": sorted(others)}
+        record["forces"] = {"grip_command_n": phys.finger_force_n, "left_n": left, "right_n": right,
+                            "approach_max_n": approach["max_force_n"]}
+        if rise[spec.target] < phys.success_rise_m:
+            return _finish(record, False, "dropped")
+        if left == 0 or right == 0 or gap <= phys.min_gap_m:
+            return _finish(record, False, "one_finger_contact")
+        if others:
+            return _finish(record, False, "other_object_lifted")
+        return _finish(record, True, None)
+
+    def _descend(self, hand: PandaHand, goal: np.ndarray) -> dict:
+        """Guarded descent to the pad goal; stops where it is once contact force exceeds the threshold."""
+        phys = self.physics
+        step_m = phys.descend_m_s * phys.timestep_s
+        count = int(np.ceil(phys.pregrasp_m / step_m))
+        peak, touched = 0.0, []
+        for i in range(1, count + 1):
+            hand.move_pad_to(goal + (0, 0, phys.pregrasp_m * (1 - i / count)))
+            p.stepSimulation(physicsClientId=self.client)
+            force = hand.contact_force_n()
+            peak = max(peak, force)
+            if force > phys.contact_stop_n:
+                touched = hand.touching()
+                stop = hand.pad_position()
+                hand.move_pad_to(stop)
+                names = {b: f"object {i}" for i, b in self.bodies.items()}
+                names[self.target] = "target"
+                return {"contact": True, "max_force_n": peak, "stopped_at_z_m": float(stop[2]),
+                        "with": [names.get(b, "table") for b in touched]}
+        self.run(0.05)  # let the hand come to rest at the goal before closing
+        return {"contact": False, "max_force_n": peak, "stopped_at_z_m": float(hand.pad_position()[2]), "with": []}
+
+    def _lift(self, hand: PandaHand) -> None:
+        phys = self.physics
+        start = hand.pad_position()
+        count = self.steps(phys.lift_m / phys.lift_m_s)
+        for i in range(1, count + 1):
+            hand.move_pad_to(start + (0, 0, phys.lift_m * i / count))
+            p.stepSimulation(physicsClientId=self.client)
+        self.run(phys.hold_s)

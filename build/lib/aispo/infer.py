@@ -1,0 +1,89 @@
+"""Depth completion on a user's own frame: `DepthCompleter.from_pretrained(...).complete(rgb, raw, mask, K)`.
+
+The frame goes to the network the way the checkpoint was trained (`aispo.preprocess`, the `model.input` of its
+config: one resize keeping the aspect, padding); the output is cropped and resized back to the input's
+resolution once and composed there: pixels the sensor measured outside the object mask keep the sensor's
+value, the mask and the holes take the network's depth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from . import preprocess
+from .checkpoint import CheckpointError, load_model
+from .config import InputConfig
+from .geometry import backproject
+from .inputs import check_frame
+from .runtime import cpu_has_amx
+
+
+@dataclass
+class Completion:
+    depth: np.ndarray  # (H, W) float32 metres
+    points: np.ndarray | None = None  # (N, 3) float32 camera-frame metres, for pixels with depth > 0
+    colors: np.ndarray | None = None  # (N, 3) uint8
+
+
+def _resolve(dir_or_hub_id: str | Path) -> Path:
+    """A local checkpoint folder, or a Hugging Face Hub repo id downloaded through huggingface_hub."""
+    path = Path(dir_or_hub_id)
+    if path.is_dir():
+        return path
+    text = str(dir_or_hub_id)
+    if path.exists() or text.startswith((".", "/")) or text.count("/") != 1:
+        raise CheckpointError(f"checkpoint folder not found: {path}")
+    from huggingface_hub import snapshot_download
+    from huggingface_hub.errors import HfHubHTTPError, LocalEntryNotFoundError
+
+    try:
+        return Path(snapshot_download(text, allow_patterns=["config.json", "model.safetensors", "*.md"]))
+    except (LocalEntryNotFoundError, HfHubHTTPError, OSError) as err:
+        raise CheckpointError(
+            f"'{text}' is not a local folder and could not be fetched from the Hugging Face Hub "
+            f"(offline or unknown repo?): {err}") from None
+
+
+class DepthCompleter:
+    def __init__(self, model: nn.Module, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None):
+        self.model = model.eval().to(device)
+        self.device = device
+        self.input_spec = input_spec
+        # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
+        if bf16 is None:
+            bf16 = device.startswith("cuda") or cpu_has_amx()
+        self.bf16 = bf16
+
+    @classmethod
+    def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None):
+        model, config = load_model(_resolve(dir_or_hub_id), kind="aispo")
+        return cls(model, config.model.input, device, bf16)
+
+    @torch.inference_mode()
+    def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """The network's depth at the input resolution, (H, W) float32 metres."""
+        inputs = preprocess.to_network(rgb, raw_depth, mask, self.input_spec)
+        args = [t.to(self.device) for t in (inputs.rgb, inputs.raw_depth, inputs.mask)]
+        with torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16, enabled=self.bf16):
+            out = self.model(*args)
+        return preprocess.from_network(out, inputs.layout)
+
+    def complete(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray | None = None,
+                 K: np.ndarray | None = None, keep_measured: bool = True) -> Completion:
+        """rgb (H, W, 3) uint8; raw_depth (H, W) float metres, 0 = missing; mask (H, W) of the glass or metal
+        objects (bool, 0/1, 0/255, soft: the rules of `aispo.inputs.check_mask`; None: an empty mask);
+        K (3, 3) at this resolution -> `Completion`. Bad input raises `aispo.inputs.InputError`."""
+        rgb, raw, mask = check_frame(rgb, raw_depth, mask)
+        if mask is None:
+            mask = np.zeros(raw.shape, bool)
+        network = self.predict(rgb, raw, mask)
+        depth = np.where((raw > 0) & ~mask, raw, network).astype(np.float32) if keep_measured else network
+        result = Completion(depth=depth)
+        if K is not None:
+            result.points, result.colors = backproject(depth, K, rgb)
+        return result

@@ -1,0 +1,127 @@
+"""Depth-completion metrics with the field's protocol: per image, then the mean over images.
+
+For one image, over the pixels whose GT is finite, > 0 and inside [min_depth, max_depth] (and inside the
+mask when one is given):
+    rmse = sqrt(mean((p - g)^2)), mae = mean|p - g|  (metres),  rel = mean(|p - g| / g),
+    delta_t = 100 * fraction with max(p / g, g / p) < t, for t = 1.05, 1.10, 1.25.
+An image without such a pixel scores None and is skipped by `mean_over_images` (TransCG's code counts it
+as a perfect score; that is a bug this module does not copy).
+
+The named protocols fix the range and the evaluation resolution of the public benchmarks, so a table can say
+which it used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+METRIC_KEYS = ("rmse", "mae", "rel", "delta_105", "delta_110", "delta_125")
+_THRESHOLDS = {"delta_105": 1.05, "delta_110": 1.10, "delta_125": 1.25}
+
+
+@dataclass(frozen=True)
+class Protocol:
+    name: str
+    min_depth: float
+    max_depth: float
+    eval_size: tuple[int, int] | None  # (W, H) the images are resized to (nearest) before scoring
+    description: str
+
+
+PROTOCOLS = {
+    "transcg": Protocol("transcg", 0.3, 1.5, (320, 240),
+                        "TransCG/DFNet: 320x240 nearest, GT clipped to [0.3, 1.5] m"),
+    "cleargrasp": Protocol("cleargrasp", 1e-3, np.inf, (256, 144),
+                           "ClearGrasp/LIDF: 256x144 nearest, GT > 0 (inside the transparent mask)"),
+    "dreds": Protocol("dreds", 1e-3, np.inf, (224, 126),
+                      "DREDS/SwinDRNet: 224x126 nearest (their 16:9 grid), GT > 0, NaN GT ignored"),
+    "native": Protocol("native", 1e-3, np.inf, None, "input resolution, GT > 0"),
+}
+
+
+def get_protocol(name: str) -> Protocol:
+    try:
+        return PROTOCOLS[name]
+    except KeyError:
+        raise ValueError(f"unknown metric protocol '{name}' (known: {', '.join(PROTOCOLS)})") from None
+
+
+def _as_array(name: str, x) -> np.ndarray:
+    if hasattr(x, "detach"):
+        x = x.detach().float().cpu().numpy()
+    x = np.asarray(x)
+    while x.ndim > 2 and x.shape[0] == 1:  # (1, 1, H, W) or (1, H, W) from a batch of one
+        x = x[0]
+    if x.ndim != 2:
+        raise ValueError(f"{name}: expected one (H, W) image, got shape {x.shape}")
+    return x
+
+
+def depth_metrics(pred, gt, mask=None, *, min_depth: float, max_depth: float) -> dict[str, float] | None:
+    """Metrics of one image. pred, gt: (H, W) metres (numpy or torch); mask: (H, W) bool or None.
+
+    Returns a dict with METRIC_KEYS (delta in percent), or None when no pixel qualifies.
+    """
+    p = _as_array("pred", pred).astype(np.float64)
+    g = _as_array("gt", gt).astype(np.float64)
+    if p.shape != g.shape:
+        raise ValueError(f"pred shape {p.shape} != gt shape {g.shape}")
+    if not np.isfinite(p).all():
+        raise ValueError(f"pred: contains {int((~np.isfinite(p)).sum())} NaN/inf value(s)")
+    with np.errstate(invalid="ignore"):
+        use = np.isfinite(g) & (g > 0) & (g >= min_depth) & (g <= max_depth)
+    if mask is not None:
+        m = _as_array("mask", mask)
+        if m.shape != g.shape:
+            raise ValueError(f"mask shape {m.shape} != gt shape {g.shape}")
+        use &= m.astype(bool)
+    if not use.any():
+        return None
+    p, g = p[use], g[use]
+    err = np.abs(p - g)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.maximum(p / g, np.where(p > 0, g / p, np.inf))
+    out = {
+        "rmse": float(np.sqrt(np.mean(err**2))),
+        "mae": float(np.mean(err)),
+        "rel": float(np.mean(err / g)),
+    }
+    for key, t in _THRESHOLDS.items():
+        out[key] = float(100.0 * np.mean(ratio < t))
+    return out
+
+
+def mean_over_images(results: list[dict[str, float] | None]) -> dict[str, float] | None:
+    """The mean of per-image metrics, skipping images that scored None; None if all did."""
+    kept = [r for r in results if r is not None]
+    if not kept:
+        return None
+    return {key: float(np.mean([r[key] for r in kept])) for key in METRIC_KEYS}
+
+
+def _resize_nearest(x: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    if x.shape[::-1] == tuple(size):
+        return x
+    dtype = x.dtype
+    is_bool = dtype == np.bool_
+    src = x.astype(np.uint8) if is_bool else x.astype(np.float32)
+    out = cv2.resize(src, size, interpolation=cv2.INTER_NEAREST)
+    return out.astype(bool) if is_bool else out
+
+
+def frame_metrics(pred, gt, mask, protocol: str | Protocol = "native") -> dict[str, dict | None]:
+    """Object-pixel and whole-image metrics of one frame under a named protocol: {"object": ..., "all": ...}."""
+    proto = get_protocol(protocol) if isinstance(protocol, str) else protocol
+    p, g = _as_array("pred", pred), _as_array("gt", gt)
+    m = _as_array("mask", mask).astype(bool) if mask is not None else None
+    if proto.eval_size is not None:
+        p, g = _resize_nearest(p, proto.eval_size), _resize_nearest(g, proto.eval_size)
+        m = _resize_nearest(m, proto.eval_size) if m is not None else None
+    kw = {"min_depth": proto.min_depth, "max_depth": proto.max_depth}
+    return {
+        "object": depth_metrics(p, g, m, **kw) if m is not None else None,
+        "all": depth_metrics(p, g, None, **kw),
+    }

@@ -1,0 +1,97 @@
+"""φ: the DPT decoder (Ranftl et al.; the layout of Depth Anything V2's head), metric output.
+
+Four fused token maps on one grid g are reassembled to g*4, g*2, g, g/2 (1/4 ... 1/32 of a 256 px input at
+g = 16), refined coarse-to-fine by RefineNet fusion blocks, and a small conv head predicts at the input resolution
+either `sigmoid(x) * max_depth` (output "metric", the paper's), or a correction added to a hole fill of the raw
+depth (output "fill_residual", zero at initialisation), clamped to [0, max_depth] either way.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from .precision import run_in_float32
+
+
+class ResidualConvUnit(nn.Module):
+    def __init__(self, features: int):
+        super().__init__()
+        self.conv1 = nn.Conv2d(features, features, 3, padding=1)
+        self.conv2 = nn.Conv2d(features, features, 3, padding=1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x + self.conv2(F.relu(self.conv1(F.relu(x))))
+
+
+class FusionStage(nn.Module):
+    """RefineNet fusion: add the skip (after a residual unit), refine, upsample to `size`, 1x1 conv."""
+
+    def __init__(self, features: int, has_skip: bool = True):
+        super().__init__()
+        # The coarsest stage has nothing to fuse: it gets no skip unit (it would never see a gradient).
+        self.skip_unit = ResidualConvUnit(features) if has_skip else None
+        self.refine_unit = ResidualConvUnit(features)
+        self.out_conv = nn.Conv2d(features, features, 1)
+
+    def forward(self, x: torch.Tensor, skip: torch.Tensor | None, size: tuple[int, int]) -> torch.Tensor:
+        if self.skip_unit is not None:
+            x = x + self.skip_unit(skip)
+        x = self.refine_unit(x)
+        x = F.interpolate(x, size=size, mode="bilinear", align_corners=True)
+        return self.out_conv(x)
+
+
+def _reassemble(channels: int, level: int) -> nn.Module:
+    """Resample level 0..3 of the token grid by x4, x2, x1, x1/2."""
+    if level == 0:
+        return nn.ConvTranspose2d(channels, channels, kernel_size=4, stride=4)
+    if level == 1:
+        return nn.ConvTranspose2d(channels, channels, kernel_size=2, stride=2)
+    if level == 2:
+        return nn.Identity()
+    return nn.Conv2d(channels, channels, kernel_size=3, stride=2, padding=1)
+
+
+class DPTHead(nn.Module):
+    def __init__(self, in_dim: int, branch_channels: tuple[int, ...] = (256, 512, 1024, 1024),
+                 features: int = 192, max_depth: float = 3.0, output: str = "metric"):
+        super().__init__()
+        self.max_depth = max_depth
+        self.output = output
+        self.project = nn.ModuleList(nn.Conv2d(in_dim, c, 1) for c in branch_channels)
+        self.reassemble = nn.ModuleList(_reassemble(c, i) for i, c in enumerate(branch_channels))
+        self.to_features = nn.ModuleList(nn.Conv2d(c, features, 3, padding=1, bias=False)
+                                         for c in branch_channels)
+        n = len(branch_channels)
+        self.fusion = nn.ModuleList(FusionStage(features, has_skip=i < n - 1) for i in range(n))
+        self.head_conv = nn.Conv2d(features, features // 2, 3, padding=1)
+        self.head = nn.Sequential(
+            nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(32, 1, 1)
+        )
+        if output == "fill_residual":
+            # Start at the fill (within ~1 mm): tiny weights rather than zeros, so that gradients reach every
+            # layer from the first step.
+            nn.init.normal_(self.head[-1].weight, std=1e-4)
+            nn.init.zeros_(self.head[-1].bias)
+
+    def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int],
+                fill: torch.Tensor | None = None) -> torch.Tensor:
+        """Four `(B, C, gh, gw)` maps (and for "fill_residual" the `(B, 1, *out_size)` fill) -> `(B, 1,
+        *out_size)` depth in metres."""
+        # Channels-last: oneDNN's convolutions run about twice as fast in NHWC on CPU (and use tensor cores
+        # on GPU); the values are the same.
+        levels = [x.contiguous(memory_format=torch.channels_last) for x in levels]
+        feats = [conv(resample(proj(x))) for x, proj, resample, conv
+                 in zip(levels, self.project, self.reassemble, self.to_features)]
+        # Coarse to fine: level 3 (1/32) up to level 0 (1/4), then x2 once more.
+        x = self.fusion[3](feats[3], None, feats[2].shape[-2:])
+        x = self.fusion[2](x, feats[2], feats[1].shape[-2:])
+        x = self.fusion[1](x, feats[1], feats[0].shape[-2:])
+        x = self.fusion[0](x, feats[0], tuple(2 * s for s in feats[0].shape[-2:]))
+        x = F.interpolate(self.head_conv(x), size=out_size, mode="bilinear", align_corners=True)
+        out = run_in_float32(self.head, x)
+        if self.output == "fill_residual":
+            return (fill.float() + out).clamp(0.0, self.max_depth).contiguous()
+        return (torch.sigmoid(out) * self.max_depth).contiguous()

@@ -1,0 +1,34 @@
+"""A hole fill of the raw depth: what the decoder's `fill_residual` output corrects.
+
+Push-pull interpolation (Gortler et al., "The Lumigraph", 1996): average the measured pixels down an image
+pyramid, weighted by how many of them each cell holds ("pull"), then fill every hole from the next coarser
+level, blending where a cell is only partly measured ("push"). Measured pixels keep their value; a hole takes
+a smooth blend of the depth around it, much as OpenCV's inpainting does, but in a few pooling steps of plain
+tensor code (batched, on any device, exportable to ONNX).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+
+
+def push_pull_fill(depth: torch.Tensor, known: torch.Tensor) -> torch.Tensor:
+    """depth `(B, 1, H, W)` metres, known `(B, 1, H, W)` bool (the pixels to trust) -> `(B, 1, H, W)` with
+    every other pixel filled from its surroundings. An image with no known pixel stays 0."""
+    if depth.ndim != 4 or depth.shape[1] != 1 or known.shape != depth.shape:
+        raise ValueError(f"push_pull_fill: expected depth and known of one shape (B, 1, H, W), got "
+                         f"{tuple(depth.shape)} and {tuple(known.shape)}")
+    weight = known.to(depth.dtype)
+    levels = [(depth * weight, weight)]
+    while min(levels[-1][1].shape[-2:]) > 1:
+        value, weight = levels[-1]
+        # Sums over 2 x 2 cells (ceil: odd sizes keep their last row/column).
+        levels.append((F.avg_pool2d(value, 2, ceil_mode=True) * 4, F.avg_pool2d(weight, 2, ceil_mode=True) * 4))
+    value, weight = levels[-1]
+    filled = value / weight.clamp_min(1e-6)
+    for value, weight in reversed(levels[:-1]):
+        coarse = F.interpolate(filled, size=value.shape[-2:], mode="bilinear", align_corners=False)
+        trust = weight.clamp(max=1.0)  # a cell with one or more measured pixels is its own average
+        filled = trust * (value / weight.clamp_min(1e-6)) + (1 - trust) * coarse
+    return filled

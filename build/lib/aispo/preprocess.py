@@ -1,0 +1,83 @@
+"""A frame's one way into the network and back out, as the checkpoint's `model.input` says.
+
+    inputs = to_network(rgb, raw_depth, mask, spec)      # numpy frame -> (1, C, h, w) tensors + layout
+    depth = from_network(network_output, inputs.layout)  # (1, 1, h, w) -> (H, W) numpy at the frame's size
+
+With fit "aspect" the frame is scaled (one resize) so that its short side is the short side of the training
+size, keeping its aspect, then padded at the bottom and right up to a multiple of `spec.multiple` (RGB by
+repeating the edge, depth and mask with 0 = missing); the output is cropped back and resized once to the
+frame's size. Training frames take the same resize (`data.transforms.FrameTransform`, which first crops them
+to the training aspect), so a 240 x 320 synthetic frame reaches the network exactly as in validation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from .config import InputConfig
+from .data.transforms import resize_colour, resize_nearest
+
+Size = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where a frame sits in the network input: its own size, its size after scaling, the padded size."""
+
+    frame: Size
+    scaled: Size
+    padded: Size
+
+
+@dataclass
+class NetworkInputs:
+    rgb: torch.Tensor  # (1, 3, h, w) float32 in [0, 1]
+    raw_depth: torch.Tensor  # (1, 1, h, w) float32 metres, 0 = missing
+    mask: torch.Tensor  # (1, 1, h, w) float32 {0, 1}
+    layout: Layout
+
+
+def plan(frame: Size, spec: InputConfig) -> Layout:
+    """The scaled and padded sizes for a frame of size (H, W)."""
+    h, w = frame
+    if spec.fit == "squeeze":
+        return Layout(frame, tuple(spec.size), tuple(spec.size))
+    scale = min(spec.size) / min(h, w)
+    scaled = (max(1, round(h * scale)), max(1, round(w * scale)))
+    m = spec.multiple
+    padded = (-(-scaled[0] // m) * m, -(-scaled[1] // m) * m)
+    return Layout(frame, scaled, padded)
+
+
+def _pad(image: np.ndarray, padded: Size, mode: str) -> np.ndarray:
+    extra = ((0, padded[0] - image.shape[0]), (0, padded[1] - image.shape[1])) + ((0, 0),) * (image.ndim - 2)
+    if not any(after for _, after in extra):
+        return image
+    return np.pad(image, extra, mode=mode)
+
+
+def to_network(rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray, spec: InputConfig) -> NetworkInputs:
+    """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres, mask (H, W) bool, already checked
+    (`aispo.inputs`) -> the network's batch-1 tensors and the layout to undo."""
+    layout = plan(raw_depth.shape, spec)
+    rgb = _pad(resize_colour(rgb, layout.scaled), layout.padded, "edge")
+    raw = _pad(resize_nearest(raw_depth, layout.scaled), layout.padded, "constant")
+    mask = _pad(resize_nearest(mask, layout.scaled), layout.padded, "constant")
+    return NetworkInputs(
+        rgb=torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float().div_(255),
+        raw_depth=torch.from_numpy(np.ascontiguousarray(raw, dtype=np.float32))[None, None],
+        mask=torch.from_numpy(np.ascontiguousarray(mask, dtype=np.float32))[None, None],
+        layout=layout,
+    )
+
+
+def from_network(depth: torch.Tensor, layout: Layout) -> np.ndarray:
+    """The network's (1, 1, h, w) depth -> (H, W) float32 metres at the frame's size (crop, one resize)."""
+    depth = depth[..., : layout.scaled[0], : layout.scaled[1]].float()
+    if tuple(depth.shape[-2:]) != tuple(layout.frame):
+        depth = F.interpolate(depth, size=layout.frame, mode="bilinear", align_corners=False)
+    return depth[0, 0].cpu().numpy().astype(np.float32)

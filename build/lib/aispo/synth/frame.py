@@ -1,0 +1,119 @@
+"""One synthetic frame: RGB, ground truth, simulated raw depth and labels of one camera view of a scene."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import pyoidn
+
+from . import sensor
+from .render import Renderer
+from .scene import Camera, CameraLook, Scene
+
+EXPOSURE_KEY = 0.18  # mean linear luminance the auto-exposure aims at (before a random factor)
+
+
+@dataclass
+class FrameData:
+    """rgb (H, W, 3) uint8; gt_depth, raw_depth (H, W) float32 metres (0 = missing); instances (H, W) int32
+    (0 = background); ir_left/ir_right: padded 8-bit IR images and their rig."""
+
+    scene: Scene
+    view: int
+    seed: int
+    rgb: np.ndarray
+    gt_depth: np.ndarray
+    raw_depth: np.ndarray
+    instances: np.ndarray
+    ir_left: np.ndarray
+    ir_right: np.ndarray
+    rig: sensor.IRRig
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
+                 config: sensor.StereoConfig) -> FrameData:
+    """Render view `view` of `scene` (already loaded with `renderer.set_scene`): path-traced RGB denoised by
+    OIDN, ray-cast ground truth, the IR pair and the stereo depth. `timings` holds seconds per stage."""
+    camera = scene.cameras[view]
+    rng = np.random.default_rng([seed, 7])
+    times: dict[str, float] = {}
+    t = time.perf_counter()
+    rgb = render_rgb(renderer, camera, seed, rng, scene.look)
+    times["rgb"] = time.perf_counter() - t
+    t = time.perf_counter()
+    gt_depth, instances = renderer.render_gt(camera)
+    times["gt"] = time.perf_counter() - t
+    t = time.perf_counter()
+    rig = sensor.ir_rig(camera, config)
+    ir = [renderer.render_ir(pose, rig.K, rig.size, rig.projector_pose, scene.ir["projector_power"],
+                             scene.ir["ambient"], config.ir_spp, seed * 2 + k + 1, scene.ir.get("lamp_ir", 0.0))
+          for k, pose in enumerate((rig.left_pose, rig.right_pose))]
+    times["ir"] = time.perf_counter() - t
+    t = time.perf_counter()
+    ir_left, ir_right = sensor.expose(ir[0], ir[1], rng, scene.ir["gain"], scene.ir["read_noise"], config)
+    raw = sensor.stereo_depth(ir_left, ir_right, rig, config, camera.size)
+    times["stereo"] = time.perf_counter() - t
+    return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times)
+
+
+def render_rgb(renderer: Renderer, camera: Camera, seed: int, rng: np.random.Generator,
+               look: CameraLook | None = None) -> np.ndarray:
+    """(H, W, 3) uint8: path tracing, OIDN with albedo and normal guides (box filter: OIDN needs
+    uncorrelated pixels), then auto-exposure and sRGB, or the sampled camera pipeline `look`."""
+    hdr = renderer.render_rgb(camera, seed)
+    color = pyoidn.denoise(np.ascontiguousarray(hdr["color"]), np.ascontiguousarray(np.clip(hdr["albedo"], 0, 1)),
+                           np.ascontiguousarray(np.clip(hdr["normal"], -1, 1)), hdr=True,
+                           quality=renderer.denoise)
+    return camera_look(color, rng, look) if look is not None else tonemap(color, rng)
+
+
+def camera_look(color: np.ndarray, rng: np.random.Generator, look: CameraLook) -> np.ndarray:
+    """Linear HDR (H, W, 3) -> 8-bit sRGB through a sampled colour-camera pipeline.
+
+    Renders are flat, soft and evenly exposed next to real RealSense colour frames (docs/data-engine.md has
+    the measured numbers); a real camera adds an exposure that misses its target, a white-balance error, a
+    contrast curve, sharpening, sensor noise, sometimes motion blur, and JPEG compression.
+    """
+    luminance = color @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+    key = EXPOSURE_KEY * float(np.exp(rng.normal(0.0, look.exposure_log_sigma)))
+    exposure = key / max(float(np.mean(np.clip(luminance, 0, 10))), 1e-6)
+    white_balance = np.exp(rng.normal(0.0, look.white_balance_sigma, size=3)).astype(np.float32)
+    x = np.clip(color * exposure * white_balance, 0, 1)
+    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055).astype(np.float32)
+    # Contrast about the image mean, then saturation about the pixel's grey.
+    srgb = srgb.mean() + (srgb - srgb.mean()) * rng.uniform(*look.contrast)
+    grey = srgb @ np.array([0.299, 0.587, 0.114], np.float32)
+    srgb = grey[..., None] + (srgb - grey[..., None]) * rng.uniform(*look.saturation)
+    if rng.uniform() < look.motion_blur_p:  # motion blur along a random direction, 2-5 px
+        srgb = _motion_blur(srgb, rng)
+    sigma = rng.uniform(0.6, 1.4)
+    srgb = srgb + rng.uniform(*look.sharpen) * (srgb - cv2.GaussianBlur(srgb, (0, 0), sigma))  # in-camera sharpening
+    srgb = srgb + rng.normal(0.0, rng.uniform(*look.noise_sigma), size=srgb.shape).astype(np.float32)
+    out = np.clip(np.round(srgb * 255), 0, 255).astype(np.uint8)
+    if rng.uniform() < look.jpeg_p:
+        quality = int(rng.integers(look.jpeg_quality[0], look.jpeg_quality[1] + 1))
+        ok, data = cv2.imencode(".jpg", out[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
+        out = np.ascontiguousarray(cv2.imdecode(data, cv2.IMREAD_COLOR)[..., ::-1])
+    return out
+
+
+def _motion_blur(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    length = int(rng.integers(2, 6))
+    kernel = np.zeros((length * 2 + 1,) * 2, np.float32)
+    angle = rng.uniform(0, np.pi)
+    for t in np.linspace(-length, length, 4 * length + 1):
+        kernel[int(round(length + t * np.sin(angle))), int(round(length + t * np.cos(angle)))] = 1.0
+    return cv2.filter2D(image, -1, kernel / kernel.sum(), borderType=cv2.BORDER_REFLECT)
+
+
+def tonemap(color: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Linear HDR (H, W, 3) -> 8-bit sRGB with an auto-exposure on the mean luminance (random +-40 %)."""
+    luminance = color @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+    exposure = EXPOSURE_KEY * rng.uniform(0.7, 1.4) / max(float(np.mean(np.clip(luminance, 0, 10))), 1e-6)
+    x = np.clip(color * exposure, 0, 1)
+    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+    return np.clip(np.round(srgb * 255), 0, 255).astype(np.uint8)

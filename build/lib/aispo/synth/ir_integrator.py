@@ -1,0 +1,99 @@
+"""The IR integrator of the simulated active-stereo camera (a Mitsuba `SamplingIntegrator`).
+
+What a RealSense IR camera sees is mostly its own projector's dots. The integrator does next-event
+estimation towards the projector at every non-delta surface, with shadow rays that pass through dielectrics
+weighted by the Fresnel transmittance 1 - F at each interface (evaluated as entering, so that total internal
+reflection does not appear) and stop at anything opaque: the pattern then lands on the table *behind*
+glass, which is why real sensors measure the background through glass. (Mitsuba's `path` integrator stops
+shadow rays at glass and turns glass into a hole.) Camera paths follow specular and glossy bounces only;
+a diffuse hit ends the path after the projector term and a dim ambient term (room IR).
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+
+IR_MAX_DEPTH = 8  # camera path vertices: a thin-walled glass needs 4 interfaces to reach the table
+SHADOW_INTERFACES = 6
+
+
+mi: ModuleType | None = None  # set by ir_integrator_class: @dr.syntax re-compiles `sample` against
+dr: ModuleType | None = None  # this module's globals, so mitsuba/drjit must be globals, not closures
+_CLASS: type | None = None
+
+
+def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
+    """The integrator class for the active Mitsuba variant (classes can only be built after set_variant)."""
+    global mi, dr, _CLASS
+    if _CLASS is not None:
+        return _CLASS
+    mi, dr = mitsuba, drjit
+
+    class ActiveStereoIR(mi.SamplingIntegrator):
+        def __init__(self, props=None):
+            super().__init__(props if props is not None else mi.Properties())
+            self.projector = None  # a `projector` emitter, outside the scene (the RGB camera must not see it)
+            self.eta = mi.Float(1.0)  # relative IOR per shape registry index
+            self.ambient = mi.Float(0.0)
+            self.lamp_ir = mi.Float(0.0)  # IR share of the room's lamps and windows (glints on glass/metal)
+
+        @dr.syntax
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            ctx = mi.BSDFContext()
+            ray = mi.Ray3f(ray)
+            beta = mi.Float(1.0)
+            radiance = mi.Float(0.0)
+            active = mi.Bool(active)
+            depth = mi.UInt32(0)
+            projector, eta_table, ambient, lamp_ir = self.projector, self.eta, self.ambient, self.lamp_ir
+            environment = scene.environment()
+            while dr.hint(active, label="active-stereo IR", include=[sampler]):
+                si = scene.ray_intersect(ray, active)
+                # Lamps and windows (the area light, the environment's bright spots) seen directly or in a
+                # reflection: view-dependent glints that differ between the two IR cameras.
+                lamp = si.emitter(scene, active).eval(si, active)
+                if environment is not None:
+                    sky = environment.eval(si, active & ~si.is_valid())
+                    lamp = dr.select(si.is_valid(), lamp, sky)
+                radiance += dr.select(active, beta * lamp_ir * (lamp[0] + lamp[1] + lamp[2]) / 3.0, 0.0)
+                active &= si.is_valid()
+                bsdf = si.bsdf(ray)
+                smooth = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+                ds, emitted = projector.sample_direction(si, sampler.next_2d(), smooth)
+                transmittance = mi.Float(1.0)
+                shadow_ray = si.spawn_ray_to(ds.p)
+                shadow = mi.Bool(smooth)
+                crossed = mi.UInt32(0)
+                while dr.hint(shadow, label="shadow through glass"):
+                    hit = scene.ray_intersect(shadow_ray, shadow)
+                    blocked = shadow & hit.is_valid()
+                    glass = blocked & mi.has_flag(hit.bsdf().flags(), mi.BSDFFlags.DeltaTransmission)
+                    eta = dr.gather(mi.Float, eta_table, dr.reinterpret_array(mi.UInt32, hit.shape), glass)
+                    cos_i = dr.abs(dr.dot(hit.n, dr.normalize(shadow_ray.d)))
+                    fresnel = mi.fresnel(cos_i, eta)[0]
+                    transmittance = dr.select(blocked & ~glass, 0.0, transmittance)
+                    transmittance = dr.select(glass, transmittance * (1.0 - fresnel), transmittance)
+                    crossed += 1
+                    shadow = glass & (crossed < SHADOW_INTERFACES)
+                    shadow_ray = hit.spawn_ray_to(ds.p)
+                f = bsdf.eval(ctx, si, si.to_local(ds.d), smooth)
+                direct = (f[0] * emitted[0] + f[1] * emitted[1] + f[2] * emitted[2]) / 3.0
+                radiance += dr.select(smooth, beta * direct * transmittance, 0.0)
+                albedo = bsdf.eval_diffuse_reflectance(si, active)
+                radiance += dr.select(active, beta * ambient * (albedo[0] + albedo[1] + albedo[2]) / 3.0, 0.0)
+                sample, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)
+                beta *= (weight[0] + weight[1] + weight[2]) / 3.0
+                ray = si.spawn_ray(si.to_world(sample.wo))
+                depth += 1
+                active &= ~mi.has_flag(sample.sampled_type, mi.BSDFFlags.Diffuse) & (beta > 0) & \
+                    (depth < IR_MAX_DEPTH)
+            return mi.Spectrum(radiance), mi.Bool(True), []
+
+        def aov_names(self):
+            return []
+
+        def to_string(self):
+            return "ActiveStereoIR[]"
+
+    _CLASS = ActiveStereoIR
+    return ActiveStereoIR

@@ -1,0 +1,122 @@
+"""Materials: what each object slot is made of, and the procedural textures of objects, table and wall.
+
+The renderer keeps one persistent Mitsuba scene with a fixed number of object slots per material class, so
+kernels compile once. Values that Mitsuba bakes into kernels (a dielectric's IOR, a conductor's metal) are
+fixed per slot; everything else (tint, roughness, textures) is drawn per scene.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+MATERIAL_CLASSES = ("transparent", "specular", "diffuse")
+FAMILY_MATERIAL = {"glassware": "transparent", "metal": "specular", "diffuse": "diffuse"}
+DREDS_MATERIAL_CODE = {"diffuse": 1, "transparent": 2, "specular": 3}
+
+# Slots per material class, and the baked value of each slot (cycled).
+SLOT_COUNT = {"transparent": 6, "specular": 3, "diffuse": 5}
+GLASS_IOR = (1.45, 1.5, 1.55)
+METALS = ("Al", "Cr", "Ag")
+TEXTURE_SIZE = {"object": 64, "table": 256, "wall": 128}
+
+
+def slot_names() -> list[tuple[str, str]]:
+    """[(slot name, material class)] in a fixed order, e.g. ('transparent_0', 'transparent')."""
+    return [(f"{m}_{i}", m) for m in MATERIAL_CLASSES for i in range(SLOT_COUNT[m])]
+
+
+def slot_bsdf(name: str, material: str) -> dict[str, Any]:
+    """The Mitsuba BSDF dict of one slot (its baked values depend only on the slot's index)."""
+    index = int(name.rsplit("_", 1)[1])
+    if material == "transparent":
+        return {"type": "dielectric", "int_ior": GLASS_IOR[index % len(GLASS_IOR)], "ext_ior": 1.000277,
+                "specular_transmittance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+    if material == "specular":
+        return {"type": "roughconductor", "material": METALS[index % len(METALS)], "alpha": 0.05,
+                "specular_reflectance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+    if material == "diffuse":
+        return {"type": "diffuse", "reflectance": {"type": "bitmap", "raw": False,
+                                                   "data": np.full((TEXTURE_SIZE["object"],) * 2 + (3,), 0.5,
+                                                                   np.float32)}}
+    raise ValueError(f"unknown material class {material!r}; expected one of {', '.join(MATERIAL_CLASSES)}")
+
+
+def slot_parameters(name: str, material: str) -> dict[str, Any]:
+    """Descriptive baked values of a slot, recorded in the frame's params."""
+    index = int(name.rsplit("_", 1)[1])
+    if material == "transparent":
+        return {"ior": GLASS_IOR[index % len(GLASS_IOR)]}
+    if material == "specular":
+        return {"metal": METALS[index % len(METALS)]}
+    return {}
+
+
+def sample_appearance(rng: np.random.Generator, material: str) -> dict[str, Any]:
+    """Per-scene values of one object's material: tint, roughness or texture."""
+    if material == "transparent":
+        tint = 1.0 - rng.uniform(0.0, 0.12) * rng.dirichlet(np.ones(3)) * 3
+        return {"tint": np.clip(tint, 0.6, 1.0).round(4).tolist()}
+    if material == "specular":
+        tint = rng.uniform(0.75, 1.0) * (1 - rng.uniform(0, 0.1, size=3))
+        return {"alpha": round(float(rng.uniform(0.02, 0.15)), 4), "tint": tint.round(4).tolist()}
+    if material == "diffuse":
+        return {"texture": procedural_texture(rng, TEXTURE_SIZE["object"], brightness=(0.1, 0.85))}
+    raise ValueError(f"unknown material class {material!r}")
+
+
+def procedural_texture(rng: np.random.Generator, size: int, brightness: tuple[float, float]) -> np.ndarray:
+    """A random tileable colour texture, (size, size, 3) float32 linear reflectance.
+
+    One of: plain with noise, stripes, checker, wood grain, blotches.
+    """
+    y, x = np.mgrid[0:size, 0:size] / size * 2 * np.pi
+    base = rng.uniform(*brightness, size=3)
+    other = rng.uniform(*brightness, size=3)
+    kind = int(rng.integers(5))
+    k = int(rng.integers(1, 6))
+    if kind == 0:
+        t = np.zeros_like(x)
+    elif kind == 1:
+        t = (np.sin(k * x + rng.uniform(0, 6)) > rng.uniform(-0.5, 0.5)).astype(float)
+    elif kind == 2:
+        t = ((np.sin(k * x) > 0) ^ (np.sin(k * y) > 0)).astype(float)
+    elif kind == 3:
+        t = 0.5 + 0.5 * np.sin(3 * k * x + 2.0 * np.sin(y + rng.uniform(0, 6)) + np.sin(2 * x))
+    else:
+        t = _smooth_noise(rng, size, cells=int(rng.integers(2, 8)))
+        t = (t - t.min()) / (np.ptp(t) + 1e-9)
+    t = t + rng.uniform(0.02, 0.15) * _smooth_noise(rng, size, cells=size // 4)
+    texture = base[None, None] * (1 - t[..., None]) + other[None, None] * t[..., None]
+    return np.clip(texture, 0.01, 0.95).astype(np.float32)
+
+
+def _smooth_noise(rng: np.random.Generator, size: int, cells: int) -> np.ndarray:
+    """Tileable value noise: random values on a `cells` grid, bilinearly upsampled, (size, size)."""
+    grid = rng.normal(size=(cells, cells))
+    coords = np.arange(size) / size * cells
+    i0 = np.floor(coords).astype(int)
+    f = coords - i0
+    i1 = (i0 + 1) % cells
+    rows = grid[i0] * (1 - f)[:, None] + grid[i1] * f[:, None]
+    return rows[:, i0] * (1 - f)[None, :] + rows[:, i1] * f[None, :]
+
+
+def environment(rng: np.random.Generator, height: int = 32) -> np.ndarray:
+    """A procedural HDR environment (equirectangular, (height, 2*height, 3) float32): sky-to-floor gradient,
+    a few bright windows/lamps, coloured tint."""
+    w = 2 * height
+    theta = (np.arange(height) + 0.5) / height * np.pi
+    sky = rng.uniform(0.3, 1.2) * rng.uniform(0.8, 1.0, size=3)
+    floor = rng.uniform(0.05, 0.3) * rng.uniform(0.7, 1.0, size=3)
+    blend = (0.5 + 0.5 * np.cos(theta))[:, None, None]
+    env = np.broadcast_to(floor * (1 - blend) + sky * blend, (height, w, 3)).copy()
+    yy, xx = np.mgrid[0:height, 0:w]
+    for _ in range(int(rng.integers(1, 5))):
+        cy, cx = rng.uniform(0.1, 0.45) * height, rng.uniform(0, w)
+        ry, rx = rng.uniform(1, 4), rng.uniform(1, 6)
+        dx = np.minimum(np.abs(xx - cx), w - np.abs(xx - cx))
+        spot = np.exp(-((yy - cy) / ry) ** 2 - (dx / rx) ** 2)
+        env += spot[..., None] * rng.uniform(3, 20) * rng.uniform(0.8, 1.0, size=3)
+    return env.astype(np.float32)

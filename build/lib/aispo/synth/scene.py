@@ -1,0 +1,312 @@
+"""Random tabletop scenes: objects placed on a textured table, a wall behind, lighting, camera views.
+
+World frame: z up, table top at z = 0. Camera poses are camera-to-world 4x4 in OpenCV axes (x right,
+y down, z forward). Everything is drawn from one `numpy.random.Generator`, so a seed fixes the scene.
+What is drawn, and from which ranges, is a `Recipe`; `RECIPES` names the ones `aispo synth --scenes` offers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import materials, objects
+
+LIFT_M = 0.0005  # objects float 0.5 mm above the table so their base never z-fights with it
+
+# Colour-camera models the intrinsics are sampled around: horizontal field of view (degrees) of the colour
+# stream that depth is aligned to, from the makers' data sheets. A frame draws one model, then +-2 degrees.
+CAMERA_MODELS_HFOV_DEG = {"d415": 65.0, "d435": 69.0, "l515": 70.0, "kinect_v1": 62.0, "kinect_v2": 84.0,
+                          "azure_kinect": 88.0}
+
+
+@dataclass(frozen=True)
+class CameraLook:
+    """The colour-camera pipeline a frame's RGB goes through (`frame.camera_look`); ranges sampled uniformly.
+
+    Calibrated against real RealSense / Kinect colour frames (`benchmarks/engine_variety.py`).
+    """
+
+    exposure_log_sigma: float = 0.45  # exposure = target * exp(N(0, sigma)): the spread of real frames
+    white_balance_sigma: float = 0.06  # per-channel gains exp(N(0, sigma))
+    contrast: tuple[float, float] = (1.2, 2.2)  # about the image mean, in sRGB
+    saturation: tuple[float, float] = (0.8, 1.3)
+    motion_blur_p: float = 0.2
+    sharpen: tuple[float, float] = (0.5, 2.0)  # unsharp-mask amount (in-camera sharpening)
+    noise_sigma: tuple[float, float] = (0.004, 0.02)  # sensor noise, fraction of full scale
+    jpeg_p: float = 0.7
+    jpeg_quality: tuple[int, int] = (60, 95)
+
+
+# The first look, measured against 4 real colour frames on 200 val frames (benchmarks/engine_variety.py):
+# luminance and its spread match (0.45 +- 0.10 vs 0.44 +- 0.10), saturation 0.49 (real 0.38) and sharpness
+# 742 (real 411) are too high, contrast 0.12 (real 0.19) too low. LOOK_V2 is the correction, not yet measured.
+LOOK_V1 = CameraLook()
+LOOK_V2 = CameraLook(contrast=(1.4, 2.6), saturation=(0.6, 1.05), sharpen=(0.2, 1.0), noise_sigma=(0.002, 0.01))
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """The distributions a scene is drawn from. Ranges are (low, high), sampled uniformly."""
+
+    object_count: tuple[int, int]
+    family_p: tuple[float, float, float]  # glassware, metal, diffuse (after the first, always glassware)
+    camera_distance_m: tuple[float, float]  # camera to its look-at point on the table
+    camera_pitch_deg: tuple[float, float]  # 90 = looking straight down
+    camera_hfov_deg: tuple[float, float] | None  # None: sample around CAMERA_MODELS_HFOV_DEG
+    spread_m: tuple[float, float]  # standard deviation of the object positions around the centre
+    touching_p: float = 0.0  # chance that an object is placed against one already placed
+    lying_p: float = 0.25  # chance that an object which can lie on its side does
+    wall_p: float = 0.75
+    wall_distance_m: tuple[float, float] = (0.35, 1.5)
+    categories: dict[str, tuple[str, ...]] | None = None  # per family; None = all of objects.CATEGORIES
+    max_grasp_width_m: float | None = None  # rejection-sample objects wider than this (gripper opening)
+    first_families: tuple[str, ...] = ("glassware",)  # families every scene starts with
+    min_clearance_m: float = 0.25  # nearest object point along the optical axis (sensor minimum range)
+    log_distance: bool = False  # camera distance log-uniform (as many close views as far ones)
+    look: CameraLook | None = None  # a sampled colour-camera pipeline; None: plain auto-exposure and sRGB
+
+    def as_json(self) -> dict[str, Any]:
+        return json_ready(dataclasses.asdict(self))
+
+
+def json_ready(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    return value
+
+
+GRASP_MAX_WIDTH_M = 0.065
+GRASP_CATEGORIES = {"glassware": ("cup", "tumbler", "wine_glass", "bottle", "jar"), "metal": ("can", "mug"),
+                    "diffuse": ("box", "cylinder", "blob")}
+RECIPES: dict[str, Recipe] = {
+    # The first training distribution (kept so that its runs resume unchanged).
+    "tabletop": Recipe(object_count=(3, 8), family_p=(0.5, 0.2, 0.3), camera_distance_m=(0.3, 1.2),
+                       camera_pitch_deg=(30.0, 80.0), camera_hfov_deg=(64.0, 72.0), spread_m=(0.12, 0.3),
+                       categories=objects.FIRST_CATEGORIES),
+    # For `aispo grasp-bench`: fewer objects, at least one glass and one metal, each narrow enough for the
+    # Panda's 8 cm opening (7 cm usable).
+    "grasp": Recipe(object_count=(3, 6), family_p=(0.4, 0.4, 0.2), camera_distance_m=(0.3, 1.2),
+                    camera_pitch_deg=(30.0, 80.0), camera_hfov_deg=(64.0, 72.0), spread_m=(0.12, 0.3),
+                    categories=GRASP_CATEGORIES, max_grasp_width_m=GRASP_MAX_WIDTH_M,
+                    first_families=("glassware", "metal")),
+    # What real cameras see: close and far, oblique to top-down, the field of view of several camera models,
+    # 1-12 objects (flat, low and lying ones included), objects touching, colour like a real sensor's.
+    "varied": Recipe(object_count=(1, 12), family_p=(0.5, 0.2, 0.3), camera_distance_m=(0.25, 1.5),
+                     camera_pitch_deg=(25.0, 90.0), camera_hfov_deg=None, spread_m=(0.06, 0.3),
+                     touching_p=0.3, lying_p=0.35, wall_p=0.6, wall_distance_m=(0.15, 1.5),
+                     min_clearance_m=0.2, log_distance=True, look=LOOK_V1),
+}
+# Kept as names for the grasp recipe's bounds (tests and docs refer to them).
+GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
+OBJECT_COUNT = RECIPES["tabletop"].object_count
+
+
+@dataclass
+class Instance:
+    """One object of a scene: its shape (object frame), material and pose (object-to-world)."""
+
+    id: int
+    shape: objects.ObjectShape
+    material: str  # transparent | specular | diffuse
+    appearance: dict[str, Any]
+    pose: np.ndarray  # (4, 4) float64
+
+
+@dataclass
+class Camera:
+    """A pinhole camera: pose (4, 4) camera-to-world (OpenCV axes), K (3, 3), size (H, W)."""
+
+    pose: np.ndarray
+    K: np.ndarray
+    size: tuple[int, int]
+    model: str = ""  # the camera model its intrinsics were sampled around ("" = a fixed range)
+
+
+@dataclass
+class Scene:
+    seed: int
+    split: str
+    instances: list[Instance]
+    cameras: list[Camera]
+    table_texture: np.ndarray  # (T, T, 3) float32 reflectance
+    table_tile_m: float  # metres per texture repeat
+    wall: dict[str, Any] | None  # {"texture", "center" (3,), "normal" (3,)} or None (no wall)
+    environment: np.ndarray  # (h, 2h, 3) float32 HDR
+    environment_scale: float
+    light: dict[str, Any]  # {"center" (3,), "size" m, "radiance" (3,)}
+    ir: dict[str, float] = field(default_factory=dict)  # projector power, ambient IR, noise, exposure
+    look: CameraLook | None = None  # the colour-camera pipeline of the recipe (frame.camera_look)
+
+
+def recipe_of(name: str) -> Recipe:
+    if name not in RECIPES:
+        raise ValueError(f"unknown scene recipe {name!r}; expected one of {', '.join(RECIPES)}")
+    return RECIPES[name]
+
+
+def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1, recipe: str = "tabletop") -> Scene:
+    """A random scene of `recipe` (see RECIPES) with `views` camera views of it at image size (H, W)."""
+    spec = recipe_of(recipe)
+    rng = np.random.default_rng(seed)
+    instances = _place_objects(rng, split, spec)
+    centroid = np.mean([inst.pose[:3, 3] for inst in instances], axis=0)
+    points = np.concatenate([inst.shape.vertices @ inst.pose[:3, :3].T + inst.pose[:3, 3] for inst in instances])
+    cameras = [_sample_camera(rng, centroid, size, points, spec) for _ in range(views)]
+    wall = None
+    if rng.uniform() < spec.wall_p:
+        # Behind the objects as seen from the first view, facing it.
+        forward = cameras[0].pose[:3, 2].copy()
+        forward[2] = 0
+        forward /= np.linalg.norm(forward) + 1e-12
+        wall = {"texture": materials.procedural_texture(rng, materials.TEXTURE_SIZE["wall"], (0.1, 0.8)),
+                "center": centroid + forward * rng.uniform(*spec.wall_distance_m), "normal": -forward,
+                "tile_m": float(rng.uniform(0.3, 1.5))}
+    light_dir = rng.normal(size=3)
+    light_dir[2] = abs(light_dir[2]) + 0.8
+    light_dir /= np.linalg.norm(light_dir)
+    light = {"center": centroid + light_dir * rng.uniform(1.0, 2.0), "size": float(rng.uniform(0.2, 0.7)),
+             "radiance": (rng.uniform(3, 25) * rng.uniform(0.85, 1.0, size=3)).tolist()}
+    ir = {"projector_power": float(rng.uniform(0.6, 1.4)), "ambient": float(rng.uniform(0.02, 0.12)),
+          "read_noise": float(rng.uniform(0.8, 2.0)), "gain": float(rng.uniform(0.8, 1.2)),
+          "lamp_ir": float(rng.uniform(0.03, 0.25))}
+    return Scene(
+        seed=seed, split=split, instances=instances, cameras=cameras,
+        table_texture=materials.procedural_texture(rng, materials.TEXTURE_SIZE["table"], (0.08, 0.8)),
+        table_tile_m=float(rng.uniform(0.15, 1.0)), wall=wall,
+        environment=materials.environment(rng), environment_scale=float(rng.uniform(0.3, 1.5)),
+        light=light, ir=ir, look=spec.look,
+    )
+
+
+def _families(rng: np.random.Generator, spec: Recipe) -> list[str]:
+    count = int(rng.integers(spec.object_count[0], spec.object_count[1] + 1))
+    first = list(spec.first_families[:count])
+    rest = rng.choice(["glassware", "metal", "diffuse"], size=count - len(first), p=list(spec.family_p))
+    return first + list(rest)
+
+
+def _make_shape(rng: np.random.Generator, family: str, split: str, spec: Recipe) -> objects.ObjectShape:
+    categories = spec.categories[family] if spec.categories else None
+    if spec.max_grasp_width_m is None:
+        return objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p)
+    for _ in range(50):  # rejection sampling keeps each category's own size distribution below the limit
+        shape = objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p)
+        if objects.grasp_width(shape) <= spec.max_grasp_width_m:
+            return shape
+    raise RuntimeError(f"no {family} object narrower than {spec.max_grasp_width_m} m in 50 draws")
+
+
+def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[Instance]:
+    """Non-overlapping objects; the recipe's first families always, at most the renderer's slots per class.
+    With `touching_p`, an object may be set against one already placed (footprint circles in contact)."""
+    families = _families(rng, spec)
+    used = {m: 0 for m in materials.MATERIAL_CLASSES}
+    placed: list[tuple[np.ndarray, float]] = []
+    instances: list[Instance] = []
+    spread = rng.uniform(*spec.spread_m)
+    for family in families:
+        material = materials.FAMILY_MATERIAL[str(family)]
+        if used[material] >= materials.SLOT_COUNT[material]:
+            continue
+        shape = _make_shape(rng, str(family), split, spec)
+        rotation = _rest_rotation(rng, shape.lying)
+        world = shape.vertices.astype(np.float64) @ rotation.T
+        footprint = float(np.max(np.linalg.norm(world[:, :2], axis=1)))
+        xy = _free_position(rng, placed, footprint, spread, spec.touching_p)
+        if xy is None:
+            continue  # no room left for this one
+        pose = np.eye(4)
+        pose[:3, :3] = rotation
+        pose[:3, 3] = [xy[0], xy[1], LIFT_M - world[:, 2].min()]
+        placed.append((xy, footprint))
+        used[material] += 1
+        instances.append(Instance(len(instances) + 1, shape, material,
+                                  materials.sample_appearance(rng, material), pose))
+    return instances
+
+
+def _free_position(rng: np.random.Generator, placed: list[tuple[np.ndarray, float]], footprint: float,
+                   spread: float, touching_p: float) -> np.ndarray | None:
+    """A table position whose footprint circle overlaps no placed one; None after 30 tries."""
+    def free(xy: np.ndarray, gap: float) -> bool:
+        return all(np.linalg.norm(xy - q) > footprint + r + gap for q, r in placed)
+
+    if touching_p > 0 and placed and rng.uniform() < touching_p:
+        q, r = placed[int(rng.integers(len(placed)))]
+        angle = rng.uniform(0, 2 * np.pi)
+        xy = q + (footprint + r + 0.001) * np.array([np.cos(angle), np.sin(angle)])
+        if free(xy, 0.0):
+            return xy
+    for _ in range(30):
+        xy = rng.normal(scale=spread, size=2)
+        if free(xy, 0.005):
+            return xy
+    return None
+
+
+def _rest_rotation(rng: np.random.Generator, lying: bool) -> np.ndarray:
+    """A random yaw, after laying the object on its side (axis horizontal) when `lying`."""
+    yaw = rng.uniform(0, 2 * np.pi)
+    c, s = np.cos(yaw), np.sin(yaw)
+    rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    if not lying:
+        return rz
+    rx = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)  # z axis -> y axis
+    return rz @ rx
+
+
+def _sample_camera(rng: np.random.Generator, centroid: np.ndarray, size: tuple[int, int],
+                   points: np.ndarray, spec: Recipe) -> Camera:
+    """A view of the objects from the recipe's distances and pitches, no object closer than its
+    `min_clearance_m` (a tall bottle under a close camera would be inside the sensor's minimum range)."""
+    h, w = size
+    for _ in range(20):
+        distance = rng.uniform(*spec.camera_distance_m)
+        if spec.log_distance:
+            lo, hi = spec.camera_distance_m
+            distance = lo * (hi / lo) ** ((distance - lo) / (hi - lo))
+        elevation = np.radians(rng.uniform(*spec.camera_pitch_deg))
+        azimuth = rng.uniform(0, 2 * np.pi)
+        target = centroid + np.append(rng.normal(scale=0.03, size=2), 0.0)
+        target[2] = rng.uniform(0.0, 0.05)
+        eye = target + distance * np.array([np.cos(elevation) * np.cos(azimuth),
+                                            np.cos(elevation) * np.sin(azimuth), np.sin(elevation)])
+        pose = look_at(eye, target, roll=np.radians(rng.normal(scale=3.0)), azimuth=azimuth)
+        if float(np.min((points - eye) @ pose[:3, 2])) >= spec.min_clearance_m:
+            break
+    model = ""
+    if spec.camera_hfov_deg is None:
+        model = str(rng.choice(sorted(CAMERA_MODELS_HFOV_DEG)))
+        hfov = float(np.clip(CAMERA_MODELS_HFOV_DEG[model] + rng.uniform(-2.0, 2.0), 58.0, 90.0))
+    else:
+        hfov = rng.uniform(*spec.camera_hfov_deg)
+    fx = w / 2 / np.tan(np.radians(hfov) / 2)
+    K = np.array([[fx, 0, w / 2 + rng.normal(scale=0.01 * w)], [0, fx, h / 2 + rng.normal(scale=0.01 * h)],
+                  [0, 0, 1]])
+    return Camera(pose, K, (h, w), model)
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, roll: float = 0.0, azimuth: float = 0.0) -> np.ndarray:
+    """Camera-to-world (4, 4) in OpenCV axes (z towards target, y down in the image, world z up).
+
+    Looking straight down, "up in the image" is undefined; the image's up then points away from
+    the direction `azimuth` the camera came from, as it does just short of vertical.
+    """
+    z = target - eye
+    z = z / np.linalg.norm(z)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    if np.linalg.norm(x) < 1e-6:
+        x = np.array([-np.sin(azimuth), np.cos(azimuth), 0.0])
+    x = x / np.linalg.norm(x)
+    y = np.cross(z, x)
+    c, s = np.cos(roll), np.sin(roll)
+    x, y = c * x + s * y, -s * x + c * y
+    pose = np.eye(4)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = x, y, z, eye
+    return pose

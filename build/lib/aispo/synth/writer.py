@@ -1,0 +1,163 @@
+"""Frame files in the DREDS layout plus a JSON per frame, written so that a frame is complete iff its JSON
+exists.
+
+    OUT/<split>/<5-digit scene id>/NNNN_color.png            8-bit RGB
+                                   NNNN_simDepthImage.exr    raw sensor depth, float32 m, 0 = missing
+                                   NNNN_depth_120.exr        ground-truth depth, float32 m
+                                   NNNN_mask.exr             R = instance id / 255, background (table) 1.0
+                                   NNNN_meta.txt             "inst_id class_label material" per instance
+                                   NNNN_meshes/instXX.obj    object meshes (object frame, metres)
+                                   NNNN_ir_l.png, _ir_r.png  optional IR pair (8-bit, padded, see JSON)
+                                   NNNN_frame.json           intrinsics, poses, instances (written last)
+
+Every file first goes to `<scene>/.partial-NNNN/` under a name no loader matches (`NNNN_color.part.png`),
+then is renamed into place; the JSON is renamed last.
+A crash leaves at most a `.partial-*` folder and some renamed files of a frame without JSON; the next run
+deletes the folder and rewrites that frame.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aispo.data import io
+from aispo.data.datasets.dreds import write_instance_mask
+
+from .. import atomic
+from . import materials, meshes, objects
+from .frame import FrameData
+
+FORMAT = "aispo-synth"
+VERSION = 1
+
+
+def scene_dir(out: Path, split: str, scene_id: int) -> Path:
+    return Path(out) / split / f"{scene_id:05d}"
+
+
+def frame_json(out: Path, split: str, scene_id: int, view: int) -> Path:
+    return scene_dir(out, split, scene_id) / f"{view:04d}_frame.json"
+
+
+def is_complete(out: Path, split: str, scene_id: int, view: int) -> bool:
+    return frame_json(out, split, scene_id, view).is_file()
+
+
+def write_frame(out: Path, split: str, scene_id: int, frame: FrameData, slot_params: dict[int, dict],
+                save_ir: bool, generator: dict[str, Any]) -> Path:
+    """Write all files of `frame`; returns the path of its JSON. slot_params: instance id -> baked values
+    of the renderer slot it used (IOR, metal)."""
+    folder = scene_dir(out, split, scene_id)
+    prefix = f"{frame.view:04d}"
+    partial = folder / f".partial-{prefix}"
+    if partial.exists():
+        shutil.rmtree(partial)
+    partial.mkdir(parents=True)
+    names: list[str] = []
+
+    def target(name: str) -> Path:
+        # "NNNN_color.part.png": no loader role ("_color.png", ...) matches a file before its rename
+        names.append(name)
+        return partial / _part_name(name)
+
+    io.write_rgb(target(f"{prefix}_color.png"), frame.rgb)
+    io.write_depth(target(f"{prefix}_simDepthImage.exr"), frame.raw_depth)
+    io.write_depth(target(f"{prefix}_depth_120.exr"), frame.gt_depth)
+    write_instance_mask(target(f"{prefix}_mask.exr"), frame.instances)
+    _write_text(target(f"{prefix}_meta.txt"), meta_lines(frame))
+    mesh_dir = target(f"{prefix}_meshes")
+    mesh_dir.mkdir()
+    for inst in frame.scene.instances:
+        write_obj(mesh_dir / f"inst{inst.id:02d}.obj", *meshes.merge_duplicates(inst.shape.vertices,
+                                                                                inst.shape.faces))
+    if save_ir:
+        io.write_image(target(f"{prefix}_ir_l.png"), frame.ir_left)
+        io.write_image(target(f"{prefix}_ir_r.png"), frame.ir_right)
+    record = frame_record(frame, split, slot_params, save_ir, generator)
+    json_name = f"{prefix}_frame.json"
+    _write_text(partial / _part_name(json_name), json.dumps(record, indent=1))
+    for name in names:
+        final = folder / name
+        if final.is_dir():
+            shutil.rmtree(final)
+        os.replace(partial / _part_name(name), final)
+    os.replace(partial / _part_name(json_name), folder / json_name)  # last: marks the frame complete
+    partial.rmdir()
+    return folder / f"{prefix}_frame.json"
+
+
+def _part_name(name: str) -> str:
+    stem, dot, suffix = name.rpartition(".")
+    return f"{stem}.part.{suffix}" if dot else f"{name}.part"
+
+
+def frame_record(frame: FrameData, split: str, slot_params: dict[int, dict], save_ir: bool,
+                 generator: dict[str, Any]) -> dict[str, Any]:
+    """The frame's JSON: what the DREDS files cannot hold."""
+    camera = frame.scene.cameras[frame.view]
+    prefix = f"{frame.view:04d}"
+    instances = []
+    for inst in frame.scene.instances:
+        params = dict(inst.shape.params)
+        params.update(slot_params.get(inst.id, {}))
+        params.update({k: v for k, v in inst.appearance.items() if k != "texture"})
+        instances.append({
+            "id": inst.id, "material": inst.material, "category": inst.shape.category,
+            "family": inst.shape.family, "dreds_class": objects.DREDS_CLASS.get(inst.shape.category, 0),
+            "mesh": f"{prefix}_meshes/inst{inst.id:02d}.obj", "pose": inst.pose.tolist(), "params": params,
+        })
+    record: dict[str, Any] = {
+        "format": FORMAT, "version": VERSION, "K": camera.K.tolist(), "resolution": list(camera.size),
+        "camera_pose": camera.pose.tolist(), "baseline_m": generator["stereo"]["baseline_m"],
+        "seed": int(frame.seed), "split": split, "scene_seed": int(frame.scene.seed), "view": frame.view,
+        "instances": instances, "generator": generator,
+    }
+    if save_ir:
+        record["ir"] = {"left": f"{prefix}_ir_l.png", "right": f"{prefix}_ir_r.png", "K": frame.rig.K.tolist(),
+                        "size": list(frame.rig.size), "invalid_left_columns": frame.rig.pad,
+                        "right_pose": frame.rig.right_pose.tolist(),
+                        "projector_pose": frame.rig.projector_pose.tolist()}
+    return record
+
+
+def meta_lines(frame: FrameData) -> str:
+    """DREDS short-form meta: "inst_id class_label material" (material 1 diffuse, 2 transparent, 3 specular)."""
+    lines = [f"{inst.id} {objects.DREDS_CLASS.get(inst.shape.category, 0)} "
+             f"{materials.DREDS_MATERIAL_CODE[inst.material]}" for inst in frame.scene.instances]
+    return "\n".join(lines) + "\n"
+
+
+def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
+    """A Wavefront OBJ with float32-exact coordinates (%.9g round-trips float32), 1-based faces."""
+    lines = ["# aispo synthetic object, object frame, metres"]
+    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in vertices.astype(np.float32).tolist()]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces.tolist()]
+    _write_text(path, "\n".join(lines) + "\n")
+
+
+def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) float32 and faces (F, 3) int32 of an OBJ written by `write_obj`."""
+    vertices, faces = [], []
+    for line in Path(path).read_text().splitlines():
+        if line.startswith("v "):
+            vertices.append([float(t) for t in line.split()[1:4]])
+        elif line.startswith("f "):
+            faces.append([int(t.split("/")[0]) - 1 for t in line.split()[1:4]])
+    return np.asarray(vertices, np.float32), np.asarray(faces, np.int32)
+
+
+def _write_text(path: Path, text: str) -> None:
+    atomic.write_text(path, text)
+
+
+def clean_incomplete(folder: Path) -> None:
+    """Remove `.partial-*` folders left by an interrupted run in one scene folder."""
+    if folder.is_dir():
+        for partial in folder.glob(".partial-*"):
+            shutil.rmtree(partial, ignore_errors=True)

@@ -1,0 +1,374 @@
+"""One training loop for both stages, on one CPU or many GPUs (PyTorch DDP through `torchrun`).
+
+Stage 1 (`prior`) trains the shape-prior autoencoder; stage 2 (`completion`) trains the full network with the
+stage-1 encoder (and, in the paper preset, DINOv2) frozen. Both share: AdamW, linear warm-up then cosine decay,
+gradient clipping, bf16 autocast where it pays, a seeded data order that does not depend on the number of
+workers, validation each epoch, atomic resumable checkpoints and a run folder that says what made it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+from torch import nn
+from torch.utils.data import DataLoader, Sampler
+from tqdm import tqdm
+
+from .. import atomic
+from ..checkpoint import CheckpointError, load_model, read_checkpoint_config, save_model
+from ..config import Config, load_config
+from ..data import open_data_spec
+from ..data.loader import FrameTensorDataset
+from ..data.transforms import FrameTransform
+from ..losses import completion_loss, shape_prior_loss
+from ..metrics import frame_metrics, mean_over_images
+from ..registry import create_model, create_shape_prior
+from ..runtime import cpu_has_amx, git_commit
+from .distributed import Distributed, init_distributed
+from .state import latest_checkpoint, load_training_state, save_training_state
+
+STAGES = ("prior", "completion")
+
+
+@dataclass
+class TrainOptions:
+    stage: str
+    config: str | Path | Config
+    data: str  # "FORMAT:PATH"
+    out: Path
+    prior: Path | None = None
+    resume: bool = False
+    epochs: int | None = None
+    max_steps: int | None = None
+    batch_size: int | None = None  # global batch, split across ranks
+    lr: float | None = None
+    workers: int | None = None
+    device: str = "auto"
+    amp: str = "auto"  # auto | bf16 | off
+    checkpoint_every: int = 200  # steps
+    log_every: int = 10
+    val_split: str | None = "val"
+    max_val_frames: int | None = 64
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class TrainingError(ValueError):
+    pass
+
+
+# -- data ------------------------------------------------------------------------------------------------
+class ShardSampler(Sampler):
+    """One epoch's (epoch, index) pairs for one rank: the epoch's seeded permutation cut into global batches,
+    each split between the ranks, after skipping the batches already trained (resume). The order is that of
+    `aispo.data.loader.EpochSampler`, so one process with batch B sees exactly what R processes with B / R
+    see together."""
+
+    def __init__(self, n: int, seed: int, epoch: int, rank: int, world: int, per_rank: int, skip_batches: int):
+        global_batch = per_rank * world
+        order = np.random.default_rng([seed, epoch]).permutation(n)[: n // global_batch * global_batch]
+        batches = order.reshape(-1, world, per_rank)[skip_batches:, rank]
+        self.pairs = [(epoch, int(i)) for i in batches.reshape(-1)]
+
+    def __len__(self) -> int:
+        return len(self.pairs)
+
+    def __iter__(self):
+        return iter(self.pairs)
+
+
+# -- models ----------------------------------------------------------------------------------------------
+def _prior_folder(prior: Path) -> Path:
+    """A stage-1 run folder (its `model/`) or a shape-prior checkpoint folder."""
+    if (prior / "model" / "config.json").is_file():
+        return prior / "model"
+    if (prior / "config.json").is_file():
+        return prior
+    raise TrainingError(f"--prior {prior}: no stage-1 model found (expected {prior / 'model' / 'config.json'}); "
+                        f"run `aispo train-prior` first")
+
+
+def build_stage_model(stage: str, config: Config, prior: Path | None) -> nn.Module:
+    if stage == "prior":
+        return create_shape_prior(config.model)
+    model = create_model(config.model)
+    if getattr(model, "shape_encoder", None) is None:
+        return model
+    if prior is None:
+        raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
+    folder = _prior_folder(Path(prior))
+    _, prior_cfg, _ = read_checkpoint_config(folder)
+    for key in ("shape_encoder", "input"):
+        mine, theirs = getattr(config.model, key), getattr(prior_cfg.model, key)
+        if mine != theirs:
+            raise TrainingError(f"--prior {prior}: its model.{key} is {theirs}, this config has {mine}")
+    autoencoder, _ = load_model(folder, kind="shape_prior")
+    model.load_shape_prior(autoencoder)
+    return model
+
+
+def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], config: Config):
+    t = config.train
+    if stage == "prior":
+        instances = batch["instances"]
+        # Formats without instance ids: the whole mask is one instance.
+        no_ids = instances.flatten(1).amax(dim=1) == 0
+        instances = torch.where(no_ids.view(-1, 1, 1, 1), batch["mask"].long(), instances)
+        # The prior learns the shapes of the masked (transparent, specular) objects only: the diffuse ones are
+        # not marked in its input, and one large diffuse object would otherwise dominate the loss.
+        instances = instances * (batch["mask"] > 0).long()
+        pred = model(batch["rgb"], batch["mask"])
+        return shape_prior_loss(pred, batch["gt_depth"], instances, t.alpha_full, t.alpha_masked, t.alpha_sobel)
+    pred = model(batch["rgb"], batch["raw_depth"], batch["mask"])
+    out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
+    out["pred"] = pred
+    return out
+
+
+def lr_lambda(warmup: int, total: int):
+    def factor(step: int) -> float:
+        if step < warmup:
+            return (step + 1) / warmup
+        progress = (step - warmup) / max(1, total - warmup)
+        return 0.5 * (1.0 + math.cos(math.pi * min(1.0, progress)))
+    return factor
+
+
+# -- the loop --------------------------------------------------------------------------------------------
+class Trainer:
+    def __init__(self, opts: TrainOptions):
+        if opts.stage not in STAGES:
+            raise TrainingError(f"stage must be one of {STAGES}, got {opts.stage!r}")
+        self.opts = opts
+        self.config = load_config(opts.config)
+        t = self.config.train
+        self.batch_size = opts.batch_size or (t.prior_batch_size if opts.stage == "prior" else t.batch_size)
+        self.lr = opts.lr or t.lr
+        self.workers = t.num_workers if opts.workers is None else opts.workers
+        self.dist: Distributed = init_distributed(opts.device)
+        self.device = self.dist.device
+        self.amp = _amp_enabled(opts.amp, self.device)
+        self.run = Path(opts.out)
+
+    # set-up ------------------------------------------------------------------------------------------
+    def _datasets(self):
+        train = open_data_spec(self.opts.data, "train")
+        if len(train) == 0:
+            raise TrainingError(f"--data {self.opts.data}: the train split has no frames")
+        if len(train) < self.batch_size:
+            raise TrainingError(f"--data {self.opts.data}: {len(train)} train frames, fewer than one batch of "
+                                f"{self.batch_size}; lower --batch-size")
+        val = None
+        if self.opts.val_split:
+            try:
+                val = open_data_spec(self.opts.data, self.opts.val_split)
+            except (FileNotFoundError, ValueError):
+                val = None
+            if val is not None and len(val) == 0:
+                val = None
+        return train, val
+
+    def _check_or_write_run_files(self) -> None:
+        resolved = self.config.to_dict()
+        cfg_path = self.run / "config.yaml"
+        if cfg_path.exists():
+            if not self.opts.resume:
+                raise TrainingError(f"{self.run} already holds a run; pass --resume to continue it or pick "
+                                    f"another --out")
+            before = yaml.safe_load(cfg_path.read_text())
+            if before != resolved:
+                diff = sorted(_diff_keys(before, resolved))
+                raise TrainingError(f"--resume: the config differs from the run's {cfg_path} at {diff[:5]}")
+            return
+        self.dist.barrier()  # every rank has looked before rank 0 writes
+        if not self.dist.is_main:
+            return
+        self.run.mkdir(parents=True, exist_ok=True)
+        atomic.write_text(cfg_path, yaml.safe_dump(resolved, sort_keys=False))
+        info = {
+            "stage": self.opts.stage, "data": self.opts.data, "prior": str(self.opts.prior or ""),
+            "command": " ".join(sys.argv), "commit": git_commit(), "world_size": self.dist.world_size,
+            "device": str(self.device), "amp_bf16": self.amp, "global_batch": self.batch_size, "lr": self.lr,
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
+        atomic.write_text(self.run / "run.json", json.dumps(info, indent=2) + "\n")
+
+    def _loader(self, dataset, epoch: int, skip_batches: int) -> DataLoader:
+        spec = self.config.model.input
+        tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=True),
+                                     self.config.train.seed)
+        per_rank = self.batch_size // self.dist.world_size
+        sampler = ShardSampler(len(dataset), self.config.train.seed, epoch, self.dist.rank, self.dist.world_size,
+                               per_rank, skip_batches)
+        return DataLoader(tensors, batch_size=per_rank, sampler=sampler, num_workers=self.workers,
+                          drop_last=False, persistent_workers=False)
+
+    # main ----------------------------------------------------------------------------------------------
+    def fit(self) -> dict[str, Any]:
+        opts, cfg = self.opts, self.config
+        if self.batch_size % self.dist.world_size:
+            raise TrainingError(f"global batch {self.batch_size} is not divisible by {self.dist.world_size} ranks")
+        _seed_everything(cfg.train.seed)
+        train_set, val_set = self._datasets()
+        self._check_or_write_run_files()
+        self.dist.barrier()
+        model = build_stage_model(opts.stage, cfg, opts.prior).to(self.device)
+        params = [p for p in model.parameters() if p.requires_grad]
+        optimizer = torch.optim.AdamW(params, lr=self.lr, weight_decay=cfg.train.weight_decay)
+        steps_per_epoch = len(train_set) // self.batch_size
+        epochs = opts.epochs or (cfg.train.prior_epochs if opts.stage == "prior" else cfg.train.epochs)
+        total = opts.max_steps or epochs * steps_per_epoch
+        warmup = min(cfg.train.warmup_steps, max(1, total // 10))
+        scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(warmup, total))
+        step, wall_before = 0, 0.0
+        if opts.resume:
+            folder = latest_checkpoint(self.run)
+            if folder is not None:
+                state = load_training_state(folder, model, optimizer, scheduler)
+                step, wall_before = state["step"], state.get("wall_time_s", 0.0)
+        started = time.perf_counter()
+
+        def wall_time() -> float:  # training time over all sessions of this run
+            return wall_before + time.perf_counter() - started
+
+        trained = self.dist.wrap(model)
+        writer = _tensorboard(self.run / "tb") if self.dist.is_main else None
+        bar = tqdm(total=total, initial=step, desc=f"train {opts.stage}", unit="step", dynamic_ncols=True,
+                   disable=not self.dist.is_main)
+        history: list[dict[str, Any]] = []
+        last_loss = float("nan")
+        while step < total:
+            epoch, skip = divmod(step, steps_per_epoch)
+            model.train()
+            for batch in self._loader(train_set, epoch, skip):
+                batch = {k: v.to(self.device, non_blocking=True) for k, v in batch.items()}
+                with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.amp):
+                    losses = stage_loss(opts.stage, trained, batch, cfg)
+                optimizer.zero_grad(set_to_none=True)
+                losses["loss"].float().backward()
+                grad_norm = torch.nn.utils.clip_grad_norm_(params, cfg.train.grad_clip)
+                optimizer.step()
+                scheduler.step()
+                step += 1
+                last_loss = self.dist.mean(losses["loss"].detach().float())
+                bar.update(1)
+                bar.set_postfix(loss=f"{last_loss:.4f}", lr=f"{scheduler.get_last_lr()[0]:.2e}")
+                if writer is not None and (step % opts.log_every == 0 or step == total):
+                    writer.add_scalar(f"{opts.stage}/loss", last_loss, step)
+                    writer.add_scalar(f"{opts.stage}/lr", scheduler.get_last_lr()[0], step)
+                    writer.add_scalar(f"{opts.stage}/grad_norm", float(grad_norm), step)
+                if self.dist.is_main and (step % opts.checkpoint_every == 0 or step == total):
+                    save_training_state(self.run, model, optimizer, scheduler,
+                                        {"step": step, "epoch": epoch, "stage": opts.stage,
+                                         "wall_time_s": wall_time()})
+                if step >= total:
+                    break
+            end_of_epoch = step % steps_per_epoch == 0 or step >= total
+            if end_of_epoch and self.dist.is_main:
+                record = {"step": step, "epoch": epoch, "train_loss": last_loss, "wall_time_s": wall_time()}
+                if val_set is not None:
+                    record["val"] = validate(opts.stage, model, val_set, cfg, self.device, self.amp,
+                                             opts.max_val_frames)
+                history.append(record)
+                _append_jsonl(self.run / "log.jsonl", record)
+                if writer is not None and "val" in record:
+                    _log_val(writer, opts.stage, record["val"], step)
+            self.dist.barrier()
+        bar.close()
+        if self.dist.is_main:
+            kind = "shape_prior" if opts.stage == "prior" else "aispo"
+            save_model(self.run / "model", model, cfg, kind=kind,
+                       info={"steps": step, "epochs": step / steps_per_epoch, "global_batch": self.batch_size,
+                             "train_frames": len(train_set), "data": opts.data, "stage": opts.stage,
+                             "wall_time_s": wall_time(), "world_size": self.dist.world_size,
+                             "device": str(self.device), "commit": git_commit()})
+        if writer is not None:
+            writer.close()
+        self.dist.barrier()
+        self.dist.shutdown()
+        return {"steps": step, "final_loss": last_loss, "history": history, "model": str(self.run / "model")}
+
+
+@torch.no_grad()
+def validate(stage: str, model: nn.Module, dataset, config: Config, device: torch.device, amp: bool,
+             max_frames: int | None = None) -> dict[str, Any]:
+    """Stage 1: the stage-1 loss. Stage 2: depth metrics on the object pixels and the whole image."""
+    model.eval()
+    spec = config.model.input
+    tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed)
+    n = len(tensors) if max_frames is None else min(max_frames, len(tensors))
+    losses, objects, alls = [], [], []
+    for i in range(n):
+        batch = {k: v[None].to(device) for k, v in tensors[i].items()}
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=amp):
+            out = stage_loss(stage, model, batch, config)
+        losses.append(float(out["loss"]))
+        if stage == "completion":
+            scores = frame_metrics(out["pred"].float()[0, 0], batch["gt_depth"][0, 0], batch["mask"][0, 0] > 0)
+            objects.append(scores["object"])
+            alls.append(scores["all"])
+    model.train()
+    result: dict[str, Any] = {"loss": float(np.mean(losses)), "n_frames": n}
+    if stage == "completion":
+        result["object"] = mean_over_images(objects)
+        result["all"] = mean_over_images(alls)
+    return result
+
+
+# -- helpers ---------------------------------------------------------------------------------------------
+def _amp_enabled(amp: str, device: torch.device) -> bool:
+    if amp not in ("auto", "bf16", "off"):
+        raise TrainingError(f"--amp must be auto, bf16 or off, got {amp!r}")
+    if amp == "auto":
+        # bf16 pays on GPUs and on CPUs with AMX (about 3x on this project's 2-core machines).
+        return device.type == "cuda" or (device.type == "cpu" and cpu_has_amx())
+    return amp == "bf16"
+
+
+def _seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def _tensorboard(folder: Path):
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        print("tensorboard is not installed (pip install 'aispo[train]'): no TensorBoard scalars", file=sys.stderr)
+        return None
+    return SummaryWriter(str(folder))
+
+
+def _log_val(writer, stage: str, val: dict[str, Any], step: int) -> None:
+    writer.add_scalar(f"{stage}/val_loss", val["loss"], step)
+    for group in ("object", "all"):
+        for key, value in (val.get(group) or {}).items():
+            writer.add_scalar(f"{stage}/val_{group}_{key}", value, step)
+
+
+def _append_jsonl(path: Path, record: dict[str, Any]) -> None:
+    with open(path, "a") as f:
+        f.write(json.dumps(record) + "\n")
+
+
+def _diff_keys(a: Any, b: Any, prefix: str = "") -> set[str]:
+    if isinstance(a, dict) and isinstance(b, dict):
+        out: set[str] = set()
+        for key in set(a) | set(b):
+            out |= _diff_keys(a.get(key), b.get(key), f"{prefix}.{key}" if prefix else key)
+        return out
+    return set() if a == b else {prefix}
+
+
+__all__ = ["Trainer", "TrainOptions", "TrainingError", "ShardSampler", "build_stage_model", "validate",
+           "CheckpointError"]
