@@ -23,15 +23,20 @@ def _complete(out):
     return sorted((out / "train").glob("*/0000_frame.json"))
 
 
-def test_killed_run_resumes_where_it_stopped(tmp_path):
-    out = tmp_path / "run"
-    command = [sys.executable, "-m", "aispo.cli", *COMMAND, "--out", str(out)]
+def _kill_after(command: list[str], out, frames: int) -> None:
+    """Start `command`, SIGKILL it once `frames` frames of `out` are complete (or after 2 minutes)."""
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
-    while len(_complete(out)) < 3 and time.monotonic() < deadline and process.poll() is None:
+    while len(_complete(out)) < frames and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.01)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
+
+
+def test_killed_run_resumes_where_it_stopped(tmp_path):
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "aispo.cli", *COMMAND, "--out", str(out)]
+    _kill_after(command, out, 3)
     before = {p: p.stat().st_mtime_ns for p in _complete(out)}
     assert 3 <= len(before) < N, "the run must be killed in the middle"
     for js in before:  # a frame with a JSON is complete
@@ -85,12 +90,7 @@ def test_workers_stop_when_the_parent_is_killed(tmp_path):
     out = tmp_path / "run"
     command = [sys.executable, "-m", "aispo.cli", *COMMAND[:2], "200", *COMMAND[3:], "--workers", "2",
                "--out", str(out)]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 120
-    while len(_complete(out)) < 4 and time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.01)
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
+    _kill_after(command, out, 4)
     at_kill = len(_complete(out))
     time.sleep(6)  # an orphan would render many 48 px frames in this time
     assert len(_complete(out)) <= at_kill + 2  # at most the frame each worker was on
