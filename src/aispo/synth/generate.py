@@ -130,7 +130,7 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
         recipe = existing.get("recipe")
         if isinstance(recipe, dict) and "photometric" in recipe:  # recorded before the look had parameters
             used = recipe.pop("photometric")
-            recipe["look"] = scene_module.RECIPES["varied"].as_json()["look"] if used else None
+            recipe["look"] = scene_module.json_ready(dataclasses.asdict(scene_module.LOOK_V1)) if used else None
         if "recipe" not in existing and existing["scenes"] in scene_module.RECIPES:
             existing["recipe"] = scene_module.RECIPES[existing["scenes"]].as_json()
         if existing != wanted:

@@ -43,7 +43,8 @@ class CameraLook:
 
 # The first look, measured against 4 real colour frames on 200 val frames (benchmarks/engine_variety.py):
 # luminance and its spread match (0.45 +- 0.10 vs 0.44 +- 0.10), saturation 0.49 (real 0.38) and sharpness
-# 742 (real 411) are too high, contrast 0.12 (real 0.19) too low. LOOK_V2 is the correction, not yet measured.
+# 742 (real 411) are too high, contrast 0.12 (real 0.19) too low. LOOK_V2, on 48 val frames: sharpness 355,
+# colourfulness 0.21 (real 0.19), contrast 0.13, saturation 0.47 (the textures' colours, not the camera).
 LOOK_V1 = CameraLook()
 LOOK_V2 = CameraLook(contrast=(1.4, 2.6), saturation=(0.6, 1.05), sharpen=(0.2, 1.0), noise_sigma=(0.002, 0.01))
 
@@ -100,7 +101,7 @@ RECIPES: dict[str, Recipe] = {
     "varied": Recipe(object_count=(1, 12), family_p=(0.5, 0.2, 0.3), camera_distance_m=(0.25, 1.5),
                      camera_pitch_deg=(25.0, 90.0), camera_hfov_deg=None, spread_m=(0.06, 0.3),
                      touching_p=0.3, lying_p=0.35, wall_p=0.6, wall_distance_m=(0.15, 1.5),
-                     min_clearance_m=0.2, log_distance=True, look=LOOK_V1),
+                     min_clearance_m=0.2, log_distance=True, look=LOOK_V2),
 }
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
