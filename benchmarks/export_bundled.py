@@ -89,13 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         with atomic.writing(args.out / name) as tmp:
             shutil.copyfile(model_dir / name, tmp)
 
-    test = open_dataset(args.data, format="synthetic", split="test")
-    real = open_dataset(REAL, format="cleargrasp")
-    methods = {"raw depth": ("raw", None), "OpenCV inpainting": ("inpaint", None), "AISPO (tiny)": ("aispo", args.out)}
-    results = {"synthetic_test": [], "real_cleargrasp": []}
-    for label, (method, ckpt) in methods.items():
-        results["synthetic_test"].append(evaluate(test, get_method(method, ckpt), label, "native"))
-        results["real_cleargrasp"].append(evaluate(real, get_method(method, ckpt), label, "native"))
+    results = compare(args.data, {"AISPO (tiny)": args.out}, info, prior_info)["results"]
     ours = results["synthetic_test"][-1]["object"]
     met = {k: (ours[k] <= v if k == "mae" else ours[k] >= v) for k, v in TARGET.items()}
     real_ours = results["real_cleargrasp"][-1]["object"]

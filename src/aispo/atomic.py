@@ -13,6 +13,7 @@ a dot and ends in `.tmp`, so no loader's pattern matches it, and is removed when
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
 import shutil
@@ -71,7 +72,7 @@ def output_set(folder: str | Path) -> Iterator[Path]:
     folder = Path(folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
     # What a writer killed with SIGKILL left beside `folder` (one writer per folder at a time).
-    for stale in folder.parent.glob(f".{glob_escape(folder.name)}.*{TMP_SUFFIX}"):
+    for stale in folder.parent.glob(f".{glob.escape(folder.name)}.*{TMP_SUFFIX}"):
         shutil.rmtree(stale, ignore_errors=True)
     tmp = folder.with_name(f".{folder.name}.{uuid.uuid4().hex[:8]}{TMP_SUFFIX}")
     tmp.mkdir()
@@ -87,19 +88,3 @@ def output_set(folder: str | Path) -> Iterator[Path]:
             shutil.rmtree(tmp, ignore_errors=True)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
-
-
-def glob_escape(name: str) -> str:
-    return "".join(f"[{c}]" if c in "*?[" else c for c in name)
-
-
-def clean_stale(folder: str | Path) -> int:
-    """Delete temporaries that a killed writer left in `folder` (names made by this module); returns how many."""
-    count = 0
-    for entry in Path(folder).glob(f".*{TMP_SUFFIX}*"):
-        if entry.is_dir():
-            shutil.rmtree(entry, ignore_errors=True)
-        else:
-            entry.unlink(missing_ok=True)
-        count += 1
-    return count

@@ -20,9 +20,10 @@ import numpy as np
 os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
 import cv2  # noqa: E402
 
+from .validation import MAX_PLAUSIBLE_DEPTH_M  # noqa: E402 - no tabletop RGB-D camera reports more
+
 MIN_MEDIAN_DEPTH_M = 0.1
 MAX_MEDIAN_DEPTH_M = 10.0
-MAX_PLAUSIBLE_DEPTH_M = 20.0  # no tabletop RGB-D camera reports more
 TYPICAL_DEPTH_M = 0.8  # what a tabletop camera sees most: picks the likely unit of an implausible file
 LARGE_MASK_FRACTION = 0.6
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from aispo.data import Frame
-from aispo.inputs import MAX_PLAUSIBLE_DEPTH_M
+from aispo.validation import MAX_PLAUSIBLE_DEPTH_M
 
 DepthMethod = Callable[[Frame], np.ndarray]
 MethodFactory = Callable[[Path | None], DepthMethod]

@@ -13,6 +13,7 @@ previous one's, never a mix (`atomic.output_set`).
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -34,8 +35,6 @@ class OutputError(ValueError):
 def check_output_folder(folder: str | Path, marker: str = SUMMARY) -> Path:
     """Before any work: `folder` must be new, empty, or what a previous run wrote there (its `marker` file:
     an output set is replaced whole); its parent must be a writable folder."""
-    import os
-
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise OutputError(f"--out {folder}: is a file; expected a folder for the outputs")

@@ -12,7 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from ..model.hole_fill import push_pull_fill
+from ..model.hole_fill import corrected, fill_of_raw_depth, start_near_zero
 from ..model.precision import run_in_float32
 from ..validation import check_image, check_metric_depth
 
@@ -37,9 +37,8 @@ class DepthUNet(nn.Module):
         self.up = nn.ModuleList(_block(channels[i + 1] + channels[i], channels[i])
                                 for i in reversed(range(len(channels) - 1)))
         self.head = nn.Conv2d(channels[0], 1, 1)
-        if output == "fill_residual":  # as AISPO's decoder: start at the hole fill (see dpt.py)
-            nn.init.normal_(self.head.weight, std=1e-4)
-            nn.init.zeros_(self.head.bias)
+        if output == "fill_residual":  # as AISPO's decoder: start at the hole fill
+            start_near_zero(self.head)
 
     def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         """(B, 3, H, W) RGB in [0, 1], (B, 1, H, W) metres, (B, 1, H, W) mask -> (B, 1, H, W) metres."""
@@ -66,8 +65,7 @@ class DepthUNet(nn.Module):
             x = block(torch.cat([x, skip], dim=1))
         out = run_in_float32(self.head, x)
         if self.output == "fill_residual":
-            known = (raw_depth > 0) & ~(mask > 0.5)
-            return (push_pull_fill(raw_depth.float(), known) + out).clamp(0.0, self.max_depth)
+            return corrected(fill_of_raw_depth(raw_depth, mask), out, self.max_depth)
         return torch.sigmoid(out) * self.max_depth
 
     @classmethod

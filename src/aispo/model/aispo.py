@@ -21,7 +21,7 @@ from ..validation import check_image, check_metric_depth
 from .dpt import DPTHead
 from .encoders import DepthEncoder, RGBEncoder
 from .fusion import HierarchicalFusion
-from .hole_fill import push_pull_fill
+from .hole_fill import fill_of_raw_depth
 from .shape_prior import ShapePriorAutoencoder, ShapePriorEncoder
 
 
@@ -114,12 +114,7 @@ class AISPO(nn.Module):
         """RGB `(B, 3, H, W)` in [0, 1], raw depth `(B, 1, H, W)` metres (0 = missing), mask `(B, 1, H, W)`
         -> completed depth `(B, 1, H, W)` in metres, in [0, max_depth]."""
         fused = self.forward_features(rgb, raw_depth, mask)
-        fill = None
-        if self.cfg.decoder.output == "fill_residual":
-            # Glass and metal pixels of the raw depth are wrong more often than not: the fill trusts only
-            # the measured pixels outside the mask.
-            known = (raw_depth > 0) & ~(mask > 0.5) if mask is not None else raw_depth > 0
-            fill = push_pull_fill(raw_depth.float(), known)
+        fill = fill_of_raw_depth(raw_depth, mask) if self.cfg.decoder.output == "fill_residual" else None
         return self.decoder(fused, out_size=tuple(raw_depth.shape[-2:]), fill=fill)
 
     def count_parameters(self) -> dict[str, int]:

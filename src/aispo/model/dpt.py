@@ -12,6 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from .hole_fill import corrected, start_near_zero
 from .precision import run_in_float32
 
 
@@ -71,10 +72,7 @@ class DPTHead(nn.Module):
             nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(32, 1, 1)
         )
         if output == "fill_residual":
-            # Start at the fill (within ~1 mm): tiny weights rather than zeros, so that gradients reach every
-            # layer from the first step.
-            nn.init.normal_(self.head[-1].weight, std=1e-4)
-            nn.init.zeros_(self.head[-1].bias)
+            start_near_zero(self.head[-1])
 
     def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int],
                 fill: torch.Tensor | None = None) -> torch.Tensor:
@@ -93,5 +91,5 @@ class DPTHead(nn.Module):
         x = F.interpolate(self.head_conv(x), size=out_size, mode="bilinear", align_corners=True)
         out = run_in_float32(self.head, x)
         if self.output == "fill_residual":
-            return (fill.float() + out).clamp(0.0, self.max_depth).contiguous()
+            return corrected(fill, out, self.max_depth).contiguous()
         return (torch.sigmoid(out) * self.max_depth).contiguous()

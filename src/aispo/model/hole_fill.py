@@ -32,3 +32,23 @@ def push_pull_fill(depth: torch.Tensor, known: torch.Tensor) -> torch.Tensor:
         trust = weight.clamp(max=1.0)  # a cell with one or more measured pixels is its own average
         filled = trust * (value / weight.clamp_min(1e-6)) + (1 - trust) * coarse
     return filled
+
+
+def fill_of_raw_depth(raw_depth: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
+    """The fill a `fill_residual` head corrects: glass and metal pixels of the raw depth are wrong more often
+    than not, so only the measured pixels outside the mask are trusted."""
+    known = raw_depth > 0
+    if mask is not None:
+        known = known & ~(mask > 0.5)
+    return push_pull_fill(raw_depth.float(), known)
+
+
+def start_near_zero(layer: torch.nn.Conv2d) -> None:
+    """Initialise a head's last layer so the correction starts within ~1 mm of the fill: tiny weights rather
+    than zeros, so that gradients reach every layer from the first step."""
+    torch.nn.init.normal_(layer.weight, std=1e-4)
+    torch.nn.init.zeros_(layer.bias)
+
+
+def corrected(fill: torch.Tensor, correction: torch.Tensor, max_depth: float) -> torch.Tensor:
+    return (fill.float() + correction).clamp(0.0, max_depth)

@@ -83,7 +83,7 @@ def camera_look(color: np.ndarray, rng: np.random.Generator, look: CameraLook) -
     exposure = key / max(float(np.mean(np.clip(luminance, 0, 10))), 1e-6)
     white_balance = np.exp(rng.normal(0.0, look.white_balance_sigma, size=3)).astype(np.float32)
     x = np.clip(color * exposure * white_balance, 0, 1)
-    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055).astype(np.float32)
+    srgb = to_srgb(x).astype(np.float32)
     # Contrast about the image mean, then saturation about the pixel's grey.
     srgb = srgb.mean() + (srgb - srgb.mean()) * rng.uniform(*look.contrast)
     grey = srgb @ np.array([0.299, 0.587, 0.114], np.float32)
@@ -115,5 +115,10 @@ def tonemap(color: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     luminance = color @ np.array([0.2126, 0.7152, 0.0722], np.float32)
     exposure = EXPOSURE_KEY * rng.uniform(0.7, 1.4) / max(float(np.mean(np.clip(luminance, 0, 10))), 1e-6)
     x = np.clip(color * exposure, 0, 1)
-    srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+    srgb = to_srgb(x)
     return np.clip(np.round(srgb * 255), 0, 255).astype(np.uint8)
+
+
+def to_srgb(linear: np.ndarray) -> np.ndarray:
+    """Linear [0, 1] -> the sRGB transfer curve, [0, 1]."""
+    return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * np.power(linear, 1 / 2.4) - 0.055)
