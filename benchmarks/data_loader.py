@@ -3,10 +3,10 @@
     python benchmarks/data_loader.py [--frames 64] [--size 256] [--batch 8] [--workers 2] [--epochs 3]
 
 Writes N frames of the synthetic layout (8-bit PNG RGB, float32 EXR depths and mask, meta.txt, frame.json) at
-size x size into a temporary folder, then times `make_loader(train=True)` (random crop, resize, flip, colour
-jitter) over several epochs, for the given worker count and for 0 workers. The first epoch includes starting
-the workers; the steady rate is over the later ones. Writes benchmarks/results/data_loader.json with the
-machine, date and commit.
+size x size into a temporary folder, then times the training loader (FrameTensorDataset + ShardSampler:
+random crop, resize, flip, colour jitter) over several epochs, for the given worker count and for 0 workers.
+The first epoch includes starting the workers; the steady rate is over the later ones. Writes
+benchmarks/results/data_loader.json with the machine, date and commit.
 """
 
 from __future__ import annotations
@@ -21,12 +21,14 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from torch.utils.data import DataLoader
 
 from aispo import atomic  # noqa: E402
 from aispo.data import open_dataset
 from aispo.data.intrinsics import centred_intrinsics
 from aispo.data.io import write_depth, write_rgb
-from aispo.data.loader import make_loader
+from aispo.data.loader import FrameTensorDataset, ShardSampler
+from aispo.data.transforms import FrameTransform
 from aispo.runtime import git_commit, machine_info
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -60,9 +62,11 @@ def write_frames(root: Path, n: int, size: int) -> None:
 
 
 def time_loader(dataset, size: int, batch: int, workers: int, epochs: int) -> dict:
-    loader = make_loader(dataset, batch_size=batch, train=True, num_workers=workers, seed=0, size=(size, size))
+    data = FrameTensorDataset(dataset, FrameTransform(size=(size, size), train=True), seed=0)
     per_epoch = []
-    for _ in range(epochs):
+    for epoch in range(epochs):
+        loader = DataLoader(data, batch_size=batch, num_workers=workers,
+                            sampler=ShardSampler(len(data), seed=0, epoch=epoch, per_rank=batch))
         start, frames = time.perf_counter(), 0
         for item in loader:
             frames += item["rgb"].shape[0]

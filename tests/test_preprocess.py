@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from aispo import preprocess
+from aispo.baselines import inpaint_depth
 from aispo.config import InputConfig, load_config
 
 TINY = load_config("tiny").model.input
@@ -73,3 +74,17 @@ def test_a_4_3_centre_crop_reaches_the_network_at_the_same_pixel_scale_as_its_16
     assert torch.equal(part.raw_depth, full.raw_depth[window])
     assert torch.equal(part.mask, full.mask[window])
     assert torch.allclose(part.rgb, full.rgb[window], atol=1 / 255)
+
+
+def test_an_inpaint_model_gets_the_inpainting_of_the_scaled_frame_padded_by_its_edge():
+    rgb, raw, mask = _frame(720, 1280)
+    x = preprocess.to_network(rgb, raw, mask, TINY)
+    assert TINY.fill == "inpaint" and x.fill.shape == (1, 1, 240, 432)
+    scaled_raw = x.raw_depth[0, 0, :, :427].numpy()
+    scaled_mask = x.mask[0, 0, :, :427].numpy() > 0
+    np.testing.assert_array_equal(x.fill[0, 0, :, :427].numpy(), inpaint_depth(scaled_raw, scaled_mask))
+    assert torch.equal(x.fill[..., 431], x.fill[..., 426])  # no zero depth for the network to correct
+    args, kwargs = x.arguments()
+    assert len(args) == 3 and kwargs["fill"] is x.fill
+    push_pull = preprocess.to_network(rgb, raw, mask, InputConfig(size=(240, 320)))
+    assert push_pull.fill is None and push_pull.arguments()[1] == {}

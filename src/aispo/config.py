@@ -65,6 +65,12 @@ class DPTConfig:
 
 
 INPUT_FITS = ("aspect", "squeeze")
+# What a `fill_residual` output corrects. "push_pull": the network fills the raw depth's holes itself
+# (`model.hole_fill`, plain tensor code). "inpaint": the input pipeline hands it OpenCV's Navier-Stokes
+# inpainting of the holes and the mask (`baselines.inpaint_depth`), computed on the network-size frame: on
+# real frames that fill is the stronger start (ClearGrasp D435 frame 123 at 240x320, object pixels: MAE 43 mm,
+# delta1.05 57 %, against 50 mm, 40 % for push-pull; it costs 13-30 ms there).
+INPUT_FILLS = ("push_pull", "inpaint")
 
 
 @dataclass
@@ -79,6 +85,7 @@ class InputConfig:
     size: tuple[int, int]  # (H, W) of the training input
     fit: str = "aspect"
     multiple: int = 16  # input sides are padded to this (the ViT patch; Swin pads its own windows)
+    fill: str = "push_pull"  # INPUT_FILLS: the hole fill a fill_residual output corrects
 
 
 @dataclass
@@ -326,6 +333,8 @@ def _check_choices(config: Config) -> None:
     model = config.model
     if model.input.fit not in INPUT_FITS:
         raise ConfigError(f"config key 'model.input.fit': expected one of {INPUT_FITS}, got {model.input.fit!r}")
+    if model.input.fill not in INPUT_FILLS:
+        raise ConfigError(f"config key 'model.input.fill': expected one of {INPUT_FILLS}, got {model.input.fill!r}")
     output, key = (model.decoder.output, "decoder.output") if model.arch == "aispo" else (model.output, "output")
     if output not in DECODER_OUTPUTS:
         raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")

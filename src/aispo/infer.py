@@ -68,9 +68,11 @@ class DepthCompleter:
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The network's depth at the input resolution, (H, W) float32 metres."""
         inputs = preprocess.to_network(rgb, raw_depth, mask, self.input_spec)
-        args = [t.to(self.device) for t in (inputs.rgb, inputs.raw_depth, inputs.mask)]
+        args, kwargs = inputs.arguments()
+        args = [t.to(self.device) for t in args]
+        kwargs = {k: t.to(self.device) for k, t in kwargs.items()}
         with torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16, enabled=self.bf16):
-            out = self.model(*args)
+            out = self.model(*args, **kwargs)
         return preprocess.from_network(out, inputs.layout)
 
     def complete(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray | None = None,

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from .baselines.inpaint import inpaint_depth
 from .config import InputConfig
 from .data.transforms import resize_colour, resize_nearest
 
@@ -39,6 +40,11 @@ class NetworkInputs:
     raw_depth: torch.Tensor  # (1, 1, h, w) float32 metres, 0 = missing
     mask: torch.Tensor  # (1, 1, h, w) float32 {0, 1}
     layout: Layout
+    fill: torch.Tensor | None = None  # (1, 1, h, w) float32 metres, for `spec.fill == "inpaint"`
+
+    def arguments(self) -> tuple[tuple[torch.Tensor, ...], dict[str, torch.Tensor]]:
+        """The network's positional and keyword arguments."""
+        return (self.rgb, self.raw_depth, self.mask), ({} if self.fill is None else {"fill": self.fill})
 
 
 def plan(frame: Size, spec: InputConfig) -> Layout:
@@ -62,16 +68,23 @@ def _pad(image: np.ndarray, padded: Size, mode: str) -> np.ndarray:
 
 def to_network(rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray, spec: InputConfig) -> NetworkInputs:
     """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres, mask (H, W) bool, already checked
-    (`aispo.inputs`) -> the network's batch-1 tensors and the layout to undo."""
+    (`aispo.inputs`) -> the network's batch-1 tensors and the layout to undo. The hole fill of an "inpaint"
+    model is computed on the scaled frame, as the training loader computes it on the training-size frame."""
     layout = plan(raw_depth.shape, spec)
+    raw, mask = resize_nearest(raw_depth, layout.scaled), resize_nearest(mask, layout.scaled)
+    fill = None
+    if spec.fill == "inpaint":
+        fill = _pad(inpaint_depth(raw, mask), layout.padded, "edge")
+        fill = torch.from_numpy(np.ascontiguousarray(fill, dtype=np.float32))[None, None]
     rgb = _pad(resize_colour(rgb, layout.scaled), layout.padded, "edge")
-    raw = _pad(resize_nearest(raw_depth, layout.scaled), layout.padded, "constant")
-    mask = _pad(resize_nearest(mask, layout.scaled), layout.padded, "constant")
+    raw = _pad(raw, layout.padded, "constant")
+    mask = _pad(mask, layout.padded, "constant")
     return NetworkInputs(
         rgb=torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float().div_(255),
         raw_depth=torch.from_numpy(np.ascontiguousarray(raw, dtype=np.float32))[None, None],
         mask=torch.from_numpy(np.ascontiguousarray(mask, dtype=np.float32))[None, None],
         layout=layout,
+        fill=fill,
     )
 
 

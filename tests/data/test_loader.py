@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from torch.utils.data import DataLoader
 
+from aispo.baselines import inpaint_depth
 from aispo.data import open_dataset
-from aispo.data.loader import FrameTensorDataset, frame_to_tensors, make_loader
+from aispo.data.loader import FrameTensorDataset, ShardSampler, frame_to_tensors
 from aispo.data.transforms import FrameTransform
 
 from .layouts import write_dreds_frame
@@ -36,23 +38,19 @@ def test_item_keys_shapes_and_values(dreds):
     np.testing.assert_allclose(item["K"].numpy(), frame.K, rtol=1e-6)
 
 
-def _batches(loader) -> list[dict]:
-    return list(loader)
+def _epoch(data: FrameTensorDataset, epoch: int, workers: int, batch: int = 2) -> list[dict]:
+    sampler = ShardSampler(len(data), seed=3, epoch=epoch, per_rank=batch)
+    return list(DataLoader(data, batch_size=batch, sampler=sampler, num_workers=workers))
 
 
-def test_loader_batches_and_reproducibility(dreds):
-    evaluation = _batches(make_loader(dreds, batch_size=2, train=False, num_workers=0, size=(32, 32)))
-    assert [len(b["index"]) for b in evaluation] == [2, 2, 1]
-    assert evaluation[0]["index"].tolist() == [0, 1] and evaluation[0]["rgb"].shape == (2, 3, 32, 32)
-    assert evaluation[0]["K"].shape == (2, 3, 3)
-
-    train = make_loader(dreds, batch_size=2, train=True, num_workers=0, seed=3, size=(32, 32))
-    epoch0, epoch1 = _batches(train), _batches(train)
-    assert len(epoch0) == 2  # drops the last partial batch
+def test_batches_repeat_whatever_the_worker_count_and_change_between_epochs(dreds):
+    data = FrameTensorDataset(dreds, FrameTransform(size=(32, 32), train=True), seed=3)
+    epoch0, epoch1 = _epoch(data, 0, workers=0), _epoch(data, 1, workers=0)
+    assert len(epoch0) == 2 and epoch0[0]["rgb"].shape == (2, 3, 32, 32)  # the last partial batch is dropped
+    assert epoch0[0]["K"].shape == (2, 3, 3)
     assert epoch0[0]["index"].tolist() != epoch1[0]["index"].tolist() or \
         not torch.equal(epoch0[0]["rgb"], epoch1[0]["rgb"])
-    again = _batches(make_loader(dreds, batch_size=2, train=True, num_workers=2, seed=3, size=(32, 32)))
-    for a, b in zip(epoch0, again):  # same seed, other worker count: the same batches
+    for a, b in zip(epoch0, _epoch(data, 0, workers=2)):  # same seed, other worker count: the same batches
         for key in a:
             assert torch.equal(a[key], b[key]), key
 
@@ -61,5 +59,24 @@ def test_tensor_dataset_item_seeds(dreds):
     data = FrameTensorDataset(dreds, FrameTransform(size=(32, 32), train=True), seed=1)
     assert torch.equal(data[(2, 4)]["rgb"], data[(2, 4)]["rgb"])
     assert not torch.equal(data[(2, 4)]["rgb"], data[(3, 4)]["rgb"])
-    with pytest.raises(ValueError, match="batch_size"):
-        make_loader(dreds, batch_size=0, train=True)
+
+
+def test_an_inpaint_model_gets_the_inpainting_of_the_frame_it_sees(dreds):
+    plain = FrameTensorDataset(dreds, FrameTransform(size=(32, 32), train=True), seed=1)
+    data = FrameTensorDataset(dreds, FrameTransform(size=(32, 32), train=True), seed=1, fill="inpaint")
+    assert "fill" not in plain[(0, 2)]
+    item = data[(0, 2)]
+    raw, mask = item["raw_depth"][0].numpy(), item["mask"][0].numpy() > 0
+    assert mask.any() and item["fill"].shape == (1, 32, 32)
+    # computed after the augmentation, on the very frame the network gets
+    np.testing.assert_array_equal(item["fill"][0].numpy(), inpaint_depth(raw, mask))
+    assert float(item["fill"].min()) > 0  # every hole and object pixel filled
+
+
+def test_shard_sampler_splits_one_global_order():
+    one = ShardSampler(10, seed=3, epoch=1, rank=0, world=1, per_rank=4, skip_batches=0).pairs
+    two = [ShardSampler(10, seed=3, epoch=1, rank=r, world=2, per_rank=2, skip_batches=0).pairs for r in (0, 1)]
+    merged = [p for b in range(2) for r in (0, 1) for p in two[r][2 * b: 2 * b + 2]]
+    assert merged == one and len(one) == 8  # the last partial batch is dropped
+    resumed = ShardSampler(10, seed=3, epoch=1, rank=0, world=1, per_rank=4, skip_batches=1).pairs
+    assert resumed == one[4:]

@@ -6,6 +6,7 @@ import pytest
 import torch
 
 import aispo
+from aispo.baselines import inpaint_depth
 from aispo.config import load_config
 
 SIZE = 256
@@ -20,6 +21,12 @@ def _inputs(batch: int = 2, seed: int = 0):
     mask = torch.zeros(batch, 1, SIZE, SIZE)
     mask[:, :, 96:144, 86:164] = 1.0
     return rgb, raw, mask
+
+
+def _fill(raw: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """The hole fill an `input.fill: inpaint` model corrects, as the input pipeline computes it."""
+    return torch.stack([torch.from_numpy(inpaint_depth(r[0].numpy(), m[0].numpy() > 0))[None]
+                        for r, m in zip(raw, mask)])
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +76,7 @@ def test_backward_reaches_exactly_the_trainable_parameters(variant):
     torch.manual_seed(0)
     model = aispo.create_model(variant, freeze_rgb=True).train()
     rgb, raw, mask = _inputs()
-    model(rgb, raw, mask).mean().backward()
+    model(rgb, raw, mask, fill=_fill(raw, mask)).mean().backward()
     frozen = {id(p) for m in model.frozen_modules() for p in m.parameters()}
     for name, p in model.named_parameters():
         if id(p) in frozen:
@@ -87,7 +94,7 @@ def test_ablation_switches_change_the_wiring(variant):
     assert (model.shape_encoder is not None) == cfg.use_shape_prior
     rgb, raw, mask = _inputs(batch=1)
     with torch.no_grad():
-        out = model(rgb, raw, mask)
+        out = model(rgb, raw, mask, fill=_fill(raw, mask))
     assert out.shape == (1, 1, SIZE, SIZE)
 
 
@@ -96,10 +103,33 @@ def test_output_depends_on_each_input():
     model = aispo.create_model("tiny").eval()
     rgb, raw, mask = _inputs(batch=1)
     with torch.no_grad():
-        base = model(rgb, raw, mask)
-        assert not torch.equal(base, model(rgb.flip(-1), raw, mask))
-        assert not torch.equal(base, model(rgb, raw * 0.5, mask))
-        assert not torch.equal(base, model(rgb, raw, torch.zeros_like(mask)))
+        fill = _fill(raw, mask)
+        base = model(rgb, raw, mask, fill=fill)
+        assert not torch.equal(base, model(rgb.flip(-1), raw, mask, fill=fill))
+        assert not torch.equal(base, model(rgb, raw * 0.5, mask, fill=fill))
+        assert not torch.equal(base, model(rgb, raw, torch.zeros_like(mask), fill=fill))
+        assert not torch.equal(base, model(rgb, raw, mask, fill=fill * 0.9))
+
+
+@pytest.mark.parametrize("preset", ["tiny", "baseline-unet"])
+def test_an_untrained_fill_residual_model_starts_at_its_fill(preset):
+    torch.manual_seed(0)
+    model = aispo.create_model(preset).eval()
+    rgb, raw, mask = _inputs(batch=1)
+    fill = _fill(raw, mask)
+    with torch.no_grad():
+        out = model(rgb, raw, mask, fill=fill)
+    assert float((out - fill).abs().max()) < 0.005  # within 5 mm: the correction starts near zero
+
+
+@pytest.mark.parametrize("preset", ["tiny", "baseline-unet"])
+def test_an_inpaint_model_asks_for_its_fill(preset):
+    model = aispo.create_model(preset).eval()
+    rgb, raw, mask = _inputs(batch=1)
+    with pytest.raises(ValueError, match="fill: this model corrects an inpainting"):
+        model(rgb, raw, mask)
+    with pytest.raises(ValueError, match=r"fill: expected the raw depth's shape \(1, 1, 256, 256\)"):
+        model(rgb, raw, mask, fill=torch.zeros(1, 1, 128, 128))
 
 
 def test_frozen_encoders_stay_in_eval_mode():
@@ -140,25 +170,25 @@ def test_bad_inputs_raise_naming_the_argument(args, message):
     raw = args.get("raw", raw)
     mask = args.get("mask", mask)
     with pytest.raises(ValueError, match=message):
-        model(rgb, raw, mask)
+        model(rgb, raw, mask, fill=torch.zeros_like(raw))
 
 
 def test_depth_only_model_needs_no_mask():
     model = aispo.create_model("ablation-depth-only").eval()
     rgb, raw, _ = _inputs(batch=1)
     with torch.no_grad():
-        assert model(rgb, raw, None).shape == (1, 1, SIZE, SIZE)
+        assert model(rgb, raw, None, fill=_fill(raw, torch.zeros_like(raw))).shape == (1, 1, SIZE, SIZE)
 
 
 def test_unet_baseline_shares_the_interface():
     model = aispo.create_model("baseline-unet")
     rgb, raw, mask = _inputs(batch=2)
-    out = model(rgb, raw, mask)
+    out = model(rgb, raw, mask, fill=_fill(raw, mask))
     assert out.shape == (2, 1, SIZE, SIZE) and (out >= 0).all()
     out.mean().backward()
     assert all(p.grad is not None for p in model.parameters())
     with pytest.raises(ValueError, match="raw_depth: .*millimetres"):
-        model(rgb, raw * 1000, mask)
+        model(rgb, raw * 1000, mask, fill=_fill(raw, mask))
 
 
 def test_unknown_arch_names_the_key(tmp_path):

@@ -22,7 +22,7 @@ def test_completion_heads_are_float32_under_bf16_autocast(preset):
     rgb, mask = torch.rand(1, 3, *size), torch.zeros(1, 1, *size)
     raw = 0.5 + torch.rand(1, 1, *size)
     with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
-        depth = net(rgb, raw, mask)
+        depth = net(rgb, raw, mask, fill=raw)  # no hole, no mask: the inpainting fill is the raw depth itself
     assert depth.dtype == torch.float32
     assert _not_bf16_representable(depth)
 

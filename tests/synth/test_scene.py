@@ -51,7 +51,7 @@ def test_look_at_uses_opencv_axes():
 def test_grasp_recipe_gives_glass_and_metal_objects_the_gripper_can_span():
     from aispo.synth.objects import grasp_width
 
-    counts = {m: 0 for m in materials.MATERIAL_CLASSES}
+    counts = dict.fromkeys(materials.MATERIAL_CLASSES, 0)
     for seed in range(60):
         sc = scene.sample_scene(seed, "test", (64, 64), recipe="grasp")
         assert scene.GRASP_OBJECT_COUNT[0] - 1 <= len(sc.instances) <= scene.GRASP_OBJECT_COUNT[1]

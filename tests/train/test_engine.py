@@ -18,7 +18,6 @@ import torch
 from aispo.checkpoint import load_model, load_tensors
 from aispo.data.io import read_depth, write_depth
 from aispo.train import Trainer, TrainingError, TrainOptions
-from aispo.train.engine import ShardSampler
 from aispo.train.state import latest_checkpoint
 from tests.data.layouts import write_synthetic_frame
 
@@ -89,15 +88,6 @@ def test_stage2_learns_with_the_prior_frozen(dataset, prior_run, tmp_path):
     moved = [k for k in final if k.startswith("depth_encoder.")]
     start = load_tensors(sorted((out / "checkpoints").glob("step-*"))[0] / "model.safetensors")
     assert any(not torch.equal(final[k], start[k]) for k in moved)
-
-
-def test_shard_sampler_splits_one_global_order():
-    one = ShardSampler(10, seed=3, epoch=1, rank=0, world=1, per_rank=4, skip_batches=0).pairs
-    two = [ShardSampler(10, seed=3, epoch=1, rank=r, world=2, per_rank=2, skip_batches=0).pairs for r in (0, 1)]
-    merged = [p for b in range(2) for r in (0, 1) for p in two[r][2 * b: 2 * b + 2]]
-    assert merged == one and len(one) == 8  # the last partial batch is dropped
-    resumed = ShardSampler(10, seed=3, epoch=1, rank=0, world=1, per_rank=4, skip_batches=1).pairs
-    assert resumed == one[4:]
 
 
 def _cli(*args: str) -> list[str]:

@@ -12,7 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from ..model.hole_fill import corrected, fill_of_raw_depth, start_near_zero
+from ..model.hole_fill import base_of_correction, corrected, start_near_zero
 from ..model.precision import run_in_float32
 from ..validation import check_image, check_metric_depth
 
@@ -26,10 +26,11 @@ def _block(cin: int, cout: int) -> nn.Sequential:
 
 class DepthUNet(nn.Module):
     def __init__(self, channels: tuple[int, ...] = (24, 48, 96, 192, 256), max_depth: float = 3.0,
-                 output: str = "metric"):
+                 output: str = "metric", fill: str = "push_pull"):
         super().__init__()
         self.max_depth = max_depth
         self.output = output
+        self.fill = fill  # the config's input.fill: where a fill_residual output's base comes from
         self.down = nn.ModuleList()
         cin = 3 + 1 + 1 + 1  # rgb, normalised depth, validity, mask
         for i, c in enumerate(channels):
@@ -40,8 +41,10 @@ class DepthUNet(nn.Module):
         if output == "fill_residual":  # as AISPO's decoder: start at the hole fill
             start_near_zero(self.head)
 
-    def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
-        """(B, 3, H, W) RGB in [0, 1], (B, 1, H, W) metres, (B, 1, H, W) mask -> (B, 1, H, W) metres."""
+    def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
+                fill: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, 3, H, W) RGB in [0, 1], (B, 1, H, W) metres, (B, 1, H, W) mask [, (B, 1, H, W) hole fill for
+        fill="inpaint"] -> (B, 1, H, W) metres."""
         check_image("rgb", rgb, channels=3)
         check_image("raw_depth", raw_depth, channels=1, size=rgb.shape[-2:], batch=rgb.shape[0])
         check_metric_depth("raw_depth", raw_depth)
@@ -65,13 +68,13 @@ class DepthUNet(nn.Module):
             x = block(torch.cat([x, skip], dim=1))
         out = run_in_float32(self.head, x)
         if self.output == "fill_residual":
-            return corrected(fill_of_raw_depth(raw_depth, mask), out, self.max_depth)
+            return corrected(base_of_correction(raw_depth, mask, fill, self.fill), out, self.max_depth)
         return torch.sigmoid(out) * self.max_depth
 
     @classmethod
     def from_config(cls, cfg) -> DepthUNet:
         """From a `UNetConfig`."""
-        return cls(cfg.channels, cfg.max_depth, cfg.output)
+        return cls(cfg.channels, cfg.max_depth, cfg.output, cfg.input.fill)
 
     def count_parameters(self) -> dict[str, int]:
         total = sum(p.numel() for p in self.parameters())

@@ -6,6 +6,7 @@ model:
     size: [240, 320]        # 4:3 at RealSense's 320x240 scale; 16:9 frames run at 240x432 (padded), never squeezed
     fit: aspect
     multiple: 16
+    fill: inpaint           # the base the decoder corrects: OpenCV inpainting of the holes and the mask
   max_depth: 3.0
   use_rgb: true
   use_shape_prior: true

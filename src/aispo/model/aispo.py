@@ -21,7 +21,7 @@ from ..validation import check_image, check_metric_depth
 from .dpt import DPTHead
 from .encoders import DepthEncoder, RGBEncoder
 from .fusion import HierarchicalFusion
-from .hole_fill import fill_of_raw_depth
+from .hole_fill import base_of_correction
 from .shape_prior import ShapePriorAutoencoder, ShapePriorEncoder
 
 
@@ -109,12 +109,14 @@ class AISPO(nn.Module):
                          mask: torch.Tensor | None = None) -> list[torch.Tensor]:
         return self.forward_intermediates(rgb, raw_depth, mask)["fused"]
 
-    def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor,
-                mask: torch.Tensor | None = None) -> torch.Tensor:
-        """RGB `(B, 3, H, W)` in [0, 1], raw depth `(B, 1, H, W)` metres (0 = missing), mask `(B, 1, H, W)`
-        -> completed depth `(B, 1, H, W)` in metres, in [0, max_depth]."""
+    def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
+                fill: torch.Tensor | None = None) -> torch.Tensor:
+        """RGB `(B, 3, H, W)` in [0, 1], raw depth `(B, 1, H, W)` metres (0 = missing), mask `(B, 1, H, W)`,
+        and for `input.fill: inpaint` the hole fill `(B, 1, H, W)` metres -> completed depth `(B, 1, H, W)`
+        in metres, in [0, max_depth]."""
         fused = self.forward_features(rgb, raw_depth, mask)
-        fill = fill_of_raw_depth(raw_depth, mask) if self.cfg.decoder.output == "fill_residual" else None
+        if self.cfg.decoder.output == "fill_residual":
+            fill = base_of_correction(raw_depth, mask, fill, self.cfg.input.fill)
         return self.decoder(fused, out_size=tuple(raw_depth.shape[-2:]), fill=fill)
 
     def count_parameters(self) -> dict[str, int]:

@@ -207,7 +207,7 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
     """Non-overlapping objects; the recipe's first families always, at most the renderer's slots per class.
     With `touching_p`, an object may be set against one already placed (footprint circles in contact)."""
     families = _families(rng, spec)
-    used = {m: 0 for m in materials.MATERIAL_CLASSES}
+    used = dict.fromkeys(materials.MATERIAL_CLASSES, 0)
     placed: list[tuple[np.ndarray, float]] = []
     instances: list[Instance] = []
     spread = rng.uniform(*spec.spread_m)

@@ -21,14 +21,14 @@ import numpy as np
 import torch
 import yaml
 from torch import nn
-from torch.utils.data import DataLoader, Sampler
+from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from .. import atomic
 from ..checkpoint import CheckpointError, load_model, read_checkpoint_config, save_model
 from ..config import Config, load_config
 from ..data import open_data_spec
-from ..data.loader import FrameTensorDataset
+from ..data.loader import FrameTensorDataset, ShardSampler
 from ..data.transforms import FrameTransform
 from ..losses import completion_loss, shape_prior_loss
 from ..metrics import frame_metrics, mean_over_images
@@ -64,26 +64,6 @@ class TrainOptions:
 
 class TrainingError(ValueError):
     pass
-
-
-# -- data ------------------------------------------------------------------------------------------------
-class ShardSampler(Sampler):
-    """One epoch's (epoch, index) pairs for one rank: the epoch's seeded permutation cut into global batches,
-    each split between the ranks, after skipping the batches already trained (resume). The order is that of
-    `aispo.data.loader.EpochSampler`, so one process with batch B sees exactly what R processes with B / R
-    see together."""
-
-    def __init__(self, n: int, seed: int, epoch: int, rank: int, world: int, per_rank: int, skip_batches: int):
-        global_batch = per_rank * world
-        order = np.random.default_rng([seed, epoch]).permutation(n)[: n // global_batch * global_batch]
-        batches = order.reshape(-1, world, per_rank)[skip_batches:, rank]
-        self.pairs = [(epoch, int(i)) for i in batches.reshape(-1)]
-
-    def __len__(self) -> int:
-        return len(self.pairs)
-
-    def __iter__(self):
-        return iter(self.pairs)
 
 
 # -- models ----------------------------------------------------------------------------------------------
@@ -128,7 +108,7 @@ def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], con
         instances = instances * (batch["mask"] > 0).long()
         pred = model(batch["rgb"], batch["mask"])
         return shape_prior_loss(pred, batch["gt_depth"], instances, t.alpha_full, t.alpha_masked, t.alpha_sobel)
-    pred = model(batch["rgb"], batch["raw_depth"], batch["mask"])
+    pred = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"))
     out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
     out["pred"] = pred
     return out
@@ -205,7 +185,7 @@ class Trainer:
     def _loader(self, dataset, epoch: int, skip_batches: int) -> DataLoader:
         spec = self.config.model.input
         tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=True),
-                                     self.config.train.seed)
+                                     self.config.train.seed, fill=spec.fill)
         per_rank = self.batch_size // self.dist.world_size
         sampler = ShardSampler(len(dataset), self.config.train.seed, epoch, self.dist.rank, self.dist.world_size,
                                per_rank, skip_batches)
@@ -304,7 +284,8 @@ def validate(stage: str, model: nn.Module, dataset, config: Config, device: torc
     """Stage 1: the stage-1 loss. Stage 2: depth metrics on the object pixels and the whole image."""
     model.eval()
     spec = config.model.input
-    tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed)
+    tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed,
+                                 fill=spec.fill)
     n = len(tensors) if max_frames is None else min(max_frames, len(tensors))
     losses, objects, alls = [], [], []
     for i in range(n):
@@ -370,5 +351,5 @@ def _diff_keys(a: Any, b: Any, prefix: str = "") -> set[str]:
     return set() if a == b else {prefix}
 
 
-__all__ = ["Trainer", "TrainOptions", "TrainingError", "ShardSampler", "build_stage_model", "validate",
+__all__ = ["Trainer", "TrainOptions", "TrainingError", "build_stage_model", "validate",
            "CheckpointError"]

@@ -116,5 +116,5 @@ def _frame_fields(record: Any, path: Path, frame_id: str) -> tuple[np.ndarray, f
         for n, obj in enumerate(ids):
             poses[obj] = np.vstack([raw[:, :, n], [0.0, 0.0, 0.0, 1.0]])
     else:
-        poses = {obj: None for obj in ids}
+        poses = dict.fromkeys(ids)
     return K, factor, poses
