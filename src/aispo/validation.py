@@ -8,6 +8,13 @@ import torch
 MAX_PLAUSIBLE_DEPTH_M = 20.0
 
 
+def _tracing() -> bool:
+    """True while torch.compile, torch.export or the ONNX exporter trace the model: a compiled or exported
+    graph cannot branch on tensor values, so the value checks (finite, range, mask values) are left to the
+    caller there (`aispo.inputs` checks every frame before it reaches any backend); shapes are still checked."""
+    return torch.compiler.is_compiling() or torch.jit.is_tracing()
+
+
 def check_image(
     name: str,
     x: object,
@@ -38,7 +45,7 @@ def check_image(
         return x
     if not x.is_floating_point():
         raise ValueError(f"{name}: expected a floating-point tensor, got dtype {x.dtype}")
-    if not torch.isfinite(x).all():
+    if not _tracing() and not torch.isfinite(x).all():
         bad = int((~torch.isfinite(x)).sum())
         raise ValueError(f"{name}: contains {bad} NaN/inf value(s) in shape {tuple(x.shape)}")
     return x
@@ -46,6 +53,8 @@ def check_image(
 
 def check_metric_depth(name: str, depth: torch.Tensor) -> torch.Tensor:
     """Depth must be metres, non-negative (0 = missing) and in a range a camera can report."""
+    if _tracing():
+        return depth
     if (depth < 0).any():
         raise ValueError(f"{name}: depth must be >= 0 metres (0 = missing), min is {float(depth.min()):.4g}")
     top = float(depth.max()) if depth.numel() else 0.0
@@ -61,7 +70,7 @@ def as_float_mask(name: str, mask: torch.Tensor) -> torch.Tensor:
     """A bool or {0, 1} mask as float; other values are an error."""
     if mask.dtype == torch.bool:
         return mask.float()
-    if not ((mask == 0) | (mask == 1)).all():
+    if not _tracing() and not ((mask == 0) | (mask == 1)).all():
         raise ValueError(f"{name}: a mask must be bool or hold only 0 and 1, got values in "
                          f"[{float(mask.min()):.4g}, {float(mask.max()):.4g}]")
     return mask.float()
