@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from . import preprocess
-from .checkpoint import CheckpointError, load_model
+from .checkpoint import CheckpointError, load_model, read_checkpoint_config
 from .config import InputConfig
 from .geometry import backproject
 from .inputs import check_frame
@@ -42,16 +42,21 @@ def _resolve(dir_or_hub_id: str | Path) -> Path:
     from huggingface_hub.errors import HfHubHTTPError, LocalEntryNotFoundError
 
     try:
-        return Path(snapshot_download(text, allow_patterns=["config.json", "model.safetensors", "*.md"]))
+        return Path(snapshot_download(text, allow_patterns=["config.json", "model.safetensors", "model.onnx", "*.md"]))
     except (LocalEntryNotFoundError, HfHubHTTPError, OSError) as err:
         raise CheckpointError(
             f"'{text}' is not a local folder and could not be fetched from the Hugging Face Hub "
             f"(offline or unknown repo?): {err}") from None
 
 
+BACKENDS = ("torch", "onnxruntime")
+
+
 class DepthCompleter:
+    """`model`: the PyTorch network, or anything called like it (`aispo.export.OnnxNetwork`)."""
+
     def __init__(self, model: nn.Module, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None):
-        self.model = model.eval().to(device)
+        self.model = model.eval().to(device) if isinstance(model, nn.Module) else model
         self.device = device
         self.input_spec = input_spec
         # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
@@ -60,8 +65,23 @@ class DepthCompleter:
         self.bf16 = bf16
 
     @classmethod
-    def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None):
-        model, config = load_model(_resolve(dir_or_hub_id), kind="aispo")
+    def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
+                        backend: str = "torch") -> DepthCompleter:
+        """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
+        ONNX Runtime's CPU provider, in float32, fed by the same preprocessing."""
+        if backend not in BACKENDS:
+            raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+        folder = _resolve(dir_or_hub_id)
+        if backend == "onnxruntime":
+            from .export import ONNX_NAME, OnnxNetwork
+
+            kind, config, _ = read_checkpoint_config(folder)
+            if kind != "aispo":
+                raise CheckpointError(f"{folder}: a '{kind}' checkpoint, not a depth-completion model")
+            if device != "cpu":
+                raise ValueError(f"backend 'onnxruntime' runs on the CPU here, got device {device!r}")
+            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", bf16=False)
+        model, config = load_model(folder, kind="aispo")
         return cls(model, config.model.input, device, bf16)
 
     @torch.inference_mode()

@@ -48,6 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
                         help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch",
+                        help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32")
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
 
@@ -131,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
     for line in notes.lines:
         print(line, file=sys.stderr)
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device)
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend)
     result = completer.complete(rgb, raw, mask, K=K)
     summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, mask)
     written = write_output_set(out, rgb, raw, result.depth, mask, K, summary, max_depth=args.max_depth)
@@ -152,7 +154,7 @@ def run_batch(args: argparse.Namespace) -> int:
     pairs = frame_pairs(args)
     out = check_output_folder(args.out, marker=BATCH)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device)
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend)
     out.mkdir(parents=True, exist_ok=True)
     done, failed = [], []
     for name, rgb_path, depth_path, mask_path in tqdm(pairs, desc="complete", unit="frame", dynamic_ncols=True):

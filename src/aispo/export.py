@@ -1,0 +1,110 @@
+"""A checkpoint as an ONNX model, and an ONNX Runtime session that stands in for the PyTorch network.
+
+    aispo export --checkpoint DIR --out ONNX_DIR            # ONNX_DIR/model.onnx + ONNX_DIR/config.json
+    DepthCompleter.from_pretrained(ONNX_DIR, backend="onnxruntime")
+
+The graph takes the network's own inputs (`rgb`, `raw_depth`, `mask`, and `fill` for a model whose
+`input.fill` is "inpaint") at any height and width that are multiples of `input.multiple` (dynamic axes), so
+`aispo.preprocess` feeds it exactly as it feeds the PyTorch model; batch 1. The folder keeps the checkpoint's
+`config.json`, so an exported model is run the way it was trained. Needs the `onnx` extra.
+"""
+
+from __future__ import annotations
+
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from . import atomic
+from .checkpoint import CONFIG_NAME, CheckpointError, load_model
+
+ONNX_NAME = "model.onnx"
+INPUTS = ("rgb", "raw_depth", "mask")
+
+
+def _example_inputs(size: tuple[int, int], with_fill: bool) -> tuple[tuple[torch.Tensor, ...], dict]:
+    h, w = size
+    g = torch.Generator().manual_seed(0)
+    raw = 0.4 + 0.6 * torch.rand(1, 1, h, w, generator=g)
+    mask = torch.zeros(1, 1, h, w)
+    mask[..., h // 3: h // 2, w // 3: w // 2] = 1
+    args = (torch.rand(1, 3, h, w, generator=g), raw, mask)
+    return args, ({"fill": raw.clone()} if with_fill else {})
+
+
+@contextmanager
+def _unfused_window_attention(model: nn.Module):
+    """timm's Swin window attention with fused SDPA (TIMM_FUSED_ATTN=2) does not decompose for ONNX; the plain
+    path computes the same attention."""
+    changed = [m for m in model.modules() if type(m).__name__ == "WindowAttention" and getattr(m, "fused_attn", 0)]
+    for m in changed:
+        m.fused_attn = False
+    try:
+        yield
+    finally:
+        for m in changed:
+            m.fused_attn = True
+
+
+def export_onnx(checkpoint: str | Path, out: str | Path, opset: int = 18) -> Path:
+    """Export the checkpoint folder's network to `out`/model.onnx with dynamic height and width; copies the
+    config next to it. Returns the .onnx path. Written atomically: `out` holds the old export or the new."""
+    checkpoint, out = Path(checkpoint), Path(out)
+    model, config = load_model(checkpoint, kind="aispo")
+    model.eval()
+    spec = config.model.input
+    with_fill = spec.fill == "inpaint"
+    names = INPUTS + (("fill",) if with_fill else ())
+    side = torch.export.Dim
+    h = spec.multiple * side("h_blocks", min=2, max=4096 // spec.multiple)
+    w = spec.multiple * side("w_blocks", min=2, max=4096 // spec.multiple)
+    dims = {2: h, 3: w}
+    args, kwargs = _example_inputs(tuple(spec.size), with_fill)
+    dynamic = dict.fromkeys(names, dims)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / ONNX_NAME
+    with _unfused_window_attention(model), atomic.writing(path) as tmp:
+        program = torch.onnx.export(model, args, kwargs=kwargs, dynamo=True, dynamic_shapes=dynamic,
+                                    input_names=list(names), output_names=["depth"], opset_version=opset,
+                                    verbose=False)
+        program.save(str(tmp))
+    with atomic.writing(out / CONFIG_NAME) as tmp:
+        shutil.copyfile(checkpoint / CONFIG_NAME, tmp)
+    return path
+
+
+class OnnxNetwork:
+    """An ONNX Runtime session called like the network: `(rgb, raw_depth, mask, fill=None)` tensors in,
+    `(1, 1, H, W)` float32 depth tensor out."""
+
+    def __init__(self, path: str | Path, threads: int | None = None):
+        try:
+            import onnxruntime as ort
+        except ImportError:
+            raise CheckpointError("backend 'onnxruntime' needs the onnx extra: pip install 'aispo[onnx]'") from None
+        path = Path(path)
+        if not path.is_file():
+            raise CheckpointError(f"{path.parent}: no {ONNX_NAME}; export one with `aispo export --checkpoint "
+                                  f"DIR --out {path.parent}`")
+        options = ort.SessionOptions()
+        if threads:
+            options.intra_op_num_threads = threads
+        try:
+            self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
+            raise CheckpointError(f"{path}: not a loadable ONNX model (truncated or corrupt?): {err}") from None
+        self.input_names = [i.name for i in self.session.get_inputs()]
+
+    def __call__(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor,
+                 fill: torch.Tensor | None = None) -> torch.Tensor:
+        given = {"rgb": rgb, "raw_depth": raw_depth, "mask": mask, "fill": fill}
+        missing = [name for name in self.input_names if given.get(name) is None]
+        if missing:
+            raise ValueError(f"the ONNX model needs the input(s) {missing}")
+        feeds = {name: np.ascontiguousarray(given[name].detach().cpu().float().numpy()) for name in self.input_names}
+        (depth,) = self.session.run(["depth"], feeds)
+        return torch.from_numpy(depth)

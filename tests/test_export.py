@@ -1,0 +1,73 @@
+"""ONNX export and the ONNX Runtime backend: same depth as PyTorch at several input sizes, clear errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+pytest.importorskip("onnxruntime")
+
+from aispo.checkpoint import CheckpointError, save_model  # noqa: E402
+from aispo.config import load_config  # noqa: E402
+from aispo.data import open_dataset  # noqa: E402
+from aispo.export import ONNX_NAME, OnnxNetwork, export_onnx  # noqa: E402
+from aispo.infer import DepthCompleter  # noqa: E402
+from aispo.registry import create_model  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """A tiny model whose head gives centimetre corrections (an untrained one would only echo its fill)."""
+    torch.manual_seed(0)
+    config = load_config("tiny")
+    model = create_model(config.model)
+    torch.nn.init.normal_(model.decoder.head[-1].weight, std=0.05)
+    checkpoint = save_model(tmp_path_factory.mktemp("ckpt"), model, config)
+    out = tmp_path_factory.mktemp("onnx")
+    export_onnx(checkpoint, out)
+    return checkpoint, out
+
+
+@pytest.mark.parametrize("size", [(240, 320), (240, 432), (320, 240)])
+def test_onnx_runtime_gives_the_pytorch_depth_at_any_multiple_of_16(exported, size):
+    checkpoint, out = exported
+    torch_completer = DepthCompleter.from_pretrained(checkpoint, bf16=False)
+    network = OnnxNetwork(out / ONNX_NAME)
+    g = torch.Generator().manual_seed(1)
+    h, w = size
+    raw = 0.4 + 0.6 * torch.rand(1, 1, h, w, generator=g)
+    mask = torch.zeros(1, 1, h, w)
+    mask[..., h // 4: h // 2, w // 4: w // 2] = 1
+    args = (torch.rand(1, 3, h, w, generator=g), raw, mask)
+    fill = raw * 0.98
+    with torch.inference_mode():
+        expected = torch_completer.model(*args, fill=fill)
+    got = network(*args, fill=fill)
+    assert got.shape == (1, 1, h, w)
+    assert float((expected - fill).abs().max()) > 0.005  # the head does change the fill (by millimetres)
+    assert float((got - expected).abs().max()) < 1e-4  # 0.1 mm; float32 reassociation only
+
+
+def test_the_onnxruntime_backend_completes_a_real_frame_as_pytorch_does(exported, testdata_dir):
+    checkpoint, out = exported
+    frame = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")[0]
+    mask = frame.mask.astype(bool)
+    by_torch = DepthCompleter.from_pretrained(checkpoint, bf16=False).complete(frame.rgb, frame.raw_depth, mask)
+    by_onnx = DepthCompleter.from_pretrained(out, backend="onnxruntime").complete(frame.rgb, frame.raw_depth, mask)
+    assert by_onnx.depth.shape == frame.raw_depth.shape
+    assert np.abs(by_onnx.depth - by_torch.depth).max() < 1e-4
+
+
+def test_missing_corrupt_or_misused_onnx_models_are_clear_errors(exported, tmp_path):
+    checkpoint, out = exported
+    with pytest.raises(CheckpointError, match="no model.onnx; export one with `aispo export"):
+        DepthCompleter.from_pretrained(checkpoint, backend="onnxruntime")
+    (tmp_path / "config.json").write_bytes((out / "config.json").read_bytes())
+    (tmp_path / ONNX_NAME).write_bytes((out / ONNX_NAME).read_bytes()[:5000])
+    with pytest.raises(CheckpointError, match="not a loadable ONNX model"):
+        DepthCompleter.from_pretrained(tmp_path, backend="onnxruntime")
+    with pytest.raises(ValueError, match="backend: expected one of"):
+        DepthCompleter.from_pretrained(out, backend="tensorrt")
+    with pytest.raises(ValueError, match=r"needs the input\(s\) \['fill'\]"):
+        OnnxNetwork(out / ONNX_NAME)(torch.rand(1, 3, 32, 32), torch.rand(1, 1, 32, 32), torch.zeros(1, 1, 32, 32))
