@@ -1,8 +1,14 @@
-"""Batch-1 forward latency of the AISPO network at its resolution, with parameter counts and GMACs.
+"""Batch-1 forward latency of every network preset, per backend and dtype, in one run: one table.
 
-    python benchmarks/latency.py --preset tiny|paper [--device cpu|cuda] [--dtype fp32|bf16] [--runs 20]
+    python benchmarks/latency.py [--presets tiny,baseline-unet,paper] [--backends torch,onnxruntime]
+                                 [--size 256] [--runs 20] [--device cpu|cuda]
 
-Writes benchmarks/results/latency_<preset>_<device>_<dtype>.json with the machine, torch version and commit.
+Each row: preset x backend x dtype at `--size` squared (the size the issue's targets name) and, for the
+torch backend, at the preset's own training size. Weights are the presets' initial ones (latency does not
+depend on their values). ONNX Runtime rows export the preset first (`aispo.export`, float32, CPU provider);
+the paper preset is skipped there unless named in --onnx-presets (its export takes minutes and ~1.3 GB).
+Records the machine, the load average before and after, torch/onnxruntime versions and the commit, and
+writes benchmarks/results/latency.json and the `latency` section of docs/status.md.
 """
 
 from __future__ import annotations
@@ -11,96 +17,137 @@ import argparse
 import os
 import statistics
 import sys
+import tempfile
 import time
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 
-# timm's Swin uses PyTorch's fused attention (SDPA) only when asked.
-os.environ.setdefault("TIMM_FUSED_ATTN", "2")
+import torch
 
-import torch  # noqa: E402
-from torch.utils.flop_counter import FlopCounterMode  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
 
-import aispo  # noqa: E402
+from doc_sections import replace_section  # noqa: E402
+
 from aispo import atomic  # noqa: E402
+from aispo.checkpoint import save_model  # noqa: E402
+from aispo.config import load_config  # noqa: E402
+from aispo.registry import create_model  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = REPO / "benchmarks" / "results"
 
 
-def inputs(size: tuple[int, int], device: str):
+def inputs(size: tuple[int, int], device: str, with_fill: bool):
     h, w = size
     g = torch.Generator().manual_seed(0)
     rgb = torch.rand(1, 3, h, w, generator=g)
     raw = 0.4 + 0.6 * torch.rand(1, 1, h, w, generator=g)
     mask = torch.zeros(1, 1, h, w)
     mask[..., h // 3: h // 2, w // 3: w // 2] = 1
-    return rgb.to(device), raw.to(device), mask.to(device)
+    kwargs = {"fill": raw.clone().to(device)} if with_fill else {}
+    return tuple(t.to(device) for t in (rgb, raw, mask)), kwargs
 
 
-def count_gmacs(model, args) -> float:
-    with torch.no_grad(), FlopCounterMode(display=False) as counter:
-        model(*args)
-    return counter.get_total_flops() / 2e9  # FLOPs count a multiply-add as two
-
-
-def time_forward(model, args, device: str, dtype: str, runs: int, warmup: int) -> list[float]:
-    autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
+def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
     times = []
-    with torch.inference_mode(), autocast:
-        for i in range(warmup + runs):
-            if device == "cuda":
-                torch.cuda.synchronize()
-            start = time.perf_counter()
-            model(*args)
-            if device == "cuda":
-                torch.cuda.synchronize()
-            if i >= warmup:
-                times.append(time.perf_counter() - start)
-    return times
+    for i in range(warmup + runs):
+        sync()
+        start = time.perf_counter()
+        call()
+        sync()
+        if i >= warmup:
+            times.append(time.perf_counter() - start)
+    return 1000 * statistics.median(times), 1000 * min(times)
+
+
+def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int, warmup: int) -> list[dict]:
+    torch.manual_seed(0)
+    model = create_model(preset).eval().to(device)
+    with_fill = load_config(preset).model.input.fill == "inpaint"
+    sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
+    rows = []
+    for size in sizes:
+        args, kwargs = inputs(size, device, with_fill)
+        for dtype in ("fp32", "bf16"):
+            autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
+            with torch.inference_mode(), autocast:
+                med, best = median_ms(partial(model, *args, **kwargs), runs, warmup, sync)
+            rows.append({"preset": preset, "backend": "torch", "device": device, "dtype": dtype,
+                         "size": list(size), "median_ms": round(med, 2), "min_ms": round(best, 2)})
+            print(f"{preset:>14} torch       {dtype} {size[0]}x{size[1]}: {med:7.1f} ms", flush=True)
+    return rows
+
+
+def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> list[dict]:
+    from aispo.export import ONNX_NAME, OnnxNetwork, export_onnx
+
+    config = load_config(preset)
+    torch.manual_seed(0)
+    with tempfile.TemporaryDirectory() as tmp:
+        checkpoint = save_model(Path(tmp) / "ckpt", create_model(config.model), config)
+        start = time.perf_counter()
+        export_onnx(checkpoint, Path(tmp) / "onnx")
+        export_s = time.perf_counter() - start
+        network = OnnxNetwork(Path(tmp) / "onnx" / ONNX_NAME)
+        args, kwargs = inputs(size, "cpu", config.model.input.fill == "inpaint")
+        med, best = median_ms(partial(network, *args, **kwargs), runs, warmup, lambda: None)
+    print(f"{preset:>14} onnxruntime fp32 {size[0]}x{size[1]}: {med:7.1f} ms (export {export_s:.0f} s)", flush=True)
+    return [{"preset": preset, "backend": "onnxruntime", "device": "cpu", "dtype": "fp32", "size": list(size),
+             "median_ms": round(med, 2), "min_ms": round(best, 2), "export_s": round(export_s, 1)}]
+
+
+def markdown(result: dict) -> str:
+    lines = [f"Batch 1, median of {result['runs']} runs, `python benchmarks/latency.py` on "
+             f"{result['machine'].get('cpu', 'this machine')} ({result['machine'].get('cores', '?')} cores), "
+             f"load average {result['load_before'][0]:.2f} before / {result['load_after'][0]:.2f} after, "
+             f"commit {result['commit'][:7]}, {result['date'][:10]}:", "",
+             "| preset | backend | dtype | input | median ms |", "|---|---|---|---|---|"]
+    for row in result["rows"]:
+        lines.append(f"| {row['preset']} | {row['backend']} | {row['dtype']} | {row['size'][0]}x{row['size'][1]} "
+                     f"| {row['median_ms']:.1f} |")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--preset", default="tiny")
+    parser.add_argument("--presets", default="tiny,baseline-unet,paper")
+    parser.add_argument("--backends", default="torch,onnxruntime")
+    parser.add_argument("--onnx-presets", default="tiny,baseline-unet")
+    parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
-    parser.add_argument("--dtype", default="bf16", choices=["fp32", "bf16"])
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=3)
-    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--json", type=Path, default=RESULTS / "latency.json")
+    parser.add_argument("--no-doc", action="store_true", help="do not update docs/status.md")
     args = parser.parse_args(argv)
     if args.runs < 10:
         parser.error("--runs must be >= 10 (the median of fewer runs is noise)")
     if args.device == "cuda" and not torch.cuda.is_available():
         parser.error("--device cuda: no CUDA device is available here")
+    presets, backends = args.presets.split(","), args.backends.split(",")
+    load_before = os.getloadavg()
+    rows = []
+    for preset in presets:
+        own = tuple(load_config(preset).model.input.size)
+        sizes = [(args.size, args.size)] + ([own] if own != (args.size, args.size) else [])
+        if "torch" in backends:
+            rows += torch_rows(preset, sizes, args.device, args.runs, args.warmup)
+        if "onnxruntime" in backends and preset in args.onnx_presets.split(","):
+            rows += onnx_rows(preset, (args.size, args.size), args.runs, args.warmup)
+    import importlib.metadata as md
 
-    torch.manual_seed(0)
-    model = aispo.create_model(args.preset).eval().to(args.device)
-    cfg = model.cfg
-    x = inputs(cfg.input.size, args.device)
-    gmacs = count_gmacs(model, x)
-    times = time_forward(model, x, args.device, args.dtype, args.runs, args.warmup)
-    result = {
-        "benchmark": "latency",
-        "preset": args.preset,
-        "device": args.device,
-        "dtype": args.dtype,
-        "resolution": list(cfg.input.size),
-        "batch": 1,
-        "runs": args.runs,
-        "median_ms": 1000 * statistics.median(times),
-        "min_ms": 1000 * min(times),
-        "max_ms": 1000 * max(times),
-        "gmacs": gmacs,
-        "parameters": model.count_parameters(),
-        "machine": machine_info(),
-        "commit": git_commit(),
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-    }
-    out = args.out or RESULTS / f"latency_{args.preset}_{args.device}_{args.dtype}.json"
-    atomic.write_json(out, result, indent=2)
-    print(f"{args.preset} {args.device} {args.dtype}: median {result['median_ms']:.1f} ms "
-          f"over {args.runs} runs, {gmacs:.1f} GMAC, {result['parameters']['total'] / 1e6:.1f} M params -> {out}")
+    versions = {name: md.version(name) for name in ("torch", "timm", "onnxruntime")
+                if name == "torch" or "onnxruntime" in backends}
+    result = {"benchmark": "latency", "runs": args.runs, "rows": rows, "versions": versions,
+              "load_before": list(load_before), "load_after": list(os.getloadavg()),
+              "machine": machine_info(), "commit": git_commit(),
+              "date": datetime.now(UTC).isoformat(timespec="seconds")}
+    atomic.write_json(args.json, result, indent=2)
+    if not args.no_doc:
+        replace_section(REPO / "docs" / "status.md", "latency", markdown(result))
+    print(f"-> {args.json}")
     return 0
 
 

@@ -40,6 +40,7 @@ class DepthUNet(nn.Module):
         self.head = nn.Conv2d(channels[0], 1, 1)
         if output == "fill_residual":  # as AISPO's decoder: start at the hole fill
             start_near_zero(self.head)
+        self.to(memory_format=torch.channels_last)  # as the DPT head: oneDNN's convolutions are faster so
 
     def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
                 fill: torch.Tensor | None = None) -> torch.Tensor:
@@ -55,7 +56,7 @@ class DepthUNet(nn.Module):
         lo = big.flatten(1).amin(dim=1).clamp(max=self.max_depth).view(-1, 1, 1, 1)
         hi = raw_depth.flatten(1).amax(dim=1).view(-1, 1, 1, 1)
         depth = torch.where(valid > 0, (raw_depth - lo) / (hi - lo).clamp_min(1e-3), torch.zeros_like(raw_depth))
-        x = torch.cat([rgb * 2 - 1, depth, valid, mask * 2 - 1], dim=1)
+        x = torch.cat([rgb * 2 - 1, depth, valid, mask * 2 - 1], dim=1).contiguous(memory_format=torch.channels_last)
         skips = []
         for i, block in enumerate(self.down):
             if i > 0:
