@@ -1,0 +1,95 @@
+"""Time to first depth: `aispo complete` on one 1280x720 RealSense D435 frame, start to finish, and its peak memory.
+
+    python benchmarks/startup.py [--runs 5] [--checkpoint DIR] [--onnx DIR]
+
+Each run is a fresh process (`python -m aispo.cli complete ...`: imports, model load, reading the frame,
+completion, writing the whole output set), timed from outside; peak memory is the child's maximum resident
+set size. With --onnx, the same for `--backend onnxruntime` on that export. Records the load average, machine
+and commit; writes benchmarks/results/startup.json and the `startup` section of docs/status.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from doc_sections import replace_section  # noqa: E402
+
+from aispo import atomic  # noqa: E402
+from aispo.runtime import git_commit, machine_info  # noqa: E402
+
+FRAME = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
+RESULTS = REPO / "benchmarks" / "results"
+
+
+def one_run(checkpoint: Path | None, backend: str) -> tuple[float, float]:
+    """(seconds, peak MB) of one `aispo complete` process."""
+    with tempfile.TemporaryDirectory() as out:
+        command = [sys.executable, "-m", "aispo.cli", "complete",
+                   "--rgb", str(FRAME / "000000080-transparent-rgb-img.jpg"),
+                   "--depth", str(FRAME / "000000080-transparent-depth-img.exr"),
+                   "--mask", str(FRAME / "000000080-mask.png"),
+                   "--intrinsics", str(FRAME / "camera_intrinsics.yaml"),
+                   "--backend", backend, "--out", str(Path(out) / "set")]
+        if checkpoint is not None:
+            command += ["--checkpoint", str(checkpoint)]
+        start = time.perf_counter()
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _, _, usage = os.wait4(process.pid, 0)
+        seconds = time.perf_counter() - start
+        if process.stderr.read().strip() and not (Path(out) / "set" / "depth.png").is_file():
+            raise RuntimeError(f"aispo complete failed: {' '.join(command)}")
+        return seconds, usage.ru_maxrss / 1024  # kB on Linux
+
+
+def measure(checkpoint: Path | None, backend: str, runs: int) -> dict:
+    one_run(checkpoint, backend)  # warm the file cache: the first run of a session reads the libraries from disk
+    results = [one_run(checkpoint, backend) for _ in range(runs)]
+    seconds = [s for s, _ in results]
+    row = {"backend": backend, "checkpoint": str(checkpoint or "bundled"), "runs": runs,
+           "median_s": round(statistics.median(seconds), 3), "min_s": round(min(seconds), 3),
+           "peak_mb": round(max(m for _, m in results), 1)}
+    print(f"{backend}: median {row['median_s']:.2f} s, peak {row['peak_mb']:.0f} MB over {runs} runs", flush=True)
+    return row
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--checkpoint", type=Path, default=None, help="default: the bundled model")
+    parser.add_argument("--onnx", type=Path, default=None, help="an `aispo export` folder to time as well")
+    parser.add_argument("--json", type=Path, default=RESULTS / "startup.json")
+    parser.add_argument("--no-doc", action="store_true")
+    args = parser.parse_args(argv)
+    load_before = os.getloadavg()
+    rows = [measure(args.checkpoint, "torch", args.runs)]
+    if args.onnx is not None:
+        rows.append(measure(args.onnx, "onnxruntime", args.runs))
+    result = {"benchmark": "startup", "frame": "ClearGrasp D435 000000080, 1280x720", "rows": rows,
+              "load_before": list(load_before), "load_after": list(os.getloadavg()), "machine": machine_info(),
+              "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
+    atomic.write_json(args.json, result, indent=2)
+    if not args.no_doc:
+        lines = [f"`aispo complete` on a 1280x720 D435 frame, fresh process each run, "
+                 f"`python benchmarks/startup.py` (load average {load_before[0]:.2f} before, commit "
+                 f"{result['commit'][:7]}, {result['date'][:10]}):", "",
+                 "| backend | checkpoint | median s | peak MB |", "|---|---|---|---|"]
+        lines += [f"| {r['backend']} | {Path(r['checkpoint']).name} | {r['median_s']:.2f} | {r['peak_mb']:.0f} |"
+                  for r in rows]
+        replace_section(REPO / "docs" / "status.md", "startup", "\n".join(lines))
+    print(f"-> {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
