@@ -8,10 +8,11 @@ import torch
 
 pytest.importorskip("onnxruntime")
 
+from aispo.backends import ONNX_NAME, OnnxNetwork  # noqa: E402
 from aispo.checkpoint import CheckpointError, save_model  # noqa: E402
 from aispo.config import load_config  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
-from aispo.export import ONNX_NAME, OnnxNetwork, export_onnx  # noqa: E402
+from aispo.export import export_onnx  # noqa: E402
 from aispo.infer import DepthCompleter  # noqa: E402
 from aispo.registry import create_model  # noqa: E402
 
@@ -39,14 +40,13 @@ def test_onnx_runtime_gives_the_pytorch_depth_at_any_multiple_of_16(exported, si
     raw = 0.4 + 0.6 * torch.rand(1, 1, h, w, generator=g)
     mask = torch.zeros(1, 1, h, w)
     mask[..., h // 4: h // 2, w // 4: w // 2] = 1
-    args = (torch.rand(1, 3, h, w, generator=g), raw, mask)
-    fill = raw * 0.98
-    with torch.inference_mode():
-        expected = torch_completer.model(*args, fill=fill)
-    got = network(*args, fill=fill)
-    assert got.shape == (1, 1, h, w)
-    assert float((expected - fill).abs().max()) > 0.005  # the head does change the fill (by millimetres)
-    assert float((got - expected).abs().max()) < 1e-4  # 0.1 mm; float32 reassociation only
+    arrays = {"rgb": torch.rand(1, 3, h, w, generator=g).numpy(), "raw_depth": raw.numpy(), "mask": mask.numpy(),
+              "fill": (raw * 0.98).numpy()}
+    expected = torch_completer.network(arrays)
+    got = network(arrays)
+    assert got.shape == (1, 1, h, w) and got.dtype == np.float32
+    assert np.abs(expected - arrays["fill"]).max() > 0.005  # the head does change the fill (by millimetres)
+    assert np.abs(got - expected).max() < 1e-4  # 0.1 mm; float32 reassociation only
 
 
 def test_the_onnxruntime_backend_completes_a_real_frame_as_pytorch_does(exported, testdata_dir):
@@ -70,4 +70,22 @@ def test_missing_corrupt_or_misused_onnx_models_are_clear_errors(exported, tmp_p
     with pytest.raises(ValueError, match="backend: expected one of"):
         DepthCompleter.from_pretrained(out, backend="tensorrt")
     with pytest.raises(ValueError, match=r"needs the input\(s\) \['fill'\]"):
-        OnnxNetwork(out / ONNX_NAME)(torch.rand(1, 3, 32, 32), torch.rand(1, 1, 32, 32), torch.zeros(1, 1, 32, 32))
+        OnnxNetwork(out / ONNX_NAME)({"rgb": np.zeros((1, 3, 32, 32), np.float32),
+                                      "raw_depth": np.ones((1, 1, 32, 32), np.float32),
+                                      "mask": np.zeros((1, 1, 32, 32), np.float32)})
+
+
+def test_the_onnxruntime_path_does_not_import_torch(exported, testdata_dir):
+    """What makes its start-up fast: PyTorch and timm stay unimported from the command line to the depth."""
+    import subprocess
+    import sys
+
+    _, out = exported
+    frame = testdata_dir / "cleargrasp-real-d435"
+    code = ("import sys; from aispo.data import open_dataset; from aispo.infer import DepthCompleter; "
+            f"f = open_dataset({str(frame)!r}, format='cleargrasp')[0]; "
+            f"c = DepthCompleter.from_pretrained({str(out)!r}, backend='onnxruntime'); "
+            "c.complete(f.rgb, f.raw_depth, f.mask); "
+            "print(sorted(m for m in ('torch', 'timm', 'torchvision') if m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]"

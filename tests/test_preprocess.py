@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import torch
 
 from aispo import preprocess
 from aispo.baselines import inpaint_depth
@@ -45,17 +44,17 @@ def test_network_inputs_have_the_padded_size_and_zero_depth_in_the_padding():
     rgb, raw, mask = _frame(720, 1280)
     x = preprocess.to_network(rgb, raw, mask, TINY)
     assert x.rgb.shape == (1, 3, 240, 432) and x.raw_depth.shape == (1, 1, 240, 432)
-    assert x.mask.shape == (1, 1, 240, 432) and x.rgb.dtype == torch.float32
+    assert x.mask.shape == (1, 1, 240, 432) and x.rgb.dtype == np.float32
     assert float(x.rgb.min()) >= 0 and float(x.rgb.max()) <= 1
-    assert torch.all(x.raw_depth[..., 427:] == 0) and torch.all(x.mask[..., 427:] == 0)
+    assert np.all(x.raw_depth[..., 427:] == 0) and np.all(x.mask[..., 427:] == 0)
     # RGB padding repeats the last column
-    assert torch.equal(x.rgb[..., 431], x.rgb[..., 426])
+    np.testing.assert_array_equal(x.rgb[..., 431], x.rgb[..., 426])
 
 
 def test_output_comes_back_at_the_frame_size_from_the_unpadded_part():
     rgb, raw, mask = _frame(720, 1280)
     x = preprocess.to_network(rgb, raw, mask, TINY)
-    fake = torch.zeros(1, 1, 240, 432)
+    fake = np.zeros((1, 1, 240, 432), np.float32)
     fake[..., :427] = 1.0
     fake[..., 427:] = 99.0  # padding must never reach the output
     out = preprocess.from_network(fake, x.layout)
@@ -71,20 +70,19 @@ def test_a_4_3_centre_crop_reaches_the_network_at_the_same_pixel_scale_as_its_16
     part = preprocess.to_network(rgb[crop], raw[crop], mask[crop], TINY)
     assert part.layout.scaled == (240, 320) and full.layout.scaled == (240, 432)
     window = (..., slice(None), slice(56, 56 + 320))
-    assert torch.equal(part.raw_depth, full.raw_depth[window])
-    assert torch.equal(part.mask, full.mask[window])
-    assert torch.allclose(part.rgb, full.rgb[window], atol=1 / 255)
+    np.testing.assert_array_equal(part.raw_depth, full.raw_depth[window])
+    np.testing.assert_array_equal(part.mask, full.mask[window])
+    np.testing.assert_allclose(part.rgb, full.rgb[window], atol=1 / 255)
 
 
 def test_an_inpaint_model_gets_the_inpainting_of_the_scaled_frame_padded_by_its_edge():
     rgb, raw, mask = _frame(720, 1280)
     x = preprocess.to_network(rgb, raw, mask, TINY)
     assert TINY.fill == "inpaint" and x.fill.shape == (1, 1, 240, 432)
-    scaled_raw = x.raw_depth[0, 0, :, :427].numpy()
-    scaled_mask = x.mask[0, 0, :, :427].numpy() > 0
-    np.testing.assert_array_equal(x.fill[0, 0, :, :427].numpy(), inpaint_depth(scaled_raw, scaled_mask))
-    assert torch.equal(x.fill[..., 431], x.fill[..., 426])  # no zero depth for the network to correct
-    args, kwargs = x.arguments()
-    assert len(args) == 3 and kwargs["fill"] is x.fill
+    scaled_raw = x.raw_depth[0, 0, :, :427]
+    scaled_mask = x.mask[0, 0, :, :427] > 0
+    np.testing.assert_array_equal(x.fill[0, 0, :, :427], inpaint_depth(scaled_raw, scaled_mask))
+    np.testing.assert_array_equal(x.fill[..., 431], x.fill[..., 426])  # no zero depth for the network to correct
+    assert list(x.arrays()) == ["rgb", "raw_depth", "mask", "fill"] and x.arrays()["fill"] is x.fill
     push_pull = preprocess.to_network(rgb, raw, mask, InputConfig(size=(240, 320)))
-    assert push_pull.fill is None and push_pull.arguments()[1] == {}
+    assert push_pull.fill is None and list(push_pull.arrays()) == ["rgb", "raw_depth", "mask"]

@@ -64,6 +64,9 @@ class DPTConfig:
     output: str = "metric"
 
 
+# No tabletop RGB-D camera reports more than this; a larger value is almost always millimetres.
+MAX_PLAUSIBLE_DEPTH_M = 20.0
+
 INPUT_FITS = ("aspect", "squeeze")
 # What a `fill_residual` output corrects. "push_pull": the network fills the raw depth's holes itself
 # (`model.hole_fill`, plain tensor code). "inpaint": the input pipeline hands it OpenCV's Navier-Stokes

@@ -1,7 +1,7 @@
 """A checkpoint as an ONNX model, and an ONNX Runtime session that stands in for the PyTorch network.
 
     aispo export --checkpoint DIR --out ONNX_DIR            # ONNX_DIR/model.onnx + ONNX_DIR/config.json
-    DepthCompleter.from_pretrained(ONNX_DIR, backend="onnxruntime")
+    DepthCompleter.from_pretrained(ONNX_DIR, backend="onnxruntime")   # aispo.backends.OnnxNetwork
 
 The graph takes the network's own inputs (`rgb`, `raw_depth`, `mask`, and `fill` for a model whose
 `input.fill` is "inpaint") at any height and width that are multiples of `input.multiple` (dynamic axes), so
@@ -15,14 +15,13 @@ import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
-import numpy as np
 import torch
 from torch import nn
 
 from . import atomic
-from .checkpoint import CONFIG_NAME, CheckpointError, load_model
+from .backends import ONNX_NAME
+from .checkpoint import CONFIG_NAME, load_model
 
-ONNX_NAME = "model.onnx"
 INPUTS = ("rgb", "raw_depth", "mask")
 
 
@@ -75,36 +74,3 @@ def export_onnx(checkpoint: str | Path, out: str | Path, opset: int = 18) -> Pat
     with atomic.writing(out / CONFIG_NAME) as tmp:
         shutil.copyfile(checkpoint / CONFIG_NAME, tmp)
     return path
-
-
-class OnnxNetwork:
-    """An ONNX Runtime session called like the network: `(rgb, raw_depth, mask, fill=None)` tensors in,
-    `(1, 1, H, W)` float32 depth tensor out."""
-
-    def __init__(self, path: str | Path, threads: int | None = None):
-        try:
-            import onnxruntime as ort
-        except ImportError:
-            raise CheckpointError("backend 'onnxruntime' needs the onnx extra: pip install 'aispo[onnx]'") from None
-        path = Path(path)
-        if not path.is_file():
-            raise CheckpointError(f"{path.parent}: no {ONNX_NAME}; export one with `aispo export --checkpoint "
-                                  f"DIR --out {path.parent}`")
-        options = ort.SessionOptions()
-        if threads:
-            options.intra_op_num_threads = threads
-        try:
-            self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
-        except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
-            raise CheckpointError(f"{path}: not a loadable ONNX model (truncated or corrupt?): {err}") from None
-        self.input_names = [i.name for i in self.session.get_inputs()]
-
-    def __call__(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor,
-                 fill: torch.Tensor | None = None) -> torch.Tensor:
-        given = {"rgb": rgb, "raw_depth": raw_depth, "mask": mask, "fill": fill}
-        missing = [name for name in self.input_names if given.get(name) is None]
-        if missing:
-            raise ValueError(f"the ONNX model needs the input(s) {missing}")
-        feeds = {name: np.ascontiguousarray(given[name].detach().cpu().float().numpy()) for name in self.input_names}
-        (depth,) = self.session.run(["depth"], feeds)
-        return torch.from_numpy(depth)

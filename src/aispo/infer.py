@@ -12,15 +12,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
-from torch import nn
 
 from . import preprocess
+from .backends import ONNX_NAME, OnnxNetwork, TorchNetwork
 from .checkpoint import CheckpointError, load_model, read_checkpoint_config
 from .config import InputConfig
 from .geometry import backproject
 from .inputs import check_frame
-from .runtime import cpu_has_amx
 
 
 @dataclass
@@ -53,47 +51,37 @@ BACKENDS = ("torch", "onnxruntime")
 
 
 class DepthCompleter:
-    """`model`: the PyTorch network, or anything called like it (`aispo.export.OnnxNetwork`)."""
+    """A network (`aispo.backends`: an `nn.Module` is run by `TorchNetwork`) and the input spec it was trained
+    with. `model` is the PyTorch module when the backend is torch, else None."""
 
-    def __init__(self, model: nn.Module, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None):
-        self.model = model.eval().to(device) if isinstance(model, nn.Module) else model
+    def __init__(self, model, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None):
+        self.network = model if isinstance(model, OnnxNetwork) else TorchNetwork(model, device, bf16)
+        self.model = getattr(self.network, "model", None)
         self.device = device
         self.input_spec = input_spec
-        # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
-        if bf16 is None:
-            bf16 = device.startswith("cuda") or cpu_has_amx()
-        self.bf16 = bf16
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
                         backend: str = "torch") -> DepthCompleter:
         """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
-        ONNX Runtime's CPU provider, in float32, fed by the same preprocessing."""
+        ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
         if backend == "onnxruntime":
-            from .export import ONNX_NAME, OnnxNetwork
-
             kind, config, _ = read_checkpoint_config(folder)
             if kind != "aispo":
                 raise CheckpointError(f"{folder}: a '{kind}' checkpoint, not a depth-completion model")
             if device != "cpu":
                 raise ValueError(f"backend 'onnxruntime' runs on the CPU here, got device {device!r}")
-            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", bf16=False)
+            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu")
         model, config = load_model(folder, kind="aispo")
         return cls(model, config.model.input, device, bf16)
 
-    @torch.inference_mode()
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The network's depth at the input resolution, (H, W) float32 metres."""
         inputs = preprocess.to_network(rgb, raw_depth, mask, self.input_spec)
-        args, kwargs = inputs.arguments()
-        args = [t.to(self.device) for t in args]
-        kwargs = {k: t.to(self.device) for k, t in kwargs.items()}
-        with torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16, enabled=self.bf16):
-            out = self.model(*args, **kwargs)
-        return preprocess.from_network(out, inputs.layout)
+        return preprocess.from_network(self.network(inputs.arrays()), inputs.layout)
 
     def complete(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray | None = None,
                  K: np.ndarray | None = None, keep_measured: bool = True) -> Completion:

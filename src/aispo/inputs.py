@@ -20,7 +20,7 @@ import numpy as np
 os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
 import cv2  # noqa: E402
 
-from .validation import MAX_PLAUSIBLE_DEPTH_M  # noqa: E402 - no tabletop RGB-D camera reports more
+from .config import MAX_PLAUSIBLE_DEPTH_M  # noqa: E402 - no tabletop RGB-D camera reports more
 
 MIN_MEDIAN_DEPTH_M = 0.1
 MAX_MEDIAN_DEPTH_M = 10.0

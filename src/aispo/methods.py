@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from aispo.config import MAX_PLAUSIBLE_DEPTH_M
 from aispo.data import Frame
-from aispo.validation import MAX_PLAUSIBLE_DEPTH_M
 
 DepthMethod = Callable[[Frame], np.ndarray]
 MethodFactory = Callable[[Path | None], DepthMethod]

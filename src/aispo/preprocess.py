@@ -1,7 +1,10 @@
 """A frame's one way into the network and back out, as the checkpoint's `model.input` says.
 
-    inputs = to_network(rgb, raw_depth, mask, spec)      # numpy frame -> (1, C, h, w) tensors + layout
+    inputs = to_network(rgb, raw_depth, mask, spec)      # numpy frame -> (1, C, h, w) arrays + layout
     depth = from_network(network_output, inputs.layout)  # (1, 1, h, w) -> (H, W) numpy at the frame's size
+
+Plain numpy and OpenCV, so that a backend without PyTorch (`aispo.backends.OnnxNetwork`) runs without
+importing it.
 
 With fit "aspect" the frame is scaled (one resize) so that its short side is the short side of the training
 size, keeping its aspect, then padded at the bottom and right up to a multiple of `spec.multiple` (RGB by
@@ -14,9 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
-import torch
-import torch.nn.functional as F
 
 from .baselines.inpaint import inpaint_depth
 from .config import InputConfig
@@ -36,15 +38,16 @@ class Layout:
 
 @dataclass
 class NetworkInputs:
-    rgb: torch.Tensor  # (1, 3, h, w) float32 in [0, 1]
-    raw_depth: torch.Tensor  # (1, 1, h, w) float32 metres, 0 = missing
-    mask: torch.Tensor  # (1, 1, h, w) float32 {0, 1}
+    rgb: np.ndarray  # (1, 3, h, w) float32 in [0, 1]
+    raw_depth: np.ndarray  # (1, 1, h, w) float32 metres, 0 = missing
+    mask: np.ndarray  # (1, 1, h, w) float32 {0, 1}
     layout: Layout
-    fill: torch.Tensor | None = None  # (1, 1, h, w) float32 metres, for `spec.fill == "inpaint"`
+    fill: np.ndarray | None = None  # (1, 1, h, w) float32 metres, for `spec.fill == "inpaint"`
 
-    def arguments(self) -> tuple[tuple[torch.Tensor, ...], dict[str, torch.Tensor]]:
-        """The network's positional and keyword arguments."""
-        return (self.rgb, self.raw_depth, self.mask), ({} if self.fill is None else {"fill": self.fill})
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The network's inputs by argument name (`fill` only when the model takes one)."""
+        named = {"rgb": self.rgb, "raw_depth": self.raw_depth, "mask": self.mask}
+        return named if self.fill is None else {**named, "fill": self.fill}
 
 
 def plan(frame: Size, spec: InputConfig) -> Layout:
@@ -66,31 +69,35 @@ def _pad(image: np.ndarray, padded: Size, mode: str) -> np.ndarray:
     return np.pad(image, extra, mode=mode)
 
 
+def _as_input(image: np.ndarray) -> np.ndarray:
+    """(h, w) or (h, w, C) -> (1, C, h, w) float32, contiguous."""
+    image = image[..., None] if image.ndim == 2 else image
+    return np.ascontiguousarray(image.transpose(2, 0, 1)[None], dtype=np.float32)
+
+
 def to_network(rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray, spec: InputConfig) -> NetworkInputs:
     """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres, mask (H, W) bool, already checked
-    (`aispo.inputs`) -> the network's batch-1 tensors and the layout to undo. The hole fill of an "inpaint"
+    (`aispo.inputs`) -> the network's batch-1 arrays and the layout to undo. The hole fill of an "inpaint"
     model is computed on the scaled frame, as the training loader computes it on the training-size frame."""
     layout = plan(raw_depth.shape, spec)
     raw, mask = resize_nearest(raw_depth, layout.scaled), resize_nearest(mask, layout.scaled)
     fill = None
     if spec.fill == "inpaint":
-        fill = _pad(inpaint_depth(raw, mask), layout.padded, "edge")
-        fill = torch.from_numpy(np.ascontiguousarray(fill, dtype=np.float32))[None, None]
+        fill = _as_input(_pad(inpaint_depth(raw, mask), layout.padded, "edge"))
     rgb = _pad(resize_colour(rgb, layout.scaled), layout.padded, "edge")
-    raw = _pad(raw, layout.padded, "constant")
-    mask = _pad(mask, layout.padded, "constant")
     return NetworkInputs(
-        rgb=torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float().div_(255),
-        raw_depth=torch.from_numpy(np.ascontiguousarray(raw, dtype=np.float32))[None, None],
-        mask=torch.from_numpy(np.ascontiguousarray(mask, dtype=np.float32))[None, None],
+        rgb=_as_input(rgb) / np.float32(255),
+        raw_depth=_as_input(_pad(raw, layout.padded, "constant")),
+        mask=_as_input(_pad(mask, layout.padded, "constant")),
         layout=layout,
         fill=fill,
     )
 
 
-def from_network(depth: torch.Tensor, layout: Layout) -> np.ndarray:
-    """The network's (1, 1, h, w) depth -> (H, W) float32 metres at the frame's size (crop, one resize)."""
-    depth = depth[..., : layout.scaled[0], : layout.scaled[1]].float()
-    if tuple(depth.shape[-2:]) != tuple(layout.frame):
-        depth = F.interpolate(depth, size=layout.frame, mode="bilinear", align_corners=False)
-    return depth[0, 0].cpu().numpy().astype(np.float32)
+def from_network(depth: np.ndarray, layout: Layout) -> np.ndarray:
+    """The network's (1, 1, h, w) depth -> (H, W) float32 metres at the frame's size (crop, one bilinear
+    resize with pixel centres aligned, as torch's align_corners=False)."""
+    depth = np.asarray(depth, dtype=np.float32)[0, 0, : layout.scaled[0], : layout.scaled[1]]
+    if depth.shape != tuple(layout.frame):
+        depth = cv2.resize(depth, (layout.frame[1], layout.frame[0]), interpolation=cv2.INTER_LINEAR)
+    return np.ascontiguousarray(depth, dtype=np.float32)

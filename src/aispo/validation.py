@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import torch
 
-# No tabletop RGB-D camera reports more than this; a larger value is almost always millimetres.
-MAX_PLAUSIBLE_DEPTH_M = 20.0
+from .config import MAX_PLAUSIBLE_DEPTH_M
 
 
 def _tracing() -> bool:

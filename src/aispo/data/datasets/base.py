@@ -15,7 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ...validation import MAX_PLAUSIBLE_DEPTH_M
+from ...config import MAX_PLAUSIBLE_DEPTH_M
 from ..io import FileFormatError, read_depth
 from ..record import Frame
 

@@ -1,0 +1,68 @@
+"""How the network runs: PyTorch or ONNX Runtime, behind one call.
+
+Both take the named `(1, C, h, w)` float32 arrays of `aispo.preprocess.NetworkInputs.arrays()` and return the
+`(1, 1, h, w)` float32 depth in metres. Each imports its library when built, so the ONNX Runtime path of
+`aispo complete` never imports PyTorch or timm (start-up: `benchmarks/startup.py`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .checkpoint import CheckpointError
+
+ONNX_NAME = "model.onnx"
+
+
+class TorchNetwork:
+    """An `nn.Module` (the AISPO network or a baseline) on `device`, under bf16 autocast when `bf16`."""
+
+    def __init__(self, model, device: str = "cpu", bf16: bool | None = None):
+        from .runtime import cpu_has_amx
+
+        self.model = model.eval().to(device)
+        self.device = device
+        # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
+        self.bf16 = (device.startswith("cuda") or cpu_has_amx()) if bf16 is None else bf16
+
+    def __call__(self, arrays: dict[str, np.ndarray]) -> np.ndarray:
+        import torch
+
+        tensors = {name: torch.from_numpy(value).to(self.device) for name, value in arrays.items()}
+        rgb, raw, mask = tensors.pop("rgb"), tensors.pop("raw_depth"), tensors.pop("mask")
+        with torch.inference_mode(), torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16,
+                                                    enabled=self.bf16):
+            depth = self.model(rgb, raw, mask, **tensors)
+        return depth.float().cpu().numpy()
+
+
+class OnnxNetwork:
+    """An ONNX Runtime session of an `aispo export` model on the CPU provider, float32."""
+
+    def __init__(self, path: str | Path, threads: int | None = None):
+        try:
+            import onnxruntime as ort
+        except ImportError:
+            raise CheckpointError("backend 'onnxruntime' needs the onnx extra: pip install 'aispo[onnx]'") from None
+        path = Path(path)
+        if not path.is_file():
+            raise CheckpointError(f"{path.parent}: no {ONNX_NAME}; export one with `aispo export --checkpoint "
+                                  f"DIR --out {path.parent}`")
+        options = ort.SessionOptions()
+        if threads:
+            options.intra_op_num_threads = threads
+        try:
+            self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
+            raise CheckpointError(f"{path}: not a loadable ONNX model (truncated or corrupt?): {err}") from None
+        self.input_names = [i.name for i in self.session.get_inputs()]
+
+    def __call__(self, arrays: dict[str, np.ndarray]) -> np.ndarray:
+        missing = [name for name in self.input_names if name not in arrays]
+        if missing:
+            raise ValueError(f"the ONNX model needs the input(s) {missing}")
+        feeds = {name: np.ascontiguousarray(arrays[name], dtype=np.float32) for name in self.input_names}
+        (depth,) = self.session.run(["depth"], feeds)
+        return depth
