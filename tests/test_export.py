@@ -89,3 +89,25 @@ def test_the_onnxruntime_path_does_not_import_torch(exported, testdata_dir):
             "print(sorted(m for m in ('torch', 'timm', 'torchvision') if m in sys.modules))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "[]"
+
+
+def test_the_segmenter_exports_and_predicts_the_same_mask_on_onnx_runtime(tmp_path, testdata_dir):
+    from aispo.segment import MaskPredictor
+
+    torch.manual_seed(0)
+    config = load_config("segmenter")
+    model = create_model(config.model)
+    frame = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")[1]
+    torch.nn.init.normal_(model.head.weight, std=0.5)
+    with torch.no_grad():  # centre the logits on this frame: a mask with edges to match
+        rgb = torch.from_numpy(frame.rgb[::3, ::4].copy()).permute(2, 0, 1)[None].float() / 255
+        raw = torch.from_numpy(frame.raw_depth[::3, ::4].copy())[None, None]
+        logits = model.eval()(rgb[..., :240, :320], raw[..., :240, :320])
+        model.head.bias -= logits.flatten(2).median(dim=2).values[0]
+    folder = save_model(tmp_path / "seg", model, config, kind="segmenter")
+    export_onnx(folder, folder)  # next to the weights: one folder serves both backends
+    by_torch = MaskPredictor.from_pretrained(folder).predict(frame.rgb, frame.raw_depth)
+    by_onnx = MaskPredictor.from_pretrained(folder, backend="onnxruntime").predict(frame.rgb, frame.raw_depth)
+    assert 0.01 < by_torch.mask.mean() < 0.99
+    assert np.abs(by_onnx.transparent - by_torch.transparent).max() < 0.02  # bf16 torch against float32 ONNX
+    assert (by_onnx.mask != by_torch.mask).mean() < 0.005

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 
 import numpy as np
@@ -74,11 +75,50 @@ def test_cli_writes_files_of_the_right_size_dtype_and_unit(checkpoint, frame_fil
     assert cv2.imread(str(out / "preview.png")).shape[0] == 360
 
 
-def test_cli_without_mask_says_so(checkpoint, frame_files, tmp_path, capsys):
+def test_cli_without_mask_or_segmenter_says_so(checkpoint, frame_files, tmp_path, capsys):
     cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
-         "--checkpoint", str(checkpoint), "--out", str(tmp_path / "o")])
-    assert "no --mask given: only the sensor's holes are filled" in capsys.readouterr().err
+         "--checkpoint", str(checkpoint), "--segmenter", "none", "--out", str(tmp_path / "o")])
+    assert "no --mask given and no segmenter: only the sensor's holes are filled" in capsys.readouterr().err
     assert not (tmp_path / "o" / "cloud.ply").exists()  # no intrinsics, no cloud
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["mask_source"] == "none" and not (tmp_path / "o" / "mask.png").exists()
+
+
+@pytest.fixture(scope="module")
+def segmenter(tmp_path_factory):
+    """An untrained segmenter whose logits are centred: a mask of some pixels, to follow through the CLI."""
+    torch.manual_seed(0)
+    config = load_config("segmenter")
+    model = aispo.create_model(config.model)
+    torch.nn.init.normal_(model.head.weight, std=0.5)
+    with torch.no_grad():
+        model.head.bias -= model.eval()(torch.rand(1, 3, 240, 320), torch.full((1, 1, 240, 320), 0.7)).mean((0, 2, 3))
+    return save_model(tmp_path_factory.mktemp("seg") / "segmenter", model, config, kind="segmenter")
+
+
+def test_cli_without_mask_uses_the_segmenter_and_writes_its_mask(checkpoint, segmenter, frame_files, tmp_path,
+                                                                capsys):
+    import cv2
+
+    out = tmp_path / "o"
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
+                "--checkpoint", str(checkpoint), "--segmenter", str(segmenter), "--out", str(out)]) == 0
+    assert "the segmenter predicts the transparent/specular pixels" in capsys.readouterr().err
+    mask = cv2.imread(str(out / "mask.png"), cv2.IMREAD_UNCHANGED)
+    assert mask.shape == (720, 1280) and set(np.unique(mask)) <= {0, 255}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["mask_source"] == "predicted"
+    assert summary["mask_fraction"] == pytest.approx((mask > 0).mean())
+    segment_out = tmp_path / "alone" / "mask.png"
+    segment_out.parent.mkdir()
+    assert cli(["segment", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
+                "--checkpoint", str(segmenter), "--probabilities", "--out", str(segment_out)]) == 0
+    np.testing.assert_array_equal(cv2.imread(str(segment_out), cv2.IMREAD_UNCHANGED), mask)
+    probabilities = np.load(segment_out.with_suffix(".npy"))
+    assert probabilities.shape == (2, 720, 1280) and probabilities.dtype == np.float32
+    assert cli(["segment", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
+                "--checkpoint", str(segmenter), "--out", str(tmp_path / "mask.jpg")]) == 2
+    assert "expected a .png file name" in capsys.readouterr().err
 
 
 def test_millimetres_declared_as_metres_is_an_error_and_writes_nothing(checkpoint, frame_files, tmp_path, capsys):

@@ -1,7 +1,8 @@
 """How the network runs: PyTorch or ONNX Runtime, behind one call.
 
-Both take the named `(1, C, h, w)` float32 arrays of `aispo.preprocess.NetworkInputs.arrays()` and return the
-`(1, 1, h, w)` float32 depth in metres. Each imports its library when built, so the ONNX Runtime path of
+Both take the named `(1, C, h, w)` float32 arrays of `aispo.preprocess.NetworkInputs.arrays()` (each network
+reads the names it has) and return its float32 output: `(1, 1, h, w)` depth in metres for the completion
+networks, `(1, 2, h, w)` logits for the segmenter. Each imports its library when built, so the ONNX Runtime path of
 `aispo complete` never imports PyTorch or timm (start-up: `benchmarks/startup.py`).
 """
 
@@ -20,22 +21,25 @@ class TorchNetwork:
     """An `nn.Module` (the AISPO network or a baseline) on `device`, under bf16 autocast when `bf16`."""
 
     def __init__(self, model, device: str = "cpu", bf16: bool | None = None):
+        import inspect
+
         from .runtime import cpu_has_amx
 
         self.model = model.eval().to(device)
         self.device = device
+        self.takes = list(inspect.signature(model.forward).parameters)  # the inputs this network reads
         # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
         self.bf16 = (device.startswith("cuda") or cpu_has_amx()) if bf16 is None else bf16
 
     def __call__(self, arrays: dict[str, np.ndarray]) -> np.ndarray:
         import torch
 
-        tensors = {name: torch.from_numpy(value).to(self.device) for name, value in arrays.items()}
-        rgb, raw, mask = tensors.pop("rgb"), tensors.pop("raw_depth"), tensors.pop("mask")
+        tensors = {name: torch.from_numpy(value).to(self.device) for name, value in arrays.items()
+                   if name in self.takes}
         with torch.inference_mode(), torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16,
                                                     enabled=self.bf16):
-            depth = self.model(rgb, raw, mask, **tensors)
-        return depth.float().cpu().numpy()
+            out = self.model(**tensors)
+        return out.float().cpu().numpy()
 
 
 class OnnxNetwork:
@@ -58,11 +62,12 @@ class OnnxNetwork:
         except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
             raise CheckpointError(f"{path}: not a loadable ONNX model (truncated or corrupt?): {err}") from None
         self.input_names = [i.name for i in self.session.get_inputs()]
+        self.output_name = self.session.get_outputs()[0].name
 
     def __call__(self, arrays: dict[str, np.ndarray]) -> np.ndarray:
         missing = [name for name in self.input_names if name not in arrays]
         if missing:
             raise ValueError(f"the ONNX model needs the input(s) {missing}")
         feeds = {name: np.ascontiguousarray(arrays[name], dtype=np.float32) for name in self.input_names}
-        (depth,) = self.session.run(["depth"], feeds)
-        return depth
+        (out,) = self.session.run([self.output_name], feeds)
+        return out

@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # torch and safetensors are imported where tensors are read o
 
 CONFIG_NAME = "config.json"
 WEIGHTS_NAME = "model.safetensors"
-KINDS = ("aispo", "shape_prior")
+KINDS = ("aispo", "shape_prior", "segmenter")
 
 
 class CheckpointError(ValueError):
@@ -116,6 +116,6 @@ def load_model(folder: str | Path, kind: str | None = None) -> tuple[nn.Module, 
     model_cfg = config.model
     if model_cfg.arch == "aispo":
         model_cfg = replace(model_cfg, pretrained=False, rgb_weights=None, depth_weights=None)
-    model = create_model(model_cfg) if found == "aispo" else create_shape_prior(model_cfg)
+    model = create_shape_prior(model_cfg) if found == "shape_prior" else create_model(model_cfg)
     load_state(model, load_tensors(folder / WEIGHTS_NAME), str(folder / WEIGHTS_NAME))
     return model, config

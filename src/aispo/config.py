@@ -124,8 +124,19 @@ class UNetConfig:
     output: str = "metric"  # as DPTConfig.output
 
 
-MODEL_CONFIGS: dict[str, type] = {"aispo": AISPOConfig, "unet": UNetConfig}
-ModelConfig = AISPOConfig | UNetConfig
+@dataclass
+class SegmenterConfig:
+    """The mask predictor for completion without a user mask (`aispo.segmenter.MaterialSegmenter`): which
+    pixels are transparent and which specular, from RGB and raw depth. `max_depth` only scales its depth input."""
+
+    input: InputConfig
+    max_depth: float
+    channels: tuple[int, ...]
+    arch: str = "segmenter"
+
+
+MODEL_CONFIGS: dict[str, type] = {"aispo": AISPOConfig, "unet": UNetConfig, "segmenter": SegmenterConfig}
+ModelConfig = AISPOConfig | UNetConfig | SegmenterConfig
 
 
 @dataclass
@@ -150,7 +161,7 @@ class TrainConfig:
 
 @dataclass
 class Config:
-    model: AISPOConfig | UNetConfig
+    model: AISPOConfig | UNetConfig | SegmenterConfig
     train: TrainConfig
     name: str = "custom"
 
@@ -338,7 +349,8 @@ def _check_choices(config: Config) -> None:
         raise ConfigError(f"config key 'model.input.fit': expected one of {INPUT_FITS}, got {model.input.fit!r}")
     if model.input.fill not in INPUT_FILLS:
         raise ConfigError(f"config key 'model.input.fill': expected one of {INPUT_FILLS}, got {model.input.fill!r}")
-    output, key = (model.decoder.output, "decoder.output") if model.arch == "aispo" else (model.output, "output")
+    output, key = (model.decoder.output, "decoder.output") if model.arch == "aispo" else \
+        (getattr(model, "output", "metric"), "output")
     if output not in DECODER_OUTPUTS:
         raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")
     h, w = model.input.size

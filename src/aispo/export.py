@@ -20,19 +20,18 @@ from torch import nn
 
 from . import atomic
 from .backends import ONNX_NAME
-from .checkpoint import CONFIG_NAME, load_model
+from .checkpoint import CONFIG_NAME, CheckpointError, load_model, read_checkpoint_config
 
-INPUTS = ("rgb", "raw_depth", "mask")
+OUTPUTS = {"aispo": "depth", "segmenter": "logits"}  # checkpoint kind -> the graph's output
 
-
-def _example_inputs(size: tuple[int, int], with_fill: bool) -> tuple[tuple[torch.Tensor, ...], dict]:
+def _example_inputs(size: tuple[int, int], names: tuple[str, ...]) -> dict[str, torch.Tensor]:
     h, w = size
     g = torch.Generator().manual_seed(0)
     raw = 0.4 + 0.6 * torch.rand(1, 1, h, w, generator=g)
     mask = torch.zeros(1, 1, h, w)
     mask[..., h // 3: h // 2, w // 3: w // 2] = 1
-    args = (torch.rand(1, 3, h, w, generator=g), raw, mask)
-    return args, ({"fill": raw.clone()} if with_fill else {})
+    example = {"rgb": torch.rand(1, 3, h, w, generator=g), "raw_depth": raw, "mask": mask, "fill": raw.clone()}
+    return {name: example[name] for name in names}
 
 
 @contextmanager
@@ -50,25 +49,29 @@ def _unfused_window_attention(model: nn.Module):
 
 
 def export_onnx(checkpoint: str | Path, out: str | Path, opset: int = 18) -> Path:
-    """Export the checkpoint folder's network to `out`/model.onnx with dynamic height and width; copies the
-    config next to it. Returns the .onnx path. Written atomically: `out` holds the old export or the new."""
+    """Export the checkpoint folder's network (a completion network or the segmenter) to `out`/model.onnx with
+    dynamic height and width; copies the config next to it. Returns the .onnx path. Written atomically: `out`
+    holds the old export or the new."""
     checkpoint, out = Path(checkpoint), Path(out)
-    model, config = load_model(checkpoint, kind="aispo")
+    kind, _, _ = read_checkpoint_config(checkpoint)
+    if kind not in OUTPUTS:
+        raise CheckpointError(f"{checkpoint}: a '{kind}' checkpoint; only {sorted(OUTPUTS)} models are exported")
+    model, config = load_model(checkpoint)
     model.eval()
     spec = config.model.input
-    with_fill = spec.fill == "inpaint"
-    names = INPUTS + (("fill",) if with_fill else ())
+    names = ("rgb", "raw_depth") if kind == "segmenter" else \
+        ("rgb", "raw_depth", "mask") + (("fill",) if spec.fill == "inpaint" else ())
     side = torch.export.Dim
     h = spec.multiple * side("h_blocks", min=2, max=4096 // spec.multiple)
     w = spec.multiple * side("w_blocks", min=2, max=4096 // spec.multiple)
     dims = {2: h, 3: w}
-    args, kwargs = _example_inputs(tuple(spec.size), with_fill)
+    example = _example_inputs(tuple(spec.size), names)
     dynamic = dict.fromkeys(names, dims)
     out.mkdir(parents=True, exist_ok=True)
     path = out / ONNX_NAME
     with _unfused_window_attention(model), atomic.writing(path) as tmp:
-        program = torch.onnx.export(model, args, kwargs=kwargs, dynamo=True, dynamic_shapes=dynamic,
-                                    input_names=list(names), output_names=["depth"], opset_version=opset,
+        program = torch.onnx.export(model, (), kwargs=example, dynamo=True, dynamic_shapes=dynamic,
+                                    input_names=list(names), output_names=[OUTPUTS[kind]], opset_version=opset,
                                     verbose=False)
         program.save(str(tmp))
     with atomic.writing(out / CONFIG_NAME) as tmp:

@@ -20,10 +20,14 @@ from .config import InputConfig
 from .geometry import backproject
 from .inputs import check_frame
 
+MASK_SOURCES = ("given", "predicted", "none")
+
 
 @dataclass
 class Completion:
     depth: np.ndarray  # (H, W) float32 metres
+    mask: np.ndarray | None = None  # (H, W) bool: the transparent / specular pixels the completion used
+    mask_source: str = "none"  # MASK_SOURCES: the caller's mask, the segmenter's, or none (holes only)
     points: np.ndarray | None = None  # (N, 3) float32 camera-frame metres, for pixels with depth > 0
     colors: np.ndarray | None = None  # (N, 3) uint8
 
@@ -50,33 +54,58 @@ def _resolve(dir_or_hub_id: str | Path) -> Path:
 BACKENDS = ("torch", "onnxruntime")
 
 
+BUNDLED_SEGMENTER = "segmenter-tiny-synth"
+
+
+def _load_segmenter(segmenter: str | Path | None, device: str, backend: str):
+    """The `MaskPredictor` `DepthCompleter.from_pretrained(segmenter=...)` names, or None."""
+    if segmenter is None:
+        return None
+    from .bundled import bundled
+    from .segment import MaskPredictor
+
+    if segmenter == "bundled":
+        try:
+            folder = bundled(BUNDLED_SEGMENTER)
+        except FileNotFoundError:
+            return None  # an install without one: frames without a mask get their holes filled only
+    else:
+        folder = Path(segmenter)
+    return MaskPredictor.from_pretrained(folder, device=device, backend=backend)
+
+
 class DepthCompleter:
     """A network (`aispo.backends`: an `nn.Module` is run by `TorchNetwork`) and the input spec it was trained
     with. `model` is the PyTorch module when the backend is torch, else None."""
 
-    def __init__(self, model, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None):
+    def __init__(self, model, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None,
+                 segmenter=None):
         self.network = model if isinstance(model, OnnxNetwork) else TorchNetwork(model, device, bf16)
         self.model = getattr(self.network, "model", None)
         self.device = device
         self.input_spec = input_spec
+        self.segmenter = segmenter  # an `aispo.segment.MaskPredictor`: the mask when the caller has none
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
-                        backend: str = "torch") -> DepthCompleter:
+                        backend: str = "torch", segmenter: str | Path | None = "bundled") -> DepthCompleter:
         """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
-        ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported."""
+        ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported.
+        segmenter: the mask predictor for frames without a mask: "bundled" (the bundled one, if this install
+        has it), a segmenter checkpoint folder, or None (no mask: only the sensor's holes are filled)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
+        masks = _load_segmenter(segmenter, device, backend)
         if backend == "onnxruntime":
             kind, config, _ = read_checkpoint_config(folder)
             if kind != "aispo":
                 raise CheckpointError(f"{folder}: a '{kind}' checkpoint, not a depth-completion model")
             if device != "cpu":
                 raise ValueError(f"backend 'onnxruntime' runs on the CPU here, got device {device!r}")
-            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu")
+            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", segmenter=masks)
         model, config = load_model(folder, kind="aispo")
-        return cls(model, config.model.input, device, bf16)
+        return cls(model, config.model.input, device, bf16, segmenter=masks)
 
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The network's depth at the input resolution, (H, W) float32 metres."""
@@ -86,14 +115,18 @@ class DepthCompleter:
     def complete(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray | None = None,
                  K: np.ndarray | None = None, keep_measured: bool = True) -> Completion:
         """rgb (H, W, 3) uint8; raw_depth (H, W) float metres, 0 = missing; mask (H, W) of the glass or metal
-        objects (bool, 0/1, 0/255, soft: the rules of `aispo.inputs.check_mask`; None: an empty mask);
-        K (3, 3) at this resolution -> `Completion`. Bad input raises `aispo.inputs.InputError`."""
+        objects (bool, 0/1, 0/255, soft: the rules of `aispo.inputs.check_mask`; None: the segmenter's mask,
+        or without a segmenter none, so only the holes are filled); K (3, 3) at this resolution ->
+        `Completion` (with the mask used and where it came from). Bad input raises `aispo.inputs.InputError`."""
         rgb, raw, mask = check_frame(rgb, raw_depth, mask)
-        if mask is None:
-            mask = np.zeros(raw.shape, bool)
+        source = "given"
+        if mask is None and self.segmenter is not None:
+            mask, source = self.segmenter.predict(rgb, raw).mask, "predicted"
+        elif mask is None:
+            mask, source = np.zeros(raw.shape, bool), "none"
         network = self.predict(rgb, raw, mask)
         depth = np.where((raw > 0) & ~mask, raw, network).astype(np.float32) if keep_measured else network
-        result = Completion(depth=depth)
+        result = Completion(depth=depth, mask=mask, mask_source=source)
         if K is not None:
             result.points, result.colors = backproject(depth, K, rgb)
         return result

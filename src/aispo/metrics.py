@@ -125,3 +125,40 @@ def frame_metrics(pred, gt, mask, protocol: str | Protocol = "native") -> dict[s
         "object": depth_metrics(p, g, m, **kw) if m is not None else None,
         "all": depth_metrics(p, g, None, **kw),
     }
+
+
+# -- masks -------------------------------------------------------------------------------------------------
+def mask_iou(pred, gt) -> float:
+    """Intersection over union of two (H, W) masks; 1.0 when both are empty (nothing to find, nothing found)."""
+    p, g = _as_array("pred", pred).astype(bool), _as_array("gt", gt).astype(bool)
+    if p.shape != g.shape:
+        raise ValueError(f"pred: shape {p.shape} does not match gt {g.shape}")
+    union = np.logical_or(p, g).sum()
+    return 1.0 if union == 0 else float(np.logical_and(p, g).sum() / union)
+
+
+def _boundary(mask: np.ndarray) -> np.ndarray:
+    m = mask.astype(np.uint8)
+    return (m - cv2.erode(m, np.ones((3, 3), np.uint8), borderType=cv2.BORDER_CONSTANT, borderValue=0)) > 0
+
+
+def boundary_f_score(pred, gt, tolerance: float | None = None) -> float:
+    """The boundary F-measure of DAVIS (Perazzi et al. 2016): precision and recall of the predicted mask's
+    boundary pixels within `tolerance` pixels of the true boundary (default 0.8 % of the image diagonal, as
+    DAVIS), and their harmonic mean. 1.0 when both masks are empty."""
+    p, g = _as_array("pred", pred).astype(bool), _as_array("gt", gt).astype(bool)
+    if p.shape != g.shape:
+        raise ValueError(f"pred: shape {p.shape} does not match gt {g.shape}")
+    if tolerance is None:
+        tolerance = max(1.0, round(0.008 * float(np.hypot(*p.shape))))
+    bp, bg = _boundary(p), _boundary(g)
+    if not bp.any() and not bg.any():
+        return 1.0
+    if not bp.any() or not bg.any():
+        return 0.0
+    # distance of every pixel to the nearest boundary pixel of the other mask
+    to_gt = cv2.distanceTransform((~bg).astype(np.uint8), cv2.DIST_L2, 5)
+    to_pred = cv2.distanceTransform((~bp).astype(np.uint8), cv2.DIST_L2, 5)
+    precision = float((to_gt[bp] <= tolerance).mean())
+    recall = float((to_pred[bg] <= tolerance).mean())
+    return 0.0 if precision + recall == 0 else 2 * precision * recall / (precision + recall)

@@ -67,9 +67,11 @@ def camera_info_yaml(K: np.ndarray, size: tuple[int, int]) -> str:
 
 def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth: np.ndarray,
                      mask: np.ndarray | None, K: np.ndarray | None, summary: dict[str, Any],
-                     gt: np.ndarray | None = None, max_depth: float | None = None) -> list[str]:
+                     gt: np.ndarray | None = None, max_depth: float | None = None,
+                     mask_source: str = "given") -> list[str]:
     """Write every output of one frame into `folder` as a set; returns the names written. `max_depth`: the
-    workspace limit in metres; farther depth is written as 0 (no depth) and left out of the cloud."""
+    workspace limit in metres; farther depth is written as 0 (no depth) and left out of the cloud. A mask the
+    segmenter predicted (`mask_source` "predicted") is written as mask.png (0/255), so it can be checked."""
     written = []
     if max_depth is not None:
         depth = np.where(depth <= max_depth, depth, np.float32(0.0)).astype(np.float32)
@@ -84,11 +86,15 @@ def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth
         write_rgb(tmp / "preview.png", preview(rgb, panels, mask if mask is not None and mask.any() else None))
         written += ["depth.png (uint16 mm)", "depth.npy (float32 m)", f"changed.png ({changed.mean():.1%} filled)",
                     "preview.png"]
+        if mask is not None and mask_source == "predicted":
+            write_image(tmp / "mask.png", mask.astype(np.uint8) * 255)
+            written.append(f"mask.png (predicted, {mask.mean():.1%} of the frame)")
         if K is not None:
             points, colours = backproject(depth, K, rgb)
             write_ply(tmp / "cloud.ply", points, colours)
             (tmp / "camera_info.yaml").write_text(camera_info_yaml(K, depth.shape))
             written += [f"cloud.ply ({len(points)} points)", "camera_info.yaml"]
-        record = {**summary, "max_depth_m": max_depth, "changed_fraction": float(changed.mean()), "written": written}
+        record = {**summary, "mask_source": mask_source, "max_depth_m": max_depth,
+                  "changed_fraction": float(changed.mean()), "written": written}
         (tmp / SUMMARY).write_text(json.dumps(record, indent=2) + "\n")
     return written

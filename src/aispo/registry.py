@@ -16,9 +16,10 @@ from typing import Any
 from torch import nn
 
 from .baselines.unet import DepthUNet
-from .config import AISPOConfig, Config, ModelConfig, UNetConfig, load_config
+from .config import AISPOConfig, Config, ModelConfig, load_config
 from .model.aispo import AISPO
 from .model.shape_prior import ShapePriorAutoencoder
+from .segmenter import MaterialSegmenter
 
 Builder = Callable[[Any], nn.Module]
 _BUILDERS: dict[str, Builder] = {}
@@ -40,7 +41,7 @@ def available_models() -> list[str]:
 
 def model_config(name_or_config: str | Path | Config | ModelConfig, **overrides: Any) -> ModelConfig:
     """The model config a preset, file, `Config` or model config names, with `overrides` applied."""
-    cfg = name_or_config if isinstance(name_or_config, AISPOConfig | UNetConfig) else load_config(name_or_config).model
+    cfg = name_or_config if isinstance(name_or_config, ModelConfig) else load_config(name_or_config).model
     return dataclasses.replace(cfg, **overrides) if overrides else cfg
 
 
@@ -62,3 +63,4 @@ def create_shape_prior(name_or_config: str | Path | Config | ModelConfig = "tiny
 
 register_model("aispo")(AISPO)
 register_model("unet")(DepthUNet.from_config)
+register_model("segmenter")(MaterialSegmenter.from_config)

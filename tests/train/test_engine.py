@@ -148,6 +148,24 @@ def test_sigkill_then_resume_gives_the_uninterrupted_weights(dataset, prior_run,
         assert torch.equal(a[key], b[key]), key
 
 
+MICRO_SEGMENTER = str(Path(__file__).with_name("micro-segmenter.yaml"))
+
+
+def test_the_segmenter_learns_the_transparent_and_specular_boxes(dataset, tmp_path):
+    out = tmp_path / "segmenter"
+    Trainer(_opts("segmentation", dataset, out, config=MICRO_SEGMENTER, epochs=15, lr=3e-3)).fit()
+    records = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()]
+    assert records[-1]["train_loss"] < records[0]["train_loss"]
+    assert records[-1]["val"]["iou"] > max(0.5, records[0]["val"]["iou"])
+    model, config = load_model(out / "model", kind="segmenter")
+    assert config.model.arch == "segmenter"
+
+
+def test_a_stage_and_an_architecture_that_do_not_match_are_refused(dataset, tmp_path):
+    with pytest.raises(TrainingError, match="stage completion cannot train model.arch 'segmenter'"):
+        Trainer(_opts("completion", dataset, tmp_path / "x", config=MICRO_SEGMENTER, max_steps=1)).fit()
+
+
 def test_missing_prior_is_a_clear_error(dataset, tmp_path):
     with pytest.raises(TrainingError, match="needs --prior"):
         Trainer(_opts("completion", dataset, tmp_path / "a", max_steps=1)).fit()

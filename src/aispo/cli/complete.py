@@ -47,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="checkpoint folder or Hugging Face Hub id (default: the bundled model)")
     parser.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
                         help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
+    parser.add_argument("--segmenter", default="bundled",
+                        help="mask predictor for frames without --mask: bundled (default), a segmenter folder, "
+                             "or none (only the sensor's holes are filled)")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch",
                         help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32")
@@ -109,6 +112,18 @@ def read_frame(rgb_path: Path, depth_path: Path, mask_path: Path | None, args: a
     return rgb, raw, mask, K
 
 
+def _segmenter(args: argparse.Namespace):
+    """What `--segmenter` names for DepthCompleter.from_pretrained: "bundled", a folder, or None for "none"."""
+    return None if args.segmenter == "none" else args.segmenter
+
+
+def _no_mask_note(completer) -> str:
+    if completer.segmenter is not None:
+        return "note: no --mask given: the segmenter predicts the transparent/specular pixels (written as mask.png)"
+    return ("note: no --mask given and no segmenter: only the sensor's holes are filled (glass that returns the "
+            "table's depth is not corrected)")
+
+
 def _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask) -> dict:
     return {"rgb": str(rgb_path), "depth": str(depth_path), "mask": str(mask_path) if mask_path else None,
             "intrinsics": str(args.intrinsics) if args.intrinsics else None, "checkpoint": str(checkpoint),
@@ -127,16 +142,17 @@ def run(args: argparse.Namespace) -> int:
     notes = inputs.Notes([])
     out = check_output_folder(args.out)
     rgb, raw, mask, K = read_frame(args.rgb, args.depth, args.mask, args, notes)
-    if args.mask is None:
-        notes.add("note: no --mask given: only the sensor's holes are filled (glass that returns the table's "
-                  "depth is not corrected)")
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend,
+                                               segmenter=_segmenter(args))
+    if args.mask is None:
+        notes.add(_no_mask_note(completer))
     for line in notes.lines:
         print(line, file=sys.stderr)
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend)
     result = completer.complete(rgb, raw, mask, K=K)
-    summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, mask)
-    written = write_output_set(out, rgb, raw, result.depth, mask, K, summary, max_depth=args.max_depth)
+    summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, result.mask)
+    written = write_output_set(out, rgb, raw, result.depth, result.mask, K, summary, max_depth=args.max_depth,
+                               mask_source=result.mask_source)
     print(f"wrote {out}: " + ", ".join(written))
     return 0
 
@@ -154,7 +170,10 @@ def run_batch(args: argparse.Namespace) -> int:
     pairs = frame_pairs(args)
     out = check_output_folder(args.out, marker=BATCH)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend)
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend,
+                                               segmenter=_segmenter(args))
+    if args.mask is None:
+        print(_no_mask_note(completer), file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
     done, failed = [], []
     for name, rgb_path, depth_path, mask_path in tqdm(pairs, desc="complete", unit="frame", dynamic_ncols=True):
@@ -166,8 +185,9 @@ def run_batch(args: argparse.Namespace) -> int:
             failed.append({"frame": name, "error": str(err)})
             continue
         result = completer.complete(rgb, raw, mask, K=K)
-        summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask)
-        write_output_set(out / name, rgb, raw, result.depth, mask, K, summary, max_depth=args.max_depth)
+        summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, result.mask)
+        write_output_set(out / name, rgb, raw, result.depth, result.mask, K, summary, max_depth=args.max_depth,
+                         mask_source=result.mask_source)
         done.append(name)
     atomic.write_json(out / BATCH, {"checkpoint": str(checkpoint), "frames": done, "failed": failed}, indent=2)
     print(f"wrote {len(done)} output set(s) to {out}" + (f"; {len(failed)} frame(s) skipped" if failed else ""))

@@ -1,4 +1,4 @@
-"""`aispo train-prior`, `aispo train` (and `torchrun -m aispo.train {train-prior,train}`, the same flags)."""
+"""`aispo train-prior`, `aispo train`, `aispo train-segmenter` (and `torchrun -m aispo.train ...`, the same flags)."""
 
 from __future__ import annotations
 
@@ -60,6 +60,10 @@ def run_completion(args: argparse.Namespace) -> int:
     return _run("completion", args)
 
 
+def run_segmentation(args: argparse.Namespace) -> int:
+    return _run("segmentation", args)
+
+
 def register(commands, common) -> None:
     prior = commands.add_parser("train-prior", parents=[common], help="stage 1: train the shape-prior autoencoder",
                                 description="stage 1: train the shape-prior autoencoder")
@@ -70,3 +74,8 @@ def register(commands, common) -> None:
                                      description="stage 2: train the full network on a frozen shape prior")
     add_completion_arguments(completion)
     completion.set_defaults(run=run_completion)
+    segmenter = commands.add_parser("train-segmenter", parents=[common],
+                                    help="train the transparent/specular mask predictor (config: segmenter)",
+                                    description="train the transparent/specular mask predictor (config: segmenter)")
+    _common(segmenter)
+    segmenter.set_defaults(run=run_segmentation)

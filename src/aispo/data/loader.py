@@ -10,6 +10,8 @@ Each item is a dict:
   K          (3, 3) float32 at (H, W)
   fill       (1, H, W) float32 metres: OpenCV inpainting of the holes and the mask, only for `fill="inpaint"`
              (the input of a model whose `model.input.fill` is "inpaint")
+  materials  (MAX_INSTANCES + 1,) int64: the material code (DREDS's: 1 diffuse, 2 transparent, 3 specular,
+             0 none) of each instance id, for the segmenter's targets; ids above MAX_INSTANCES count as none
   index      () int64, the frame's position in the dataset
 
 Randomness is reproducible whatever the number of workers: `ShardSampler` hands each item (epoch, index), and
@@ -25,8 +27,21 @@ import torch
 from torch.utils.data import Dataset, Sampler
 
 from ..baselines.inpaint import inpaint_depth
-from .record import Frame
+from .record import MATERIALS, Frame
 from .transforms import FrameTransform
+
+MAX_INSTANCES = 63
+MATERIAL_CODES = {name: code for code, name in MATERIALS.items()}
+
+
+def material_codes(frame: Frame) -> np.ndarray:
+    """(MAX_INSTANCES + 1,) int64 material code per instance id; all 0 for a format without instances or
+    materials (the segmenter's trainer then takes such a frame's mask as transparent)."""
+    codes = np.zeros(MAX_INSTANCES + 1, np.int64)
+    for inst, name in frame.material.items():
+        if 0 < inst <= MAX_INSTANCES:
+            codes[inst] = MATERIAL_CODES.get(name, 0)
+    return codes
 
 
 def frame_to_tensors(frame: Frame, fill: str = "push_pull") -> dict[str, torch.Tensor]:
@@ -46,6 +61,7 @@ def frame_to_tensors(frame: Frame, fill: str = "push_pull") -> dict[str, torch.T
         "instances": torch.from_numpy(np.ascontiguousarray(instances).astype(np.int64))[None],
         "valid": torch.from_numpy(gt > 0).float()[None],
         "K": torch.from_numpy(np.asarray(frame.K, dtype=np.float32)),
+        "materials": torch.from_numpy(material_codes(frame)),
         **extra,
     }
 

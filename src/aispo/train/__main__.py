@@ -1,11 +1,16 @@
-"""`torchrun --nproc_per_node N -m aispo.train {train-prior,train} ...`: the same flags as the `aispo` commands."""
+"""`torchrun --nproc_per_node N -m aispo.train COMMAND ...`: the training commands with the `aispo` flags.
+
+COMMAND is train-prior, train or train-segmenter.
+"""
 
 import sys
 
 from ..cli import main
 
+COMMANDS = ("train-prior", "train", "train-segmenter")
+
 if __name__ == "__main__":
     argv = sys.argv[1:]
-    if not argv or argv[0] not in ("train-prior", "train"):
-        sys.exit("usage: python -m aispo.train {train-prior,train} --config C --data FORMAT:PATH --out RUN ...")
+    if not argv or argv[0] not in COMMANDS:
+        sys.exit(f"usage: python -m aispo.train {{{','.join(COMMANDS)}}} --config C --data FORMAT:PATH --out RUN ...")
     sys.exit(main(argv))

@@ -31,13 +31,15 @@ from ..data import open_data_spec
 from ..data.loader import FrameTensorDataset, ShardSampler
 from ..data.transforms import FrameTransform
 from ..losses import completion_loss, shape_prior_loss
-from ..metrics import frame_metrics, mean_over_images
+from ..metrics import frame_metrics, mask_iou, mean_over_images
 from ..registry import create_model, create_shape_prior
 from ..runtime import cpu_has_amx, git_commit
+from ..segmenter import material_targets, segmentation_loss
 from .distributed import Distributed, init_distributed
 from .state import latest_checkpoint, load_training_state, save_training_state
 
-STAGES = ("prior", "completion")
+STAGES = ("prior", "completion", "segmentation")
+KINDS = {"prior": "shape_prior", "completion": "aispo", "segmentation": "segmenter"}
 
 
 @dataclass
@@ -80,6 +82,9 @@ def _prior_folder(prior: Path) -> Path:
 def build_stage_model(stage: str, config: Config, prior: Path | None) -> nn.Module:
     if stage == "prior":
         return create_shape_prior(config.model)
+    if (stage == "segmentation") != (config.model.arch == "segmenter"):
+        raise TrainingError(f"stage {stage} cannot train model.arch {config.model.arch!r} "
+                            f"(`aispo train-segmenter` trains arch 'segmenter', `aispo train` the others)")
     model = create_model(config.model)
     if getattr(model, "shape_encoder", None) is None:
         return model
@@ -108,6 +113,11 @@ def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], con
         instances = instances * (batch["mask"] > 0).long()
         pred = model(batch["rgb"], batch["mask"])
         return shape_prior_loss(pred, batch["gt_depth"], instances, t.alpha_full, t.alpha_masked, t.alpha_sobel)
+    if stage == "segmentation":
+        logits = model(batch["rgb"], batch["raw_depth"])
+        out = segmentation_loss(logits, material_targets(batch["instances"], batch["materials"], batch["mask"]))
+        out["pred"] = logits
+        return out
     pred = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"))
     out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
     out["pred"] = pred
@@ -265,8 +275,7 @@ class Trainer:
             self.dist.barrier()
         bar.close()
         if self.dist.is_main:
-            kind = "shape_prior" if opts.stage == "prior" else "aispo"
-            save_model(self.run / "model", model, cfg, kind=kind,
+            save_model(self.run / "model", model, cfg, kind=KINDS[opts.stage],
                        info={"steps": step, "epochs": step / steps_per_epoch, "global_batch": self.batch_size,
                              "train_frames": len(train_set), "data": opts.data, "stage": opts.stage,
                              "wall_time_s": wall_time(), "world_size": self.dist.world_size,
@@ -281,7 +290,8 @@ class Trainer:
 @torch.no_grad()
 def validate(stage: str, model: nn.Module, dataset, config: Config, device: torch.device, amp: bool,
              max_frames: int | None = None) -> dict[str, Any]:
-    """Stage 1: the stage-1 loss. Stage 2: depth metrics on the object pixels and the whole image."""
+    """Stage 1: the stage-1 loss. Stage 2: depth metrics on the object pixels and the whole image.
+    Segmentation: the IoU of the predicted mask (transparent or specular) with the true one, per frame."""
     model.eval()
     spec = config.model.input
     tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed,
@@ -297,11 +307,15 @@ def validate(stage: str, model: nn.Module, dataset, config: Config, device: torc
             scores = frame_metrics(out["pred"].float()[0, 0], batch["gt_depth"][0, 0], batch["mask"][0, 0] > 0)
             objects.append(scores["object"])
             alls.append(scores["all"])
+        if stage == "segmentation":
+            objects.append(mask_iou((out["pred"][0].amax(dim=0) > 0).cpu(), (batch["mask"][0, 0] > 0).cpu()))
     model.train()
     result: dict[str, Any] = {"loss": float(np.mean(losses)), "n_frames": n}
     if stage == "completion":
         result["object"] = mean_over_images(objects)
         result["all"] = mean_over_images(alls)
+    if stage == "segmentation":
+        result["iou"] = float(np.mean(objects)) if objects else float("nan")
     return result
 
 
@@ -332,6 +346,8 @@ def _tensorboard(folder: Path):
 
 def _log_val(writer, stage: str, val: dict[str, Any], step: int) -> None:
     writer.add_scalar(f"{stage}/val_loss", val["loss"], step)
+    if "iou" in val:
+        writer.add_scalar(f"{stage}/val_iou", val["iou"], step)
     for group in ("object", "all"):
         for key, value in (val.get(group) or {}).items():
             writer.add_scalar(f"{stage}/val_{group}_{key}", value, step)

@@ -1,0 +1,16 @@
+# The mask predictor for completion without a user mask (src/aispo/segmenter.py): transparent and specular
+# pixels from RGB and raw depth, trained on the data engine's instance materials, at the tiny model's input.
+name: segmenter
+base: tiny
+model:
+  arch: segmenter
+  input:
+    size: [240, 320]
+    fit: aspect
+    multiple: 16            # the U-Net's four stride-2 stages
+    fill: push_pull         # it takes no hole fill (push_pull: nothing computed outside the network)
+  channels: [24, 48, 96, 192]
+train:
+  lr: 2.0e-3
+  batch_size: 16
+  epochs: 10

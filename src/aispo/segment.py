@@ -1,0 +1,60 @@
+"""The mask for completion without one: transparent and specular pixels predicted from RGB and raw depth.
+
+    segmenter = MaskPredictor.from_pretrained(bundled("segmenter-tiny-synth"))
+    prediction = segmenter.predict(rgb, raw_depth)      # .mask (H, W) bool, .transparent, .specular
+
+The network is `aispo.segmenter.MaterialSegmenter`; it runs through `aispo.backends` (PyTorch, or ONNX Runtime
+without importing PyTorch) and takes the frame through the same one resize in and out as the depth network.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from . import preprocess
+
+
+@dataclass
+class MaskPrediction:
+    mask: np.ndarray  # (H, W) bool, transparent or specular
+    transparent: np.ndarray  # (H, W) float32 probability
+    specular: np.ndarray  # (H, W) float32 probability
+
+
+class MaskPredictor:
+    """A trained `MaterialSegmenter` and the input spec it was trained with, on numpy frames."""
+
+    def __init__(self, network, input_spec, threshold: float = 0.5):
+        self.network = network  # `aispo.backends`: called on named arrays, returns (1, 2, h, w) logits
+        self.input_spec = input_spec
+        self.threshold = threshold
+
+    @classmethod
+    def from_pretrained(cls, folder: str | Path, device: str = "cpu", backend: str = "torch") -> MaskPredictor:
+        """A segmenter checkpoint folder; backend "onnxruntime" runs its model.onnx (`aispo export`)."""
+        from .backends import ONNX_NAME, OnnxNetwork, TorchNetwork
+        from .checkpoint import CheckpointError, load_model, read_checkpoint_config
+
+        folder = Path(folder)
+        if backend == "onnxruntime":
+            kind, config, _ = read_checkpoint_config(folder)
+            if kind != "segmenter":
+                raise CheckpointError(f"{folder}: a '{kind}' checkpoint, not a segmenter")
+            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input)
+        model, config = load_model(folder, kind="segmenter")
+        return cls(TorchNetwork(model, device), config.model.input)
+
+    def predict(self, rgb: np.ndarray, raw_depth: np.ndarray) -> MaskPrediction:
+        """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres (checked by the caller: `aispo.inputs`)."""
+        inputs = preprocess.to_network(rgb, raw_depth, np.zeros(raw_depth.shape, bool), self.input_spec)
+        logits = self.network(inputs.arrays())  # (1, 2, h, w)
+        h, w = inputs.layout.scaled
+        probs = 1 / (1 + np.exp(-logits[0, :, :h, :w]))
+        size = (raw_depth.shape[1], raw_depth.shape[0])
+        transparent, specular = (cv2.resize(p, size, interpolation=cv2.INTER_LINEAR) for p in probs)
+        mask = np.maximum(transparent, specular) > self.threshold
+        return MaskPrediction(mask=mask, transparent=transparent, specular=specular)
