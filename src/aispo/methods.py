@@ -93,7 +93,8 @@ def _learned(default: str) -> MethodFactory:
         from aispo.infer import DepthCompleter
 
         folder = checkpoint or bundled(default)
-        completer = DepthCompleter.from_pretrained(folder)  # CheckpointError is a ValueError naming the folder
+        # The frame's own mask only: a benchmark that let a segmenter fill in masks would measure that instead.
+        completer = DepthCompleter.from_pretrained(folder, segmenter=None)  # CheckpointError names the folder
         # A frame without objects has an empty mask: the API refuses an empty mask given on purpose.
         return lambda frame: completer.complete(frame.rgb, frame.raw_depth,
                                                 frame.mask if frame.mask.any() else None).depth
