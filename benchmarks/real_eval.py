@@ -74,9 +74,7 @@ def main(argv: list[str] | None = None) -> int:
                   kinect_frame(TESTDATA / "kinect-glasses")]:
         panels = {label: method(frame) for label, method in methods.items() if label != "raw depth"}
         panels = {"raw": frame.raw_depth, **panels}
-        if frame.gt_depth is not None:
-            panels["ground truth"] = frame.gt_depth
-        row = preview(frame.rgb, panels, frame.mask if frame.mask.any() else None, height=200)
+        row = preview(frame.rgb, panels, frame.mask if frame.mask.any() else None, gt=frame.gt_depth, height=200)
         figure_rows.append(row)
     width = max(r.shape[1] for r in figure_rows)
     figure = np.concatenate([np.pad(r, ((0, 0), (0, width - r.shape[1]), (0, 0))) for r in figure_rows])

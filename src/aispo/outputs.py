@@ -80,10 +80,9 @@ def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth
         write_depth(tmp / "depth.png", depth, scale=0.001)
         write_depth(tmp / "depth.npy", depth)
         write_image(tmp / "changed.png", changed.astype(np.uint8) * 255)
-        panels = {"raw": raw, "completed": depth}
-        if gt is not None:
-            panels["ground truth"] = gt
-        write_rgb(tmp / "preview.png", preview(rgb, panels, mask if mask is not None and mask.any() else None))
+        shown_mask = mask if mask is not None and mask.any() else None
+        write_rgb(tmp / "preview.png", preview(rgb, {"raw": raw, "completed": depth}, shown_mask, gt=gt,
+                                               changed=changed, mask_label=f"mask ({mask_source})"))
         written += ["depth.png (uint16 mm)", "depth.npy (float32 m)", f"changed.png ({changed.mean():.1%} filled)",
                     "preview.png"]
         if mask is not None and mask_source == "predicted":

@@ -1,48 +1,92 @@
-"""Side-by-side previews of depth maps: one colour scale for every panel, missing depth marked."""
+"""Previews a person can read: RGB, the depth maps on one colour scale with a colour bar in metres, the error
+against ground truth (when there is one) with its own bar in millimetres, the pixels the completion changed,
+and the mask with where it came from. Drawn with matplotlib (Agg, no display), returned as an RGB image.
+"""
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
-HOLE_COLOUR = (255, 0, 255)  # magenta: no depth
-MASK_COLOUR = (0, 200, 255)
+HOLE_COLOUR = "magenta"  # no depth
+MASK_COLOUR = np.array([0, 200, 255])
+CHANGED_COLOUR = np.array([255, 60, 200])
 
 
-def colourise(depth: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """(H, W) metres -> (H, W, 3) uint8 RGB (turbo, near = red), pixels without depth in magenta."""
-    scaled = np.clip((depth - lo) / max(hi - lo, 1e-6), 0, 1)
-    colour = cv2.applyColorMap(((1 - scaled) * 255).astype(np.uint8), cv2.COLORMAP_TURBO)
-    colour = cv2.cvtColor(colour, cv2.COLOR_BGR2RGB)
-    colour[~(depth > 0)] = HOLE_COLOUR
-    return colour
-
-
-def depth_range(*depths: np.ndarray) -> tuple[float, float]:
+def depth_range(*depths: np.ndarray | None) -> tuple[float, float]:
     """A shared range from the 1st to 99th percentile of all valid pixels."""
-    values = np.concatenate([d[d > 0].ravel() for d in depths if d is not None])
+    values = np.concatenate([d[d > 0].ravel() for d in depths if d is not None] or [np.zeros(0)])
     if values.size == 0:
         return 0.0, 1.0
-    return float(np.percentile(values, 1)), float(np.percentile(values, 99))
+    lo, hi = float(np.percentile(values, 1)), float(np.percentile(values, 99))
+    return lo, max(hi, lo + 1e-3)
+
+
+def _tint(rgb: np.ndarray, where: np.ndarray, colour: np.ndarray) -> np.ndarray:
+    out = rgb.copy()
+    out[where] = (0.4 * out[where] + 0.6 * colour).astype(np.uint8)
+    return out
 
 
 def preview(rgb: np.ndarray, panels: dict[str, np.ndarray], mask: np.ndarray | None = None,
+            gt: np.ndarray | None = None, changed: np.ndarray | None = None, mask_label: str = "mask",
             height: int = 360) -> np.ndarray:
-    """RGB | each depth panel | mask, resized to `height` rows, labelled, on one depth colour scale."""
-    lo, hi = depth_range(*panels.values())
+    """rgb (H, W, 3) uint8 and named (H, W) depth maps in metres (0 = missing, drawn magenta) -> one
+    `(height, W', 3)` uint8 image: RGB | depth panels [| ground truth | |error| vs the last panel] [| changed]
+    [| mask]. Depth panels share one scale (near = red)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    depths = dict(panels)
+    if gt is not None:
+        depths["ground truth"] = gt
+    lo, hi = depth_range(*depths.values())
     h, w = rgb.shape[:2]
-    width = int(round(w * height / h))
-    tiles = [("rgb", rgb)] + [(name, colourise(d, lo, hi)) for name, d in panels.items()]
+    tiles: list[tuple[str, str, np.ndarray]] = [("rgb", "image", rgb)]
+    tiles += [(name, "depth", d) for name, d in depths.items()]
+    if gt is not None and panels:
+        last_name, last = list(panels.items())[-1]
+        error = np.where((gt > 0) & (last > 0), np.abs(last - gt) * 1000, np.nan)
+        tiles.append((f"|{last_name} - gt| mm", "error", error))
+    if changed is not None:
+        tiles.append((f"changed ({changed.mean():.0%})", "image", _tint(rgb, changed, CHANGED_COLOUR)))
     if mask is not None:
-        overlay = rgb.copy()
-        overlay[mask] = (0.4 * overlay[mask] + 0.6 * np.array(MASK_COLOUR)).astype(np.uint8)
-        tiles.append(("mask", overlay))
-    out = []
-    for name, tile in tiles:
-        tile = cv2.resize(tile, (width, height), interpolation=cv2.INTER_AREA)
-        cv2.putText(tile, name, (8, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 2, cv2.LINE_AA)
-        out.append(tile)
-    strip = np.concatenate(out, axis=1)
-    cv2.putText(strip, f"depth {lo:.2f}-{hi:.2f} m (red near, magenta missing)", (8, height - 10),
-                cv2.FONT_HERSHEY_SIMPLEX, 0.55, (255, 255, 255), 1, cv2.LINE_AA)
-    return strip
+        tiles.append((mask_label, "image", _tint(rgb, mask, MASK_COLOUR)))
+
+    dpi, top, bottom = 100, 0.90, 0.03
+    panel_w = height * (top - bottom) / dpi * w / h  # inches: the panels fill the height under their titles
+    bar, label = 0.12, 0.55  # inches of colour bar, and of its ticks and label
+    scales = 1 + (gt is not None and bool(panels))
+    width = panel_w * len(tiles) * 1.02 + (bar + label) * scales + 0.1
+    figure = Figure(figsize=(width, height / dpi), dpi=dpi)
+    FigureCanvasAgg(figure)
+    ratios = [panel_w] * len(tiles) + [bar, label] * scales
+    axes = figure.subplots(1, len(ratios), gridspec_kw={"width_ratios": ratios, "wspace": 0.02})
+    figure.subplots_adjust(left=0.002, right=0.998, top=top, bottom=bottom)
+    cmap = matplotlib.colormaps["turbo_r"].with_extremes(bad=HOLE_COLOUR)
+    depth_image = error_image = None
+    for ax, (title, kind, image) in zip(axes, tiles):
+        ax.set_axis_off()
+        ax.set_title(title, fontsize=9)
+        if kind == "image":
+            ax.imshow(image)
+        elif kind == "depth":
+            depth_image = ax.imshow(np.ma.masked_less_equal(image, 0), cmap=cmap, vmin=lo, vmax=hi)
+        else:
+            top = float(np.nanpercentile(error, 99)) if np.isfinite(error).any() else 1.0
+            error_image = ax.imshow(error, cmap=matplotlib.colormaps["magma"].with_extremes(bad="black"), vmin=0,
+                                    vmax=max(top, 1.0))
+    extra = axes[len(tiles):]
+    for ax in extra[1::2]:  # room for the bar's ticks and label
+        ax.set_axis_off()
+    if depth_image is not None:
+        figure.colorbar(depth_image, cax=extra[0], label="depth (m)")
+    if error_image is not None and scales == 2:
+        figure.colorbar(error_image, cax=extra[2], label="error (mm)")
+    for cax in extra[0::2]:
+        cax.tick_params(labelsize=7)
+        cax.yaxis.label.set_size(8)
+    figure.canvas.draw()
+    return np.asarray(figure.canvas.buffer_rgba())[..., :3].copy()
