@@ -77,9 +77,10 @@ def test_cli_writes_files_of_the_right_size_dtype_and_unit(checkpoint, frame_fil
 
 def test_cli_without_mask_or_segmenter_says_so(checkpoint, frame_files, tmp_path, capsys):
     cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
-         "--checkpoint", str(checkpoint), "--segmenter", "none", "--out", str(tmp_path / "o")])
+         "--checkpoint", str(checkpoint), "--segmenter", "none", "--no-preview", "--out", str(tmp_path / "o")])
     assert "no --mask given and no segmenter: only the sensor's holes are filled" in capsys.readouterr().err
     assert not (tmp_path / "o" / "cloud.ply").exists()  # no intrinsics, no cloud
+    assert not (tmp_path / "o" / "preview.png").exists() and (tmp_path / "o" / "depth.png").is_file()
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["mask_source"] == "none" and not (tmp_path / "o" / "mask.png").exists()
 

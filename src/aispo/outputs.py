@@ -68,7 +68,7 @@ def camera_info_yaml(K: np.ndarray, size: tuple[int, int]) -> str:
 def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth: np.ndarray,
                      mask: np.ndarray | None, K: np.ndarray | None, summary: dict[str, Any],
                      gt: np.ndarray | None = None, max_depth: float | None = None,
-                     mask_source: str = "given") -> list[str]:
+                     mask_source: str = "given", with_preview: bool = True) -> list[str]:
     """Write every output of one frame into `folder` as a set; returns the names written. `max_depth`: the
     workspace limit in metres; farther depth is written as 0 (no depth) and left out of the cloud. A mask the
     segmenter predicted (`mask_source` "predicted") is written as mask.png (0/255), so it can be checked."""
@@ -80,11 +80,12 @@ def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth
         write_depth(tmp / "depth.png", depth, scale=0.001)
         write_depth(tmp / "depth.npy", depth)
         write_image(tmp / "changed.png", changed.astype(np.uint8) * 255)
-        shown_mask = mask if mask is not None and mask.any() else None
-        write_rgb(tmp / "preview.png", preview(rgb, {"raw": raw, "completed": depth}, shown_mask, gt=gt,
-                                               changed=changed, mask_label=f"mask ({mask_source})"))
-        written += ["depth.png (uint16 mm)", "depth.npy (float32 m)", f"changed.png ({changed.mean():.1%} filled)",
-                    "preview.png"]
+        written += ["depth.png (uint16 mm)", "depth.npy (float32 m)", f"changed.png ({changed.mean():.1%} filled)"]
+        if with_preview:  # the slowest file of a set (~0.4 s): batches of many frames may go without
+            shown_mask = mask if mask is not None and mask.any() else None
+            write_rgb(tmp / "preview.png", preview(rgb, {"raw": raw, "completed": depth}, shown_mask, gt=gt,
+                                                   changed=changed, mask_label=f"mask ({mask_source})"))
+            written.append("preview.png")
         if mask is not None and mask_source == "predicted":
             write_image(tmp / "mask.png", mask.astype(np.uint8) * 255)
             written.append(f"mask.png (predicted, {mask.mean():.1%} of the frame)")

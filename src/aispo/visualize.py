@@ -27,6 +27,17 @@ def _tint(rgb: np.ndarray, where: np.ndarray, colour: np.ndarray) -> np.ndarray:
     return out
 
 
+def _shrink(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """An image (area average) or a depth/error map (nearest: no blend of a hole with its neighbours) at
+    `size` (W, H) when it is larger."""
+    import cv2
+
+    if image.shape[1] <= size[0] and image.shape[0] <= size[1]:
+        return image
+    interpolation = cv2.INTER_AREA if image.ndim == 3 else cv2.INTER_NEAREST
+    return cv2.resize(image, size, interpolation=interpolation)
+
+
 def preview(rgb: np.ndarray, panels: dict[str, np.ndarray], mask: np.ndarray | None = None,
             gt: np.ndarray | None = None, changed: np.ndarray | None = None, mask_label: str = "mask",
             height: int = 360) -> np.ndarray:
@@ -65,6 +76,10 @@ def preview(rgb: np.ndarray, panels: dict[str, np.ndarray], mask: np.ndarray | N
     ratios = [panel_w] * len(tiles) + [bar, label] * scales
     axes = figure.subplots(1, len(ratios), gridspec_kw={"width_ratios": ratios, "wspace": 0.02})
     figure.subplots_adjust(left=0.002, right=0.998, top=top, bottom=bottom)
+    # Maps go to the figure at about the size they are drawn: matplotlib's own resampling of a 1280x720 map
+    # into a 300-pixel panel costs more than the rest of the figure.
+    size = (max(1, round(panel_w * dpi)), max(1, round(height * (top - bottom))))
+    tiles = [(title, kind, _shrink(image, size)) for title, kind, image in tiles]
     cmap = matplotlib.colormaps["turbo_r"].with_extremes(bad=HOLE_COLOUR)
     depth_image = error_image = None
     for ax, (title, kind, image) in zip(axes, tiles):

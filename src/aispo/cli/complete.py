@@ -47,6 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="checkpoint folder or Hugging Face Hub id (default: the bundled model)")
     parser.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
                         help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
+    parser.add_argument("--no-preview", action="store_true",
+                        help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
     parser.add_argument("--segmenter", default="bundled",
                         help="mask predictor for frames without --mask: bundled (default), a segmenter folder, "
                              "or none (only the sensor's holes are filled)")
@@ -152,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     result = completer.complete(rgb, raw, mask, K=K)
     summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, result.mask)
     written = write_output_set(out, rgb, raw, result.depth, result.mask, K, summary, max_depth=args.max_depth,
-                               mask_source=result.mask_source)
+                               mask_source=result.mask_source, with_preview=not args.no_preview)
     print(f"wrote {out}: " + ", ".join(written))
     return 0
 
@@ -187,7 +189,7 @@ def run_batch(args: argparse.Namespace) -> int:
         result = completer.complete(rgb, raw, mask, K=K)
         summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, result.mask)
         write_output_set(out / name, rgb, raw, result.depth, result.mask, K, summary, max_depth=args.max_depth,
-                         mask_source=result.mask_source)
+                         mask_source=result.mask_source, with_preview=not args.no_preview)
         done.append(name)
     atomic.write_json(out / BATCH, {"checkpoint": str(checkpoint), "frames": done, "failed": failed}, indent=2)
     print(f"wrote {len(done)} output set(s) to {out}" + (f"; {len(failed)} frame(s) skipped" if failed else ""))
