@@ -12,6 +12,9 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml
 	@command -v apt-get >/dev/null && ! ldconfig -p | grep -q libLLVM.so.19 && \
 		(apt-get install -y -q libllvm19 >/dev/null || echo "warning: could not install libllvm19; rendering will not work") || true
+	@# pyrealsense2 (the realsense extra) loads libusb-1.0 even to read a recording.
+	@command -v apt-get >/dev/null && ! ldconfig -p | grep -q libusb-1.0.so.0 && \
+		(apt-get install -y -q libusb-1.0-0 >/dev/null || echo "warning: could not install libusb-1.0-0; RealSense input will not work") || true
 	python3.11 -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q torch==2.14.1 torchvision==0.29.1

@@ -3,6 +3,7 @@
     aispo complete --rgb color.png --depth depth.png [--depth-scale 0.001 | --depth-unit mm] [--mask mask.png]
                    [--intrinsics camera.yaml] [--checkpoint DIR] --out DIR
     aispo complete --rgb 'frames/*_color.png' --depth 'frames/*_depth.png' [--mask 'frames/*_mask.png'] --out DIR
+    aispo complete --bag session.db3 --out DIR          # a RealSense recording, every frame
 
 Every argument, input file and the output folder is checked before the model is loaded; the outputs are
 written as one set (`aispo.outputs`), so --out holds this run's complete set or the previous one's.
@@ -28,9 +29,12 @@ def _positive_float(text: str) -> float:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..inputs import UNITS
 
-    parser.add_argument("--rgb", required=True, type=Path,
+    parser.add_argument("--rgb", type=Path,
                         help="colour image (PNG/JPEG, 8 or 16 bit), or a folder / quoted glob of them (batch)")
-    parser.add_argument("--depth", required=True, type=Path,
+    parser.add_argument("--bag", type=Path,
+                        help="a RealSense recording (.db3 or .bag) instead of --rgb/--depth: every frame, with the "
+                             "device's depth scale, alignment and intrinsics (the realsense extra)")
+    parser.add_argument("--depth", type=Path,
                         help="raw depth aligned to the colour image: 16-bit PNG (millimetres unless --depth-scale), "
                              "EXR or NPY (metres); a folder / glob for a batch, paired with --rgb in name order")
     parser.add_argument("--depth-scale", type=_positive_float, default=None,
@@ -139,6 +143,17 @@ def run(args: argparse.Namespace) -> int:
     from ..infer import DepthCompleter
     from ..outputs import check_output_folder, write_output_set
 
+    if args.bag is not None:
+        if args.rgb or args.depth or args.mask or args.intrinsics:
+            raise inputs.InputError("--bag carries colour, depth and intrinsics: give it without --rgb, --depth, "
+                                    "--mask or --intrinsics")
+        from ..realsense import RealSenseSource
+        from .live import complete_stream
+
+        with RealSenseSource.playback(args.bag) as source:
+            return complete_stream(source, args)
+    if args.rgb is None or args.depth is None:
+        raise inputs.InputError("give --rgb and --depth (files, folders or globs), or --bag RECORDING")
     if is_batch(args.rgb) or is_batch(args.depth):
         return run_batch(args)
     notes = inputs.Notes([])
