@@ -15,6 +15,9 @@ $(STAMP): pyproject.toml
 	@# pyrealsense2 (the realsense extra) loads libusb-1.0 even to read a recording.
 	@command -v apt-get >/dev/null && ! ldconfig -p | grep -q libusb-1.0.so.0 && \
 		(apt-get install -y -q libusb-1.0-0 >/dev/null || echo "warning: could not install libusb-1.0-0; RealSense input will not work") || true
+	@# the web page's test drives Debian's Chromium (playwright, no browser download)
+	@command -v apt-get >/dev/null && ! command -v chromium >/dev/null && \
+		(apt-get install -y -q chromium >/dev/null || echo "warning: could not install chromium; the web page test will be skipped") || true
 	python3.11 -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q torch==2.14.1 torchvision==0.29.1

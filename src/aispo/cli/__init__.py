@@ -12,7 +12,8 @@ import argparse
 import importlib
 import sys
 
-COMMAND_MODULES = ("demo", "complete", "segment", "live", "evaluate", "synth", "data", "train", "grasp", "export")
+COMMAND_MODULES = ("demo", "complete", "segment", "live", "serve", "evaluate", "synth", "data", "train", "grasp",
+                   "export")
 
 
 def user_errors() -> tuple[type[BaseException], ...]:

@@ -1,0 +1,98 @@
+"""The web page in a real headless Chromium: load the bundled example, complete it, see the preview, the point
+cloud and the downloads; a bad upload shows its error on the page. A screenshot is kept for the docs."""
+
+from __future__ import annotations
+
+import shutil
+import socket
+from pathlib import Path
+
+import pytest
+import torch
+
+gr = pytest.importorskip("gradio")
+sync_api = pytest.importorskip("playwright.sync_api")
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+if CHROMIUM is None:
+    pytest.skip("no Chromium on this machine (make setup installs Debian's)", allow_module_level=True)
+
+import aispo  # noqa: E402
+from aispo.config import load_config  # noqa: E402
+from aispo.infer import DepthCompleter  # noqa: E402
+from aispo.web import build_app, complete_files, example_files  # noqa: E402
+
+# Chromium's background services try the network at start; this machine has none (refused connections).
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def completer():
+    torch.manual_seed(0)
+    config = load_config("tiny")
+    return DepthCompleter(aispo.create_model(config.model), config.model.input)
+
+
+@pytest.fixture(scope="module")
+def server(completer):
+    port = _free_port()
+    app = build_app(completer)
+    app.launch(server_name="127.0.0.1", server_port=port, prevent_thread_lock=True, quiet=True)
+    yield f"http://127.0.0.1:{port}"
+    app.close()
+
+
+def test_the_request_function_writes_an_output_set_and_a_cloud(completer):
+    files = example_files()
+    shown = complete_files(completer, files["rgb"], files["depth"], files["mask"], files["intrinsics"], None)
+    names = {Path(p).name for p in shown["files"]}
+    assert {"depth.png", "depth.npy", "preview.png", "cloud.ply", "camera_info.yaml", "summary.json"} <= names
+    assert Path(shown["cloud"]).stat().st_size > 100_000 and "1280x720" in shown["summary"]
+
+
+def test_the_page_completes_the_example_in_a_real_browser(server, tmp_path):
+    shot = tmp_path / "web.png"
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS, headless=True)
+        page = browser.new_page(viewport={"width": 1400, "height": 1300})
+        page.goto(server, wait_until="networkidle")
+        page.click("#load-example")
+        page.wait_for_function("document.querySelector('#rgb').innerText.includes('rgb-img')", timeout=30_000)
+        page.click("#complete")
+        page.wait_for_selector("#preview img", timeout=120_000)
+        page.wait_for_function("document.querySelector('#summary').innerText.includes('1280x720')", timeout=30_000)
+        summary = page.inner_text("#summary")
+        outputs = page.inner_text("#outputs").replace("\n", "")  # the page breaks a name before its suffix
+        src = page.get_attribute("#preview img", "src")
+        page.screenshot(path=str(shot), full_page=True)
+        browser.close()
+    assert "your mask" in summary and "filled or corrected" in summary
+    assert "depth.png" in outputs and "cloud.ply" in outputs
+    assert src and ("preview" in src or src.startswith("data:image"))
+    assert shot.stat().st_size > 50_000
+    docs = Path(__file__).resolve().parents[1] / "docs" / "img" / "web.png"
+    if docs.parent.is_dir():
+        shutil.copyfile(shot, docs)  # the picture docs/status.md shows: the page as this test saw it
+
+
+def test_a_bad_upload_shows_its_error_on_the_page(server, tmp_path):
+    text = tmp_path / "notes.txt"
+    text.write_text("not an image")
+    files = example_files()
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS, headless=True)
+        page = browser.new_page()
+        page.goto(server, wait_until="networkidle")
+        page.set_input_files("#rgb input[type=file]", str(text))
+        page.set_input_files("#depth input[type=file]", files["depth"])
+        page.click("#complete")
+        page.wait_for_selector("text=notes.txt", timeout=60_000)
+        body = page.inner_text("body")
+        browser.close()
+    assert "notes.txt" in body and ("colour image" in body or "image" in body.lower())
