@@ -1,0 +1,84 @@
+"""Bundles a finished segmenter run: weights + config + its ONNX export + a model card with measured numbers.
+
+    python benchmarks/export_segmenter.py --run runs/v2-segmenter [--out src/aispo/checkpoints/segmenter-tiny-synth]
+
+Reads benchmarks/results/segmentation_eval.json (run `benchmarks/segmentation_eval.py --segmenter RUN/model`
+first) for the card's numbers, so the card quotes what was measured on the bundled weights themselves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+from aispo import atomic  # noqa: E402
+from aispo.checkpoint import CONFIG_NAME, WEIGHTS_NAME, read_checkpoint_config  # noqa: E402
+from aispo.export import export_onnx  # noqa: E402
+
+DEFAULT_OUT = REPO / "src" / "aispo" / "checkpoints" / "segmenter-tiny-synth"
+EVAL = REPO / "benchmarks" / "results" / "segmentation_eval.json"
+
+
+def card(info: dict, config, evaluation: dict) -> str:
+    masks = evaluation["masks"]
+    rows = "\n".join(f"| {name} | {m['n']} | {m['iou']:.3f} | {m['boundary_f']:.3f} |" for name, m in masks.items())
+    kept = evaluation["kept_advantage"]
+    kept_lines = "\n".join(f"- {name}: {value:.0%}" if value is not None else
+                           f"- {name}: AISPO has no MAE advantage over inpainting there, none to keep"
+                           for name, value in kept.items())
+    return f"""# segmenter-tiny-synth
+
+The mask predictor of `aispo complete` without `--mask` (`aispo.segmenter.MaterialSegmenter`): two logits per
+pixel, transparent and specular, from RGB, the per-frame normalised raw depth and its validity. A
+{len(config.model.channels)}-stage channels-last U-Net ({', '.join(map(str, config.model.channels))} channels),
+trained at {config.model.input.size[0]}x{config.model.input.size[1]} on the data engine's instance materials.
+
+- Training: {info.get('steps')} steps, batch {info.get('global_batch')}, {info.get('train_frames')} frames of
+  `{info.get('data')}` ({info.get('wall_time_s', 0) / 60:.0f} CPU minutes), commit {str(info.get('commit'))[:7]}.
+- Files: `model.safetensors` + `config.json` (PyTorch), `model.onnx` (ONNX Runtime, `--backend onnxruntime`).
+
+Measured by `python benchmarks/segmentation_eval.py` (commit {evaluation['commit'][:7]}, {evaluation['date'][:10]}),
+masks at native resolution:
+
+| frames | n | IoU | boundary F |
+|---|---:|---:|---:|
+{rows}
+
+Share of AISPO's object-MAE advantage over inpainting kept when AISPO gets this segmenter's mask instead of the
+true one:
+{kept_lines}
+
+Limits: trained on synthetic frames only; the real frames above are the only real masks the project has.
+"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--run", type=Path, required=True)
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    args = parser.parse_args(argv)
+    model = args.run / "model"
+    kind, config, info = read_checkpoint_config(model)
+    if kind != "segmenter":
+        sys.exit(f"{model}: a '{kind}' checkpoint, not a segmenter")
+    evaluation = json.loads(EVAL.read_text())
+    if Path(evaluation["segmenter"]).resolve() != model.resolve():
+        sys.exit(f"{EVAL} measured {evaluation['segmenter']}, not {model}: run benchmarks/segmentation_eval.py "
+                 f"--segmenter {model} first")
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name in (WEIGHTS_NAME, CONFIG_NAME):
+        with atomic.writing(args.out / name) as tmp:
+            shutil.copyfile(model / name, tmp)
+    export_onnx(args.out, args.out)
+    atomic.write_text(args.out / "MODEL_CARD.md", card(info, config, evaluation))
+    print(f"bundled {model} -> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
