@@ -28,16 +28,16 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import replace_section  # noqa: E402
-from real_eval import kinect_frame  # noqa: E402
 
 from aispo import atomic  # noqa: E402
+from aispo.data import open_dataset  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 RESULTS = REPO / "benchmarks" / "results"
 
 
 def write_frames(folder: Path, n: int) -> tuple[Path, Path]:
-    frame = kinect_frame(REPO / "tests" / "testdata" / "kinect-glasses")
+    frame = open_dataset(REPO / "tests" / "testdata" / "kinect-glasses", format="transparent_objects")[0]
     colour, depth = folder / "color", folder / "depth"
     colour.mkdir(parents=True)
     depth.mkdir(parents=True)

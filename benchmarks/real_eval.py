@@ -13,7 +13,6 @@ Writes benchmarks/results/real_eval.json and the `real-frames` section of docs/r
 from __future__ import annotations
 
 import argparse
-import gzip
 import sys
 from datetime import UTC, datetime
 from pathlib import Path
@@ -27,7 +26,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from doc_sections import replace_section  # noqa: E402
 
 from aispo import atomic  # noqa: E402
-from aispo.data import Frame, io, open_dataset  # noqa: E402
+from aispo.data import open_dataset  # noqa: E402
 from aispo.evaluate import evaluate  # noqa: E402
 from aispo.methods import get_method  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
@@ -39,18 +38,6 @@ SETS = {  # name -> (format, folder, option)
     "ClearGrasp real D435": ("cleargrasp", TESTDATA / "cleargrasp-real-d435", {"kind": "real"}),
     "ClearGrasp synthetic": ("cleargrasp", TESTDATA / "cleargrasp-synthetic", {"kind": "synthetic"}),
 }
-
-
-def kinect_frame(folder: Path) -> Frame:
-    """The Kinect v1 sample: RGB, float metres depth in an OpenCV FileStorage node (NaN = missing), K."""
-    with gzip.open(folder / "depth.xml.gz", "rt") as f:
-        storage = cv2.FileStorage(f.read(), cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_MEMORY)
-    depth = np.nan_to_num(storage.getNode("depth_image").mat().astype(np.float32), nan=0.0)
-    camera = cv2.FileStorage(str(folder / "camera.yml"), cv2.FILE_STORAGE_READ)
-    K = camera.getNode("camera").getNode("K").mat().astype(np.float64)
-    rgb = io.read_rgb(folder / "image.png")
-    return Frame(rgb=rgb, raw_depth=depth, gt_depth=None, mask=np.zeros(depth.shape, bool), K=K,
-                 source={"id": "kinect-glasses", "path": str(folder)})
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
                          for label, method in methods.items()]
     figure_rows = []
     for frame in [open_dataset(TESTDATA / "cleargrasp-real-d435", format="cleargrasp")[0],
-                  kinect_frame(TESTDATA / "kinect-glasses")]:
+                  open_dataset(TESTDATA / "kinect-glasses", format="transparent_objects")[0]]:
         panels = {label: method(frame) for label, method in methods.items() if label != "raw depth"}
         panels = {"raw": frame.raw_depth, **panels}
         row = preview(frame.rgb, panels, frame.mask if frame.mask.any() else None, gt=frame.gt_depth, height=200)

@@ -28,7 +28,6 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import replace_section  # noqa: E402
-from real_eval import kinect_frame  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.bundled import bundled  # noqa: E402
@@ -152,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
               "machine": machine_info(), "commit": git_commit(),
               "date": datetime.now(UTC).isoformat(timespec="seconds")}
 
-    shown = [real[0], real[1], kinect_frame(TESTDATA / "kinect-glasses"), d415_frame()]
+    shown = [real[0], real[1], open_dataset(TESTDATA / "kinect-glasses", format="transparent_objects")[0], d415_frame()]
     tiles = [overlay(f, predictor.predict(f.rgb, f.raw_depth).mask) for f in shown if f is not None]
     figure = np.concatenate(tiles, axis=1)
     args.figure.parent.mkdir(parents=True, exist_ok=True)

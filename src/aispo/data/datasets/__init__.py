@@ -11,6 +11,7 @@ from .clearpose import ClearPoseDataset
 from .dreds import DredsDataset, StdDataset
 from .synthetic import SyntheticDataset
 from .transcg import TransCGDataset
+from .transparent_objects import TransparentObjectsDataset
 
 FORMATS: dict[str, type[FrameDataset]] = {
     "dreds": DredsDataset,
@@ -19,6 +20,7 @@ FORMATS: dict[str, type[FrameDataset]] = {
     "cleargrasp": ClearGraspDataset,
     "clearpose": ClearPoseDataset,
     "synthetic": SyntheticDataset,
+    "transparent_objects": TransparentObjectsDataset,
 }
 
 
@@ -56,6 +58,7 @@ __all__ = [
     "StdDataset",
     "SyntheticDataset",
     "TransCGDataset",
+    "TransparentObjectsDataset",
     "open_data_spec",
     "open_dataset",
 ]
