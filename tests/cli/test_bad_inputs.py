@@ -83,7 +83,7 @@ CATALOGUE = [  # (what, argument overrides (None = drop the argument), extra fla
     ("json list", {"--intrinsics": "K_list.json"}, [], "expected a JSON object"),
     ("intrinsics of another aspect", {"--intrinsics": "K_other_aspect.json"}, [], "another aspect ratio"),
     ("checkpoint missing", {}, ["--checkpoint", "/nowhere/model"], "checkpoint folder not found"),
-    ("missing --depth", {"--depth": None}, [], "the following arguments are required: --depth"),
+    ("missing --depth", {"--depth": None}, [], "give --rgb and --depth (files, folders or globs), or --bag"),
 ]
 
 
