@@ -90,6 +90,9 @@ class RealSenseSource:
         if self._playback:
             self._player = device.as_playback()
             self._player.set_real_time(False)  # every recorded frame, as fast as completion runs
+            # The pipeline holds one frame set: playback runs only while we wait for the next one (paused from
+            # the start and while a frame is completed), so none is replaced before it is read.
+            self._player.pause()
         self.depth_scale = float(device.first_depth_sensor().get_depth_scale())
         self._align = rs.align(rs.stream.color)
         return self
@@ -102,21 +105,26 @@ class RealSenseSource:
     def __iter__(self) -> Iterator[CapturedFrame]:
         if self._pipeline is None:
             raise RuntimeError("use RealSenseSource as a context manager: `with RealSenseSource.live() as s:`")
-        index = 0
+        index, waited = 0, 0
         while self.max_frames is None or index < self.max_frames:
+            if self._player is not None:
+                self._player.resume()
             ok, frames = self._pipeline.try_wait_for_frames(self.timeout_ms)
+            if self._player is not None:
+                self._player.pause()
             if not ok:
-                if self._playback:
+                waited += self.timeout_ms
+                if self._player is not None and self._player.current_status() == self._rs.playback_status.stopped:
                     return  # the recording has ended
-                raise RuntimeError(f"no frame from the camera within {self.timeout_ms} ms")
+                if self._player is None or waited >= 15 * self.timeout_ms:  # a busy machine delays playback
+                    raise RuntimeError(f"no frame from the {'recording' if self._player else 'camera'} "
+                                       f"within {waited} ms")
+                continue
+            waited = 0
             frame = self._captured(self._align.process(frames), index)
             if frame is None:
                 continue
-            if self._player is not None:
-                self._player.pause()  # the pipeline keeps one frame: without a pause, those read meanwhile drop
             yield frame
-            if self._player is not None:
-                self._player.resume()
             index += 1
 
     def _captured(self, frames, index: int) -> CapturedFrame | None:

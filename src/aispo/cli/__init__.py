@@ -28,6 +28,17 @@ def user_errors() -> tuple[type[BaseException], ...]:
             PermissionError, IsADirectoryError, NotADirectoryError, ValueError)
 
 
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0 (a depth scale in metres per unit, a depth limit in metres)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number of metres per unit (0.001 = mm), got {text}")
+    return value
+
+
 def common_options() -> argparse.ArgumentParser:
     """Options every command takes (a parent parser, so they work after the command's name too)."""
     parent = argparse.ArgumentParser(add_help=False)

@@ -16,18 +16,9 @@ import sys
 from pathlib import Path
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value > 0 or value != value or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number of metres per unit (0.001 = mm), got {text}")
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..inputs import UNITS
+    from . import positive_float
 
     parser.add_argument("--rgb", type=Path,
                         help="colour image (PNG/JPEG, 8 or 16 bit), or a folder / quoted glob of them (batch)")
@@ -37,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--depth", type=Path,
                         help="raw depth aligned to the colour image: 16-bit PNG (millimetres unless --depth-scale), "
                              "EXR or NPY (metres); a folder / glob for a batch, paired with --rgb in name order")
-    parser.add_argument("--depth-scale", type=_positive_float, default=None,
+    parser.add_argument("--depth-scale", type=positive_float, default=None,
                         help="metres per unit of an integer depth image (default 0.001: millimetres, RealSense)")
     parser.add_argument("--depth-unit", choices=sorted(UNITS), default=None,
                         help="the unit the depth file holds, stated: skips the plausibility check of its values")
@@ -49,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "npy or json")
     parser.add_argument("--checkpoint", default=None,
                         help="checkpoint folder or Hugging Face Hub id (default: the bundled model)")
-    parser.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
+    parser.add_argument("--max-depth", type=positive_float, default=None, metavar="M",
                         help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
     parser.add_argument("--no-preview", action="store_true",
                         help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")

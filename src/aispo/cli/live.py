@@ -17,7 +17,7 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .complete import _positive_float
+    from . import positive_float
 
     parser.add_argument("--out", required=True, type=Path, help="folder for one output set per saved frame")
     parser.add_argument("--playback", type=Path, help="a recording (.db3 or .bag) instead of a camera")
@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", default=None, help="checkpoint folder (default: the bundled model)")
     parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch")
     parser.add_argument("--segmenter", default="bundled", help="bundled, a segmenter folder, or none")
-    parser.add_argument("--max-depth", type=_positive_float, default=None, metavar="M",
+    parser.add_argument("--max-depth", type=positive_float, default=None, metavar="M",
                         help="workspace limit in metres")
     parser.add_argument("--no-preview", action="store_true", help="skip preview.png (faster)")
     parser.add_argument("--device", default="cpu")

@@ -14,13 +14,13 @@ from pathlib import Path
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..inputs import UNITS
-    from .complete import _positive_float
+    from . import positive_float
 
     parser.add_argument("--rgb", required=True, type=Path, help="colour image (PNG/JPEG)")
     parser.add_argument("--depth", required=True, type=Path,
                         help="raw depth aligned to the colour image: 16-bit PNG (millimetres unless --depth-scale), "
                              "EXR or NPY (metres)")
-    parser.add_argument("--depth-scale", type=_positive_float, default=None,
+    parser.add_argument("--depth-scale", type=positive_float, default=None,
                         help="metres per unit of an integer depth image (default 0.001: millimetres)")
     parser.add_argument("--depth-unit", choices=sorted(UNITS), default=None, help="the unit the depth file holds")
     parser.add_argument("--checkpoint", type=Path, default=None, help="segmenter folder (default: the bundled one)")

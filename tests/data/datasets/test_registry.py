@@ -12,7 +12,7 @@ from ..layouts import write_dreds_frame, write_exr
 
 
 def test_formats_registered():
-    assert set(FORMATS) == {"dreds", "std", "transcg", "cleargrasp", "clearpose", "synthetic"}
+    assert set(FORMATS) == {"dreds", "std", "transcg", "cleargrasp", "clearpose", "synthetic", "transparent_objects"}
 
 
 def test_unknown_format_missing_folder_and_empty_folder(tmp_path):
