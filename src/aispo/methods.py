@@ -95,9 +95,13 @@ def _learned(default: str) -> MethodFactory:
         folder = checkpoint or bundled(default)
         # The frame's own mask only: a benchmark that let a segmenter fill in masks would measure that instead.
         completer = DepthCompleter.from_pretrained(folder, segmenter=None)  # CheckpointError names the folder
-        # A frame without objects has an empty mask: the API refuses an empty mask given on purpose.
-        return lambda frame: completer.complete(frame.rgb, frame.raw_depth,
-                                                frame.mask if frame.mask.any() else None).depth
+        def method(frame: Frame) -> np.ndarray:
+            if not (frame.raw_depth > 0).any():  # nothing measured to complete from: no depth, as inpainting
+                return np.zeros_like(frame.raw_depth)
+            # A frame without objects has an empty mask: the API refuses an empty mask given on purpose.
+            return completer.complete(frame.rgb, frame.raw_depth, frame.mask if frame.mask.any() else None).depth
+
+        return method
 
     return factory
 
