@@ -141,7 +141,8 @@ def run(args: argparse.Namespace) -> int:
         from ..realsense import RealSenseSource
         from .live import complete_stream
 
-        return complete_stream(RealSenseSource.playback(args.bag), args)
+        with RealSenseSource.playback(args.bag) as source:
+            return complete_stream(source, args)
     if args.rgb is None or args.depth is None:
         raise inputs.InputError("give --rgb and --depth (files, folders or globs), or --bag RECORDING")
     if is_batch(args.rgb) or is_batch(args.depth):

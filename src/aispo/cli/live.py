@@ -39,8 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
-    """Complete every frame of a `RealSenseSource` (started here, after the model is loaded, so a recording
-    does not run ahead while it loads); one output set per `every`-th frame in args.out."""
+    """Complete every frame of an open `RealSenseSource`; one output set per `every`-th frame in args.out."""
     from tqdm import tqdm
 
     from .. import atomic
@@ -57,21 +56,19 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
     saved = []
     bar = tqdm(desc="complete", unit="frame", dynamic_ncols=True, total=source.max_frames)
     try:
-        with source:
-            for frame in source:
-                result = completer.complete(frame.rgb, frame.depth, K=frame.K)
-                bar.update(1)
-                if frame.index % every:
-                    continue
-                name = f"{frame.index:06d}"
-                summary = {"source": str(getattr(args, "playback", None) or getattr(args, "bag", None) or "camera"),
-                           "frame": frame.index, "timestamp_ms": frame.timestamp_ms,
-                           "depth_scale": source.depth_scale, "checkpoint": str(checkpoint),
-                           "size": list(frame.depth.shape)}
-                write_output_set(out / name, frame.rgb, frame.depth, result.depth, result.mask, frame.K, summary,
-                                 max_depth=args.max_depth, mask_source=result.mask_source,
-                                 with_preview=not args.no_preview)
-                saved.append(name)
+        for frame in source:
+            result = completer.complete(frame.rgb, frame.depth, K=frame.K)
+            bar.update(1)
+            if frame.index % every:
+                continue
+            name = f"{frame.index:06d}"
+            summary = {"source": str(getattr(args, "playback", None) or getattr(args, "bag", None) or "camera"),
+                       "frame": frame.index, "timestamp_ms": frame.timestamp_ms, "depth_scale": source.depth_scale,
+                       "checkpoint": str(checkpoint), "size": list(frame.depth.shape)}
+            write_output_set(out / name, frame.rgb, frame.depth, result.depth, result.mask, frame.K, summary,
+                             max_depth=args.max_depth, mask_source=result.mask_source,
+                             with_preview=not args.no_preview)
+            saved.append(name)
     except KeyboardInterrupt:
         print("\naispo: stopped; the frames completed so far are kept", file=sys.stderr)
     finally:
@@ -92,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
         source = RealSenseSource.playback(args.playback, max_frames=args.frames)
     else:
         source = RealSenseSource.live(args.width, args.height, args.fps, args.serial, args.record, args.frames)
-    return complete_stream(source, args, args.every)
+    with source:
+        return complete_stream(source, args, args.every)
 
 
 def register(commands, common) -> None:
