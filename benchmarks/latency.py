@@ -81,7 +81,8 @@ def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int
 
 
 def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> list[dict]:
-    from aispo.export import ONNX_NAME, OnnxNetwork, export_onnx
+    from aispo.backends import ONNX_NAME, OnnxNetwork
+    from aispo.export import export_onnx
 
     config = load_config(preset)
     torch.manual_seed(0)
@@ -92,7 +93,9 @@ def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> lis
         export_s = time.perf_counter() - start
         network = OnnxNetwork(Path(tmp) / "onnx" / ONNX_NAME)
         args, kwargs = inputs(size, "cpu", config.model.input.fill == "inpaint")
-        med, best = median_ms(partial(network, *args, **kwargs), runs, warmup, lambda: None)
+        arrays = {name: t.numpy() for name, t in zip(("rgb", "raw_depth", "mask"), args)} | \
+            {name: t.numpy() for name, t in kwargs.items()}
+        med, best = median_ms(partial(network, arrays), runs, warmup, lambda: None)
     print(f"{preset:>14} onnxruntime fp32 {size[0]}x{size[1]}: {med:7.1f} ms (export {export_s:.0f} s)", flush=True)
     return [{"preset": preset, "backend": "onnxruntime", "device": "cpu", "dtype": "fp32", "size": list(size),
              "median_ms": round(med, 2), "min_ms": round(best, 2), "export_s": round(export_s, 1)}]
