@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-import pyoidn
 
 from . import sensor
 from .render import Renderer
@@ -64,6 +63,8 @@ def render_rgb(renderer: Renderer, camera: Camera, seed: int, rng: np.random.Gen
                look: CameraLook | None = None) -> np.ndarray:
     """(H, W, 3) uint8: path tracing, OIDN with albedo and normal guides (box filter: OIDN needs
     uncorrelated pixels), then auto-exposure and sRGB, or the sampled camera pipeline `look`."""
+    import pyoidn  # here, not at the top: pyoidn imports PyTorch, which `aispo complete` must not wait for
+
     hdr = renderer.render_rgb(camera, seed)
     color = pyoidn.denoise(np.ascontiguousarray(hdr["color"]), np.ascontiguousarray(np.clip(hdr["albedo"], 0, 1)),
                            np.ascontiguousarray(np.clip(hdr["normal"], -1, 1)), hdr=True,
