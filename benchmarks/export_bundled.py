@@ -3,8 +3,10 @@
     python benchmarks/export_bundled.py [--run runs/tiny-aispo] [--prior runs/tiny-prior]
                                         [--data data/synth] [--out checkpoints/aispo-tiny-synth]
 
-Writes OUT/config.json + OUT/model.safetensors (the run's model, unchanged) and OUT/MODEL_CARD.md, and
-benchmarks/results/bundled_model.json. The metrics are measured here, now, on the engine's test split and
+Writes OUT/config.json + OUT/model.safetensors (the run's model, unchanged), OUT/model.onnx (`aispo export`:
+the ONNX Runtime backend) and OUT/MODEL_CARD.md, and benchmarks/results/bundled_model.json; a model with a
+confidence head gets its temperature fitted first (`confidence_calibration.py`, stored in OUT/config.json).
+The metrics are measured here, now, on the engine's test split and
 the real ClearGrasp frames, next to raw depth and OpenCV inpainting.
 """
 
@@ -19,6 +21,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
+sys.path.insert(0, str(REPO / "benchmarks"))
 
 from aispo import atomic  # noqa: E402
 from aispo.checkpoint import read_checkpoint_config  # noqa: E402
@@ -88,6 +91,14 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("model.safetensors", "config.json"):  # weights first: config.json marks a complete folder
         with atomic.writing(args.out / name) as tmp:
             shutil.copyfile(model_dir / name, tmp)
+    (args.out / "model.onnx").unlink(missing_ok=True)  # an older model's export must not outlive it
+    if config.model.decoder.confidence:
+        from confidence_calibration import calibrate
+
+        calibrate(args.out, args.data, write=True)
+    from aispo.export import export_onnx
+
+    export_onnx(args.out, args.out)
 
     results = compare(args.data, {"AISPO (tiny)": args.out}, info, prior_info)["results"]
     ours = results["synthetic_test"][-1]["object"]
@@ -174,8 +185,12 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "project's own synthetic data only, on a 2-core CPU. It is small enough to ship in the repository and "
         "to run on a laptop; it is not the paper's model (the `paper` preset needs DINOv2 weights and GPUs).",
         f"Input: frames keep their aspect (`model.input`: {config.model.input.size[0]}x{config.model.input.size[1]}"
-        f" training size, fit `{config.model.input.fit}`); output `{config.model.decoder.output}` (a correction of a "
-        "push-pull hole fill of the raw depth, so the untrained network starts at inpainting).",
+        f" training size, fit `{config.model.input.fit}`); output `{config.model.decoder.output}` (a correction of the "
+        f"`{config.model.input.fill}` hole fill of the raw depth, so the untrained network starts at inpainting)"
+        + ("; a confidence head (P(depth within 5 %), calibrated: `docs/results.md`, section confidence)."
+           if config.model.decoder.confidence else "."),
+        "Files: `model.safetensors` + `config.json` (PyTorch), `model.onnx` (the same network for ONNX Runtime: "
+        "`--backend onnxruntime`).",
         "",
         "## Data",
         f"- `aispo synth`: {info.get('train_frames')} training frames at {config.model.input.size[0]}x"
@@ -190,7 +205,8 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         f"global batch {prior_info.get('global_batch')}, wall time {prior_info.get('wall_time_s', 0) / 60:.0f} min.",
         f"- Stage 2 (full network, shape encoder frozen): {info.get('steps')} steps ({info.get('epochs', 0):.1f} "
         f"epochs), global batch {info.get('global_batch')}, AdamW lr {config.train.lr:g}, wall time "
-        f"{info.get('wall_time_s', 0) / 60:.0f} min.",
+        f"{info.get('wall_time_s', 0) / 60:.0f} min"
+        + (f", fine-tuned from `{info['init']}` (`aispo train --init`)." if info.get("init") else "."),
         f"- Total {hours:.1f} h on {m['cpu']} ({m['cores']} cores), device {info.get('device')}, commit "
         f"{info.get('commit')}.",
         "",
@@ -219,8 +235,8 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "## Limitations",
         "",
         *[f"- {note}" for note in record["limitations"]],
-        "- Trained for an hour on a CPU: far from converged (validation loss was still falling).",
-        "- The mask of the transparent / specular objects must come from elsewhere (e.g. Grounded-SAM2).",
+        "- Trained for a few hours on a CPU, on a few thousand synthetic frames: far from what the paper's GPUs see.",
+        "- Without a mask, the bundled segmenter's mask is used where this install has one (`aispo segment`).",
         "",
         "## Use",
         "```python",

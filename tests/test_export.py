@@ -24,6 +24,7 @@ def exported(tmp_path_factory):
     config = load_config("tiny")
     model = create_model(config.model)
     torch.nn.init.normal_(model.decoder.head[-1].weight, std=0.05)
+    torch.nn.init.normal_(model.decoder.confidence_head[-1].weight, std=5.0)  # a confidence that varies
     checkpoint = save_model(tmp_path_factory.mktemp("ckpt"), model, config)
     out = tmp_path_factory.mktemp("onnx")
     export_onnx(checkpoint, out)
@@ -44,9 +45,12 @@ def test_onnx_runtime_gives_the_pytorch_depth_at_any_multiple_of_16(exported, si
               "fill": (raw * 0.98).numpy()}
     expected = torch_completer.network(arrays)
     got = network(arrays)
-    assert got.shape == (1, 1, h, w) and got.dtype == np.float32
-    assert np.abs(expected - arrays["fill"]).max() > 0.005  # the head does change the fill (by millimetres)
-    assert np.abs(got - expected).max() < 1e-4  # 0.1 mm; float32 reassociation only
+    assert list(got) == ["depth", "confidence"] == list(expected)
+    assert got["depth"].shape == (1, 1, h, w) and got["depth"].dtype == np.float32
+    assert np.abs(expected["depth"] - arrays["fill"]).max() > 0.005  # the head does change the fill (by mm)
+    assert np.abs(got["depth"] - expected["depth"]).max() < 1e-4  # 0.1 mm; float32 reassociation only
+    assert expected["confidence"].std() > 0.002  # a map, not a constant
+    assert np.abs(got["confidence"] - expected["confidence"]).max() < 1e-4
 
 
 def test_the_onnxruntime_backend_completes_a_real_frame_as_pytorch_does(exported, testdata_dir):
@@ -57,6 +61,8 @@ def test_the_onnxruntime_backend_completes_a_real_frame_as_pytorch_does(exported
     by_onnx = DepthCompleter.from_pretrained(out, backend="onnxruntime").complete(frame.rgb, frame.raw_depth, mask)
     assert by_onnx.depth.shape == frame.raw_depth.shape
     assert np.abs(by_onnx.depth - by_torch.depth).max() < 1e-4
+    assert by_onnx.confidence.shape == frame.raw_depth.shape
+    assert np.abs(by_onnx.confidence - by_torch.confidence).max() < 1e-4
 
 
 def test_missing_corrupt_or_misused_onnx_models_are_clear_errors(exported, tmp_path):

@@ -205,3 +205,30 @@ def test_changed_pixels_and_the_workspace_limit(checkpoint, frame_files, tmp_pat
     assert changed[(raw == 0) & (depth > 0)].all()  # every filled hole is marked
     points, _ = read_ply(out / "cloud.ply")
     assert len(points) == (depth > 0).sum() and points[:, 2].max() <= 0.8 + 1e-6
+
+
+def test_confidence_map_is_written_and_can_thin_the_cloud(checkpoint, frame_files, tmp_path):
+    import cv2
+
+    completer = DepthCompleter.from_pretrained(checkpoint)
+    rgb, raw = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"])
+    mask = cv2.imread(str(frame_files["mask"]), cv2.IMREAD_GRAYSCALE) > 0
+    confidence = completer.complete(rgb, raw, mask).confidence
+    assert confidence.shape == raw.shape and confidence.dtype == np.float32
+    assert 0 <= confidence.min() and confidence.max() <= 1 and confidence.std() > 0
+    cut = float(np.median(confidence))
+    out = tmp_path / "o"
+    assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
+                str(frame_files["mask"]), "--intrinsics", str(frame_files["intrinsics"]), "--min-confidence",
+                f"{cut}", "--no-preview", "--checkpoint", str(checkpoint), "--out", str(out)]) == 0
+    written = cv2.imread(str(out / "confidence.png"), cv2.IMREAD_UNCHANGED)
+    assert written.dtype == np.uint8 and np.abs(written / 255 - confidence).max() <= 0.5 / 255 + 1e-6
+    depth = np.load(out / "depth.npy")
+    points, _ = read_ply(out / "cloud.ply")
+    assert (depth > 0).all()  # the depth maps keep every pixel
+    assert len(points) == ((depth > 0) & (confidence >= cut)).sum() < 0.6 * depth.size
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["min_confidence"] == cut
+    with pytest.raises(SystemExit):
+        cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
+             "--min-confidence", "1.5", "--checkpoint", str(checkpoint), "--out", str(tmp_path / "p")])

@@ -1,7 +1,8 @@
-"""Losses: the affine-invariant target, the alignment, invariance and the stage-2 loss by hand."""
+"""Losses: the affine-invariant target, the alignment, invariance, the stage-2 loss and the confidence loss by hand."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
@@ -10,6 +11,8 @@ from aispo.losses import (
     align_scale_shift,
     align_scale_shift_per_instance,
     completion_loss,
+    confidence_loss,
+    confidence_targets,
     shape_prior_loss,
     sobel_magnitude,
 )
@@ -152,3 +155,26 @@ def test_per_instance_alignment_under_bf16_is_computed_in_float32():
     aligned = align_scale_shift_per_instance(pred, target, inst, valid)
     assert aligned.dtype == torch.float32
     assert torch.allclose(aligned[inst > 0], target[inst > 0], atol=0.05)
+
+
+def test_confidence_targets_follow_the_delta_105_rule():
+    gt = torch.tensor([1.0, 1.0, 1.0, 0.0]).view(1, 1, 1, 4)
+    pred = torch.tensor([1.04, 0.96, 1.06, 1.0]).view(1, 1, 1, 4)
+    right, valid = confidence_targets(pred, gt)
+    assert right.flatten().tolist() == [1.0, 1.0, 0.0, 0.0] and valid.flatten().tolist() == [True] * 3 + [False]
+
+
+def test_confidence_loss_is_low_when_the_logits_say_where_the_depth_is_right():
+    g = torch.Generator().manual_seed(0)
+    gt = 0.5 + torch.rand(2, 1, 16, 16, generator=g)
+    pred = gt * torch.where(torch.rand(2, 1, 16, 16, generator=g) > 0.5, 1.0, 1.2)
+    mask = torch.zeros(2, 1, 16, 16)
+    mask[..., 4:12, 4:12] = 1
+    right, _ = confidence_targets(pred, gt)
+    knowing = confidence_loss((right * 2 - 1) * 8, pred, gt, mask)
+    unsure = confidence_loss(torch.zeros_like(gt), pred, gt, mask)
+    wrong = confidence_loss((1 - right * 2) * 8, pred, gt, mask)
+    assert knowing < 0.01 and abs(float(unsure) - 1.8 * np.log(2)) < 1e-4 and wrong > 10
+    logits = torch.zeros_like(gt, requires_grad=True)
+    confidence_loss(logits, pred, gt, mask).backward()
+    assert torch.isfinite(logits.grad).all() and logits.grad.abs().sum() > 0

@@ -43,3 +43,16 @@ def test_depth_range_uses_valid_pixels_of_every_map():
     lo, hi = depth_range(a, np.full((10, 10), 1.2, np.float32), None)
     assert 0.79 < lo < 0.81 and 1.19 < hi < 1.21
     assert depth_range(np.zeros((4, 4), np.float32)) == (0.0, 1.0)
+
+
+def test_a_confidence_panel_is_drawn_dark_to_yellow():
+    rgb, depth = _frame(60, 80)
+    confidence = np.tile(np.linspace(0, 1, 80, dtype=np.float32), (60, 1))
+    plain = preview(rgb, {"completed": depth}, height=300)
+    image = preview(rgb, {"completed": depth}, confidence=confidence, height=300)
+    assert image.shape[1] > plain.shape[1] * 1.3  # one more panel
+    row = image.astype(int)[150]
+    yellow = (row[:, 0] > 200) & (row[:, 1] > 200) & (row[:, 2] < 60)  # viridis at 1
+    dark = (row[:, 0] < 90) & (row[:, 1] < 40) & (row[:, 2] > 70) & (row[:, 2] < 130)  # viridis at 0: dark purple
+    assert yellow.any() and dark.any()
+    assert np.flatnonzero(yellow).max() > np.flatnonzero(dark).max()  # the map's left (0) dark, its right (1) yellow

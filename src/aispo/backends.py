@@ -1,8 +1,9 @@
 """How the network runs: PyTorch or ONNX Runtime, behind one call.
 
 Both take the named `(1, C, h, w)` float32 arrays of `aispo.preprocess.NetworkInputs.arrays()` (each network
-reads the names it has) and return its float32 output: `(1, 1, h, w)` depth in metres for the completion
-networks, `(1, 2, h, w)` logits for the segmenter. Each imports its library when built, so the ONNX Runtime path of
+reads the names it has) and return its float32 outputs by name (the network's `output_names`): "depth"
+`(1, 1, h, w)` metres and, with a confidence head, "confidence" `(1, 1, h, w)` in [0, 1] for the completion
+networks; "logits" `(1, 2, h, w)` for the segmenter. Each imports its library when built, so the ONNX Runtime path of
 `aispo complete` never imports PyTorch or timm (start-up: `benchmarks/startup.py`).
 """
 
@@ -27,19 +28,20 @@ class TorchNetwork:
 
         self.model = model.eval().to(device)
         self.device = device
-        self.takes = list(inspect.signature(model.forward).parameters)  # the inputs this network reads
+        self.takes = list(inspect.signature(model.inference).parameters)  # the inputs this network reads
+        self.output_names = model.output_names
         # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
         self.bf16 = (device.startswith("cuda") or cpu_has_amx()) if bf16 is None else bf16
 
-    def __call__(self, arrays: dict[str, np.ndarray]) -> np.ndarray:
+    def __call__(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         import torch
 
         tensors = {name: torch.from_numpy(value).to(self.device) for name, value in arrays.items()
                    if name in self.takes}
         with torch.inference_mode(), torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16,
                                                     enabled=self.bf16):
-            out = self.model(**tensors)
-        return out.float().cpu().numpy()
+            outputs = self.model.inference(**tensors)
+        return {name: out.float().cpu().numpy() for name, out in zip(self.output_names, outputs)}
 
 
 class OnnxNetwork:
@@ -62,12 +64,11 @@ class OnnxNetwork:
         except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
             raise CheckpointError(f"{path}: not a loadable ONNX model (truncated or corrupt?): {err}") from None
         self.input_names = [i.name for i in self.session.get_inputs()]
-        self.output_name = self.session.get_outputs()[0].name
+        self.output_names = tuple(o.name for o in self.session.get_outputs())
 
-    def __call__(self, arrays: dict[str, np.ndarray]) -> np.ndarray:
+    def __call__(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         missing = [name for name in self.input_names if name not in arrays]
         if missing:
             raise ValueError(f"the ONNX model needs the input(s) {missing}")
         feeds = {name: np.ascontiguousarray(arrays[name], dtype=np.float32) for name in self.input_names}
-        (out,) = self.session.run([self.output_name], feeds)
-        return out
+        return dict(zip(self.output_names, self.session.run(list(self.output_names), feeds)))

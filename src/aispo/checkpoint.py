@@ -81,10 +81,14 @@ def read_checkpoint_config(folder: str | Path) -> tuple[str, Config, dict[str, A
     return kind, config, record.get("info", {})
 
 
-def load_state(model: nn.Module, state: dict[str, torch.Tensor], source: str) -> None:
-    """`load_state_dict(strict=True)` with an error that lists what does not match."""
+def load_state(model: nn.Module, state: dict[str, torch.Tensor], source: str,
+               allow_missing: bool = False) -> list[str]:
+    """`load_state_dict(strict=True)` with an error that lists what does not match. `allow_missing`: weights the
+    model has and the file lacks keep their initial values (fine-tuning into a model with a new head); returns
+    their names."""
     own = model.state_dict()
     missing = sorted(set(own) - set(state))
+    fresh, missing = (missing, []) if allow_missing else ([], missing)
     unexpected = sorted(set(state) - set(own))
     wrong = sorted(k for k in set(own) & set(state) if own[k].shape != state[k].shape)
     if missing or unexpected or wrong:
@@ -98,7 +102,8 @@ def load_state(model: nn.Module, state: dict[str, torch.Tensor], source: str) ->
             parts.append(f"{len(wrong)} with another shape (e.g. {k}: file {tuple(state[k].shape)}, "
                          f"config {tuple(own[k].shape)})")
         raise CheckpointError(f"{source}: weights do not fit the config: " + "; ".join(parts))
-    model.load_state_dict(state, strict=True)
+    model.load_state_dict(state, strict=not fresh)
+    return fresh
 
 
 def load_model(folder: str | Path, kind: str | None = None) -> tuple[nn.Module, Config]:

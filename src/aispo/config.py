@@ -62,6 +62,11 @@ class DPTConfig:
     # raw depth (measured pixels outside the mask, pulled into the holes), zero at initialisation, so training
     # starts from inpainting instead of from a constant.
     output: str = "metric"
+    # A second head: per pixel, the probability that the depth is within 5 % of the truth (delta 1.05), trained
+    # on detached decoder features (it cannot change the depth); `temperature` divides its logit, fitted on a
+    # held-out split after training (benchmarks/confidence_calibration.py).
+    confidence: bool = False
+    confidence_temperature: float = 1.0
 
 
 # No tabletop RGB-D camera reports more than this; a larger value is almost always millimetres.
@@ -157,6 +162,7 @@ class TrainConfig:
     beta_masked: float
     num_workers: int
     seed: int
+    confidence_weight: float = 0.1  # of the confidence head's loss (binary cross-entropy), when it has one
 
 
 @dataclass

@@ -22,7 +22,20 @@ from . import atomic
 from .backends import ONNX_NAME
 from .checkpoint import CONFIG_NAME, CheckpointError, load_model, read_checkpoint_config
 
-OUTPUTS = {"aispo": "depth", "segmenter": "logits"}  # checkpoint kind -> the graph's output
+EXPORTED_KINDS = ("aispo", "segmenter")
+
+
+class _Inference(nn.Module):
+    """The network's `inference` (its named outputs: depth [, confidence], or logits) as the graph's forward."""
+
+    def __init__(self, model: nn.Module):
+        super().__init__()
+        self.model = model
+
+    def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
+                fill: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+        extra = {name: x for name, x in (("mask", mask), ("fill", fill)) if x is not None}
+        return self.model.inference(rgb, raw_depth, **extra)
 
 def _example_inputs(size: tuple[int, int], names: tuple[str, ...]) -> dict[str, torch.Tensor]:
     h, w = size
@@ -54,8 +67,8 @@ def export_onnx(checkpoint: str | Path, out: str | Path, opset: int = 18) -> Pat
     holds the old export or the new."""
     checkpoint, out = Path(checkpoint), Path(out)
     kind, _, _ = read_checkpoint_config(checkpoint)
-    if kind not in OUTPUTS:
-        raise CheckpointError(f"{checkpoint}: a '{kind}' checkpoint; only {sorted(OUTPUTS)} models are exported")
+    if kind not in EXPORTED_KINDS:
+        raise CheckpointError(f"{checkpoint}: a '{kind}' checkpoint; only {list(EXPORTED_KINDS)} models are exported")
     model, config = load_model(checkpoint)
     model.eval()
     spec = config.model.input
@@ -70,10 +83,12 @@ def export_onnx(checkpoint: str | Path, out: str | Path, opset: int = 18) -> Pat
     out.mkdir(parents=True, exist_ok=True)
     path = out / ONNX_NAME
     with _unfused_window_attention(model), atomic.writing(path) as tmp:
-        program = torch.onnx.export(model, (), kwargs=example, dynamo=True, dynamic_shapes=dynamic,
-                                    input_names=list(names), output_names=[OUTPUTS[kind]], opset_version=opset,
+        program = torch.onnx.export(_Inference(model), (), kwargs=example, dynamo=True, dynamic_shapes=dynamic,
+                                    input_names=list(names), output_names=list(model.output_names),
+                                    opset_version=opset,
                                     verbose=False)
         program.save(str(tmp))
-    with atomic.writing(out / CONFIG_NAME) as tmp:
-        shutil.copyfile(checkpoint / CONFIG_NAME, tmp)
+    if out.resolve() != checkpoint.resolve():  # exported into the checkpoint folder itself: nothing to copy
+        with atomic.writing(out / CONFIG_NAME) as tmp:
+            shutil.copyfile(checkpoint / CONFIG_NAME, tmp)
     return path

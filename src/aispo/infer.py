@@ -28,6 +28,7 @@ class Completion:
     depth: np.ndarray  # (H, W) float32 metres
     mask: np.ndarray | None = None  # (H, W) bool: the transparent / specular pixels the completion used
     mask_source: str = "none"  # MASK_SOURCES: the caller's mask, the segmenter's, or none (holes only)
+    confidence: np.ndarray | None = None  # (H, W) float32 in [0, 1]: P(depth within 5 %), with a confidence head
     points: np.ndarray | None = None  # (N, 3) float32 camera-frame metres, for pixels with depth > 0
     colors: np.ndarray | None = None  # (N, 3) uint8
 
@@ -107,10 +108,12 @@ class DepthCompleter:
         model, config = load_model(folder, kind="aispo")
         return cls(model, config.model.input, device, bf16, segmenter=masks)
 
-    def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        """The network's depth at the input resolution, (H, W) float32 metres."""
+    def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
+        """The network's outputs at the input resolution, each (H, W) float32: "depth" in metres and, for a
+        model with a confidence head, "confidence" in [0, 1]."""
         inputs = preprocess.to_network(rgb, raw_depth, mask, self.input_spec)
-        return preprocess.from_network(self.network(inputs.arrays()), inputs.layout)
+        return {name: preprocess.from_network(out, inputs.layout)
+                for name, out in self.network(inputs.arrays()).items()}
 
     def complete(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray | None = None,
                  K: np.ndarray | None = None, keep_measured: bool = True) -> Completion:
@@ -124,9 +127,10 @@ class DepthCompleter:
             mask, source = self.segmenter.predict(rgb, raw).mask, "predicted"
         elif mask is None:
             mask, source = np.zeros(raw.shape, bool), "none"
-        network = self.predict(rgb, raw, mask)
+        outputs = self.predict(rgb, raw, mask)
+        network = outputs["depth"]
         depth = np.where((raw > 0) & ~mask, raw, network).astype(np.float32) if keep_measured else network
-        result = Completion(depth=depth, mask=mask, mask_source=source)
+        result = Completion(depth=depth, mask=mask, mask_source=source, confidence=outputs.get("confidence"))
         if K is not None:
             result.points, result.colors = backproject(depth, K, rgb)
         return result

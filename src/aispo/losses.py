@@ -167,3 +167,28 @@ def completion_loss(
     full = _masked_l1(pred, gt, valid)
     masked = _masked_l1(pred, gt, objects)
     return {"loss": beta_full * full + beta_masked * masked, "full": full, "masked": masked}
+
+
+DELTA_CONFIDENT = 1.05  # a pixel's depth is "right" when max(pred / gt, gt / pred) < 1.05 (the delta-1.05 metric)
+
+
+def confidence_targets(pred: torch.Tensor, gt_depth: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(right, valid), both (B, 1, H, W): whether the (detached) depth is within `DELTA_CONFIDENT` of the truth,
+    where the truth is known."""
+    valid = _valid_gt(gt_depth)
+    pred = pred.detach().float().clamp_min(_EPS)
+    gt = torch.where(valid, gt_depth.float(), torch.ones_like(pred))
+    return ((torch.maximum(pred / gt, gt / pred) < DELTA_CONFIDENT) & valid).float(), valid
+
+
+def confidence_loss(logits: torch.Tensor, pred: torch.Tensor, gt_depth: torch.Tensor, mask: torch.Tensor,
+                    beta_full: float = 1.0, beta_masked: float = 0.8) -> torch.Tensor:
+    """Binary cross-entropy of the confidence logits `(B, 1, H, W)` against "the depth `pred` is within 5 %",
+    weighted as the completion loss (all valid GT pixels, and the object pixels again): the head learns where
+    the network is right, and the objects are where that is in doubt."""
+    check_image("logits", logits, channels=1, size=pred.shape[-2:], batch=pred.shape[0])
+    right, valid = confidence_targets(pred, gt_depth)
+    bce = F.binary_cross_entropy_with_logits(logits.float(), right, reduction="none")
+    zeros = torch.zeros_like(bce)
+    objects = valid & (as_float_mask("mask", mask) > 0)
+    return beta_full * _masked_l1(bce, zeros, valid) + beta_masked * _masked_l1(bce, zeros, objects)

@@ -4,6 +4,7 @@ previous one's, never a mix (`atomic.output_set`).
     depth.png        uint16 millimetres (ROS 16UC1, RealSense convention), 0 = no depth
     depth.npy        float32 metres
     changed.png      255 where the depth is not the sensor's (filled holes, corrected mask pixels), else 0
+    confidence.png   uint8, 255 x the probability that the depth is within 5 % (a model with a confidence head)
     preview.png      RGB | raw | completed (| ground truth) on one colour scale, the mask overlaid
     cloud.ply        the completed point cloud in the camera frame (when K is known)
     camera_info.yaml the intrinsics as ROS camera_info (when K is known)
@@ -68,33 +69,49 @@ def camera_info_yaml(K: np.ndarray, size: tuple[int, int]) -> str:
 def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth: np.ndarray,
                      mask: np.ndarray | None, K: np.ndarray | None, summary: dict[str, Any],
                      gt: np.ndarray | None = None, max_depth: float | None = None,
-                     mask_source: str = "given", with_preview: bool = True) -> list[str]:
+                     mask_source: str = "given", with_preview: bool = True, confidence: np.ndarray | None = None,
+                     min_confidence: float | None = None) -> list[str]:
     """Write every output of one frame into `folder` as a set; returns the names written. `max_depth`: the
     workspace limit in metres; farther depth is written as 0 (no depth) and left out of the cloud. A mask the
-    segmenter predicted (`mask_source` "predicted") is written as mask.png (0/255), so it can be checked."""
+    segmenter predicted (`mask_source` "predicted") is written as mask.png (0/255), so it can be checked.
+    `confidence` (H, W) in [0, 1] is written as confidence.png; `min_confidence` drops the points below it
+    from the cloud (the depth maps keep every pixel)."""
     written = []
     if max_depth is not None:
         depth = np.where(depth <= max_depth, depth, np.float32(0.0)).astype(np.float32)
     changed = (depth != raw) & (depth > 0)
+    cloud_depth = depth if min_confidence is None or confidence is None else \
+        np.where(confidence >= min_confidence, depth, np.float32(0.0)).astype(np.float32)
     with atomic.output_set(folder) as tmp:
         write_depth(tmp / "depth.png", depth, scale=0.001)
         write_depth(tmp / "depth.npy", depth)
         write_image(tmp / "changed.png", changed.astype(np.uint8) * 255)
         written += ["depth.png (uint16 mm)", "depth.npy (float32 m)", f"changed.png ({changed.mean():.1%} filled)"]
+        if confidence is not None:
+            write_image(tmp / "confidence.png", np.round(np.clip(confidence, 0, 1) * 255).astype(np.uint8))
+            written.append(f"confidence.png (mean {confidence.mean():.2f})")
         if with_preview:  # the slowest file of a set (~0.4 s): batches of many frames may go without
             shown_mask = mask if mask is not None and mask.any() else None
             write_rgb(tmp / "preview.png", preview(rgb, {"raw": raw, "completed": depth}, shown_mask, gt=gt,
-                                                   changed=changed, mask_label=f"mask ({mask_source})"))
+                                                   changed=changed, mask_label=f"mask ({mask_source})",
+                                                   confidence=confidence))
             written.append("preview.png")
         if mask is not None and mask_source == "predicted":
             write_image(tmp / "mask.png", mask.astype(np.uint8) * 255)
             written.append(f"mask.png (predicted, {mask.mean():.1%} of the frame)")
         if K is not None:
-            points, colours = backproject(depth, K, rgb)
+            points, colours = backproject(cloud_depth, K, rgb)
             write_ply(tmp / "cloud.ply", points, colours)
             (tmp / "camera_info.yaml").write_text(camera_info_yaml(K, depth.shape))
             written += [f"cloud.ply ({len(points)} points)", "camera_info.yaml"]
-        record = {**summary, "mask_source": mask_source, "max_depth_m": max_depth,
+        record = {**summary, "mask_source": mask_source, "max_depth_m": max_depth, "min_confidence": min_confidence,
                   "changed_fraction": float(changed.mean()), "written": written}
         (tmp / SUMMARY).write_text(json.dumps(record, indent=2) + "\n")
     return written
+
+
+def write_completion(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, result, K: np.ndarray | None,
+                     summary: dict[str, Any], **options: Any) -> list[str]:
+    """`write_output_set` for an `aispo.infer.Completion`: its depth, mask, the mask's source and confidence."""
+    return write_output_set(folder, rgb, raw, result.depth, result.mask, K, summary, mask_source=result.mask_source,
+                            confidence=result.confidence, **options)

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from . import preprocess
@@ -29,7 +28,7 @@ class MaskPredictor:
     """A trained `MaterialSegmenter` and the input spec it was trained with, on numpy frames."""
 
     def __init__(self, network, input_spec, threshold: float = 0.5):
-        self.network = network  # `aispo.backends`: called on named arrays, returns (1, 2, h, w) logits
+        self.network = network  # `aispo.backends`: called on named arrays, returns {"logits": (1, 2, h, w)}
         self.input_spec = input_spec
         self.threshold = threshold
 
@@ -51,10 +50,9 @@ class MaskPredictor:
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray) -> MaskPrediction:
         """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres (checked by the caller: `aispo.inputs`)."""
         inputs = preprocess.to_network(rgb, raw_depth, np.zeros(raw_depth.shape, bool), self.input_spec)
-        logits = self.network(inputs.arrays())  # (1, 2, h, w)
-        h, w = inputs.layout.scaled
-        probs = 1 / (1 + np.exp(-logits[0, :, :h, :w]))
-        size = (raw_depth.shape[1], raw_depth.shape[0])
-        transparent, specular = (cv2.resize(p, size, interpolation=cv2.INTER_LINEAR) for p in probs)
+        logits = self.network(inputs.arrays())["logits"]  # (1, 2, h, w)
+        # Each class's logits back to the frame (the one resize out), then the probability.
+        transparent, specular = (1 / (1 + np.exp(-preprocess.from_network(logits[:, [c]], inputs.layout)))
+                                 for c in range(logits.shape[1]))
         mask = np.maximum(transparent, specular) > self.threshold
         return MaskPrediction(mask=mask, transparent=transparent, specular=specular)

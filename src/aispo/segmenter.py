@@ -66,6 +66,12 @@ class MaterialSegmenter(nn.Module):
         logits = self.head(x).float()
         return F.interpolate(logits, size=rgb.shape[-2:], mode="bilinear", align_corners=False)
 
+    output_names = ("logits",)
+
+    def inference(self, rgb: torch.Tensor, raw_depth: torch.Tensor) -> tuple[torch.Tensor]:
+        """The outputs `output_names` names (the backends' and the ONNX export's one interface)."""
+        return (self(rgb, raw_depth),)
+
     @classmethod
     def from_config(cls, cfg) -> MaterialSegmenter:
         """From a `SegmenterConfig`."""

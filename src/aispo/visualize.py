@@ -1,6 +1,7 @@
 """Previews a person can read: RGB, the depth maps on one colour scale with a colour bar in metres, the error
 against ground truth (when there is one) with its own bar in millimetres, the pixels the completion changed,
-and the mask with where it came from. Drawn with matplotlib (Agg, no display), returned as an RGB image.
+the network's confidence (when it has a confidence head), and the mask with where it came from. Drawn with
+matplotlib (Agg, no display), returned as an RGB image.
 """
 
 from __future__ import annotations
@@ -40,10 +41,10 @@ def _shrink(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 def preview(rgb: np.ndarray, panels: dict[str, np.ndarray], mask: np.ndarray | None = None,
             gt: np.ndarray | None = None, changed: np.ndarray | None = None, mask_label: str = "mask",
-            height: int = 360) -> np.ndarray:
+            confidence: np.ndarray | None = None, height: int = 360) -> np.ndarray:
     """rgb (H, W, 3) uint8 and named (H, W) depth maps in metres (0 = missing, drawn magenta) -> one
     `(height, W', 3)` uint8 image: RGB | depth panels [| ground truth | |error| vs the last panel] [| changed]
-    [| mask]. Depth panels share one scale (near = red)."""
+    [| confidence (H, W) in [0, 1]] [| mask]. Depth panels share one scale (near = red)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -63,6 +64,8 @@ def preview(rgb: np.ndarray, panels: dict[str, np.ndarray], mask: np.ndarray | N
         tiles.append((f"|{last_name} - gt| mm", "error", error))
     if changed is not None:
         tiles.append((f"changed ({changed.mean():.0%})", "image", _tint(rgb, changed, CHANGED_COLOUR)))
+    if confidence is not None:
+        tiles.append(("confidence (dark 0, yellow 1)", "confidence", confidence))
     if mask is not None:
         tiles.append((mask_label, "image", _tint(rgb, mask, MASK_COLOUR)))
 
@@ -89,6 +92,8 @@ def preview(rgb: np.ndarray, panels: dict[str, np.ndarray], mask: np.ndarray | N
             ax.imshow(image)
         elif kind == "depth":
             depth_image = ax.imshow(np.ma.masked_less_equal(image, 0), cmap=cmap, vmin=lo, vmax=hi)
+        elif kind == "confidence":
+            ax.imshow(image, cmap="viridis", vmin=0.0, vmax=1.0)
         else:
             top = float(np.nanpercentile(error, 99)) if np.isfinite(error).any() else 1.0
             error_image = ax.imshow(error, cmap=matplotlib.colormaps["magma"].with_extremes(bad="black"), vmin=0,

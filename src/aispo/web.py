@@ -45,7 +45,7 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
     """One request: read and check the files, complete, write the output set. Returns the paths the page
     shows and offers, and a summary; an `InputError` names what is wrong with which file."""
     from .data.intrinsics import read_intrinsics
-    from .outputs import write_output_set
+    from .outputs import write_completion
 
     if not rgb_file or not depth_file:
         raise InputError("give a colour image and a depth file (or load the example)")
@@ -60,7 +60,7 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
     out = Path(tempfile.mkdtemp(prefix="aispo-web-")) / "outputs"
     summary = {"rgb": Path(rgb_file).name, "depth": Path(depth_file).name, "size": list(raw.shape),
                "mask_fraction": float(result.mask.mean())}
-    write_output_set(out, rgb, raw, result.depth, result.mask, K, summary, mask_source=result.mask_source)
+    write_completion(out, rgb, raw, result, K, summary)
     shown = {"preview": str(out / "preview.png"), "files": sorted(str(p) for p in out.iterdir()), "cloud": None}
     if result.points is not None:
         shown["cloud"] = str(_display_cloud(result.points, result.colors, out.parent / "view.ply"))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 import torch
 
@@ -76,7 +78,9 @@ def test_backward_reaches_exactly_the_trainable_parameters(variant):
     torch.manual_seed(0)
     model = aispo.create_model(variant, freeze_rgb=True).train()
     rgb, raw, mask = _inputs()
-    model(rgb, raw, mask, fill=_fill(raw, mask)).mean().backward()
+    has_confidence = model.decoder.confidence_head is not None
+    outputs = model(rgb, raw, mask, fill=_fill(raw, mask), with_confidence=has_confidence)
+    sum(out.mean() for out in (outputs if has_confidence else (outputs,))).backward()
     frozen = {id(p) for m in model.frozen_modules() for p in m.parameters()}
     for name, p in model.named_parameters():
         if id(p) in frozen:
@@ -84,6 +88,36 @@ def test_backward_reaches_exactly_the_trainable_parameters(variant):
         else:
             assert p.grad is not None and torch.isfinite(p.grad).all(), f"{name} got no gradient"
             assert p.grad.abs().sum() > 0, f"{name} got a zero gradient"
+
+
+def test_confidence_head_learns_without_bending_the_depth():
+    torch.manual_seed(0)
+    model = aispo.create_model("tiny").train()
+    rgb, raw, mask = _inputs()
+    depth, logits = model(rgb, raw, mask, fill=_fill(raw, mask), with_confidence=True)
+    assert logits.shape == depth.shape and logits.dtype == torch.float32
+    logits.mean().backward()  # the confidence alone: only its own head may move
+    for name, p in model.named_parameters():
+        if name.startswith("decoder.confidence_head."):
+            assert p.grad is not None and p.grad.abs().sum() > 0, name
+        else:
+            assert p.grad is None, f"{name} got a gradient from the confidence"
+    model.eval()
+    with torch.no_grad():
+        names = model.output_names
+        values = model.inference(rgb, raw, mask, fill=_fill(raw, mask))
+    assert names == ("depth", "confidence") and len(values) == 2
+    assert torch.equal(values[0], model(rgb, raw, mask, fill=_fill(raw, mask)))
+    assert values[1].min() >= 0 and values[1].max() <= 1
+
+
+def test_confidence_is_refused_by_a_model_without_its_head():
+    decoder = dataclasses.replace(load_config("tiny").model.decoder, confidence=False)
+    model = aispo.create_model("tiny", decoder=decoder)
+    assert model.output_names == ("depth",) and model.decoder.confidence_head is None
+    rgb, raw, mask = _inputs(batch=1)
+    with pytest.raises(ValueError, match="without a confidence head"):
+        model(rgb, raw, mask, fill=_fill(raw, mask), with_confidence=True)
 
 
 @pytest.mark.parametrize("variant", VARIANTS)

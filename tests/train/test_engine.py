@@ -90,6 +90,26 @@ def test_stage2_learns_with_the_prior_frozen(dataset, prior_run, tmp_path):
     assert any(not torch.equal(final[k], start[k]) for k in moved)
 
 
+def test_init_fine_tunes_a_model_and_starts_a_new_head_fresh(dataset, prior_run, tmp_path):
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(f"name: micro-plain\nbase: {MICRO}\nmodel:\n  decoder:\n    confidence: false\n")
+    first = tmp_path / "first"
+    Trainer(_opts("completion", dataset, first, config=str(plain), prior=prior_run, epochs=2, lr=2e-3)).fit()
+    second = tmp_path / "second"  # no --prior: the shape encoder comes with the initial weights
+    Trainer(_opts("completion", dataset, second, init=first, max_steps=1, lr=1e-3)).fit()
+    before = load_tensors(first / "model" / "model.safetensors")
+    after = load_tensors(second / "model" / "model.safetensors")
+    assert set(after) - set(before) and all(k.startswith("decoder.confidence_head.") for k in set(after) - set(before))
+    for key, value in before.items():
+        if key.startswith("shape_encoder."):
+            assert torch.equal(after[key], value), key  # frozen, as trained
+        elif value.is_floating_point():
+            assert (after[key] - value).abs().max() < 0.01, key  # one AdamW step of lr 1e-3 away, not re-initialised
+    assert json.loads((second / "run.json").read_text())["init"] == str(first)
+    with pytest.raises(TrainingError, match="a 'shape_prior' model; stage completion trains 'aispo'"):
+        Trainer(_opts("completion", dataset, tmp_path / "third", init=prior_run, max_steps=1)).fit()
+
+
 def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "aispo.cli", *args]
 

@@ -72,6 +72,13 @@ class DepthUNet(nn.Module):
             return corrected(base_of_correction(raw_depth, mask, fill, self.fill), out, self.max_depth)
         return torch.sigmoid(out) * self.max_depth
 
+    output_names = ("depth",)
+
+    def inference(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
+                  fill: torch.Tensor | None = None) -> tuple[torch.Tensor]:
+        """The outputs `output_names` names (the backends' and the ONNX export's one interface)."""
+        return (self(rgb, raw_depth, mask, fill),)
+
     @classmethod
     def from_config(cls, cfg) -> DepthUNet:
         """From a `UNetConfig`."""

@@ -40,10 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "npy or json")
     parser.add_argument("--checkpoint", default=None,
                         help="checkpoint folder or Hugging Face Hub id (default: the bundled model)")
-    parser.add_argument("--max-depth", type=positive_float, default=None, metavar="M",
-                        help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
-    parser.add_argument("--no-preview", action="store_true",
-                        help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
+    add_output_arguments(parser)
     parser.add_argument("--segmenter", default="bundled",
                         help="mask predictor for frames without --mask: bundled (default), a segmenter folder, "
                              "or none (only the sensor's holes are filled)")
@@ -51,6 +48,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch",
                         help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32")
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
+
+
+def add_output_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of the written output set (`aispo complete` and `aispo live`)."""
+    from . import positive_float
+
+    parser.add_argument("--max-depth", type=positive_float, default=None, metavar="M",
+                        help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
+    parser.add_argument("--min-confidence", type=probability, default=None, metavar="P",
+                        help="leave pixels whose confidence is below P (0..1) out of the point cloud (models "
+                             "with a confidence head; the depth maps keep every pixel)")
+    parser.add_argument("--no-preview", action="store_true",
+                        help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
+
+
+def probability(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {value}")
+    return value
+
+
+def output_options(args: argparse.Namespace) -> dict:
+    return {"max_depth": args.max_depth, "min_confidence": args.min_confidence, "with_preview": not args.no_preview}
 
 
 GLOB_CHARS = "*?["
@@ -132,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
     from .. import inputs
     from ..bundled import bundled
     from ..infer import DepthCompleter
-    from ..outputs import check_output_folder, write_output_set
+    from ..outputs import check_output_folder, write_completion
 
     if args.bag is not None:
         if args.rgb or args.depth or args.mask or args.intrinsics:
@@ -159,8 +183,7 @@ def run(args: argparse.Namespace) -> int:
         print(line, file=sys.stderr)
     result = completer.complete(rgb, raw, mask, K=K)
     summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, result.mask)
-    written = write_output_set(out, rgb, raw, result.depth, result.mask, K, summary, max_depth=args.max_depth,
-                               mask_source=result.mask_source, with_preview=not args.no_preview)
+    written = write_completion(out, rgb, raw, result, K, summary, **output_options(args))
     print(f"wrote {out}: " + ", ".join(written))
     return 0
 
@@ -173,7 +196,7 @@ def run_batch(args: argparse.Namespace) -> int:
     from .. import atomic, inputs
     from ..bundled import bundled
     from ..infer import DepthCompleter
-    from ..outputs import BATCH, check_output_folder, write_output_set
+    from ..outputs import BATCH, check_output_folder, write_completion
 
     pairs = frame_pairs(args)
     out = check_output_folder(args.out, marker=BATCH)
@@ -194,8 +217,7 @@ def run_batch(args: argparse.Namespace) -> int:
             continue
         result = completer.complete(rgb, raw, mask, K=K)
         summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, result.mask)
-        write_output_set(out / name, rgb, raw, result.depth, result.mask, K, summary, max_depth=args.max_depth,
-                         mask_source=result.mask_source, with_preview=not args.no_preview)
+        write_completion(out / name, rgb, raw, result, K, summary, **output_options(args))
         done.append(name)
     atomic.write_json(out / BATCH, {"checkpoint": str(checkpoint), "frames": done, "failed": failed}, indent=2)
     print(f"wrote {len(done)} output set(s) to {out}" + (f"; {len(failed)} frame(s) skipped" if failed else ""))

@@ -17,7 +17,7 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from . import positive_float
+    from .complete import add_output_arguments
 
     parser.add_argument("--out", required=True, type=Path, help="folder for one output set per saved frame")
     parser.add_argument("--playback", type=Path, help="a recording (.db3 or .bag) instead of a camera")
@@ -32,9 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", default=None, help="checkpoint folder (default: the bundled model)")
     parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch")
     parser.add_argument("--segmenter", default="bundled", help="bundled, a segmenter folder, or none")
-    parser.add_argument("--max-depth", type=positive_float, default=None, metavar="M",
-                        help="workspace limit in metres")
-    parser.add_argument("--no-preview", action="store_true", help="skip preview.png (faster)")
+    add_output_arguments(parser)
     parser.add_argument("--device", default="cpu")
 
 
@@ -45,7 +43,8 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
     from .. import atomic
     from ..bundled import bundled
     from ..infer import DepthCompleter
-    from ..outputs import BATCH, check_output_folder, write_output_set
+    from ..outputs import BATCH, check_output_folder, write_completion
+    from .complete import output_options
 
     out = check_output_folder(args.out, marker=BATCH)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
@@ -65,9 +64,7 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
             summary = {"source": str(getattr(args, "playback", None) or getattr(args, "bag", None) or "camera"),
                        "frame": frame.index, "timestamp_ms": frame.timestamp_ms, "depth_scale": source.depth_scale,
                        "checkpoint": str(checkpoint), "size": list(frame.depth.shape)}
-            write_output_set(out / name, frame.rgb, frame.depth, result.depth, result.mask, frame.K, summary,
-                             max_depth=args.max_depth, mask_source=result.mask_source,
-                             with_preview=not args.no_preview)
+            write_completion(out / name, frame.rgb, frame.depth, result, frame.K, summary, **output_options(args))
             saved.append(name)
     except KeyboardInterrupt:
         print("\naispo: stopped; the frames completed so far are kept", file=sys.stderr)

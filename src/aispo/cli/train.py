@@ -11,6 +11,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/synth or dreds:/data/DREDS")
     parser.add_argument("--out", required=True, type=Path, help="run folder (created)")
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    parser.add_argument("--init", type=Path, help="start from this model's weights (a run or checkpoint folder, e.g. "
+                                                  "the bundled model): fine-tuning; parts new in --config start fresh")
     parser.add_argument("--epochs", type=int, help="override the config's epochs")
     parser.add_argument("--max-steps", type=int, help="stop after this many optimiser steps")
     parser.add_argument("--batch-size", type=int, help="global batch (split across DDP ranks)")
@@ -42,7 +44,7 @@ def _run(stage: str, args: argparse.Namespace) -> int:
 
     opts = TrainOptions(
         stage=stage, config=args.config, data=args.data, out=args.out, prior=getattr(args, "prior", None),
-        resume=args.resume, epochs=args.epochs, max_steps=args.max_steps, batch_size=args.batch_size,
+        init=args.init, resume=args.resume, epochs=args.epochs, max_steps=args.max_steps, batch_size=args.batch_size,
         lr=args.lr, workers=args.workers, device=args.device, amp=args.amp,
         checkpoint_every=args.checkpoint_every, val_split=args.val_split or None,
         max_val_frames=args.max_val_frames,

@@ -43,6 +43,7 @@ model:
     branch_channels: [32, 64, 128, 128]
     features: 48
     output: fill_residual   # a correction of the raw depth's hole fill: starts at inpainting, not at a constant
+    confidence: true        # and a per-pixel P(depth within 5 %) head on detached features
 train:
   lr: 1.0e-3
   weight_decay: 0.01

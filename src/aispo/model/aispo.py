@@ -46,7 +46,9 @@ class AISPO(nn.Module):
             stride=cfg.fusion.stride,
         )
         self.decoder = DPTHead(cfg.fusion.dim, cfg.decoder.branch_channels, cfg.decoder.features,
-                               cfg.max_depth, cfg.decoder.output)
+                               cfg.max_depth, cfg.decoder.output, cfg.decoder.confidence)
+        # What `inference` returns, by name: the backends and the ONNX export name the outputs so.
+        self.output_names = ("depth", "confidence") if cfg.decoder.confidence else ("depth",)
         self._freeze()
 
     # -- frozen parts ---------------------------------------------------------------------------------
@@ -110,14 +112,25 @@ class AISPO(nn.Module):
         return self.forward_intermediates(rgb, raw_depth, mask)["fused"]
 
     def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
-                fill: torch.Tensor | None = None) -> torch.Tensor:
+                fill: torch.Tensor | None = None,
+                with_confidence: bool = False) -> torch.Tensor | tuple[torch.Tensor, torch.Tensor]:
         """RGB `(B, 3, H, W)` in [0, 1], raw depth `(B, 1, H, W)` metres (0 = missing), mask `(B, 1, H, W)`,
         and for `input.fill: inpaint` the hole fill `(B, 1, H, W)` metres -> completed depth `(B, 1, H, W)`
-        in metres, in [0, max_depth]."""
+        in metres, in [0, max_depth]; with `with_confidence` (a model with `decoder.confidence`) also the
+        `(B, 1, H, W)` confidence logits (training uses them; `inference` turns them into probabilities)."""
         fused = self.forward_features(rgb, raw_depth, mask)
         if self.cfg.decoder.output == "fill_residual":
             fill = base_of_correction(raw_depth, mask, fill, self.cfg.input.fill)
-        return self.decoder(fused, out_size=tuple(raw_depth.shape[-2:]), fill=fill)
+        return self.decoder(fused, out_size=tuple(raw_depth.shape[-2:]), fill=fill, with_confidence=with_confidence)
+
+    def inference(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
+                  fill: torch.Tensor | None = None) -> tuple[torch.Tensor, ...]:
+        """The outputs `output_names` names: the depth, and with a confidence head the calibrated probability
+        `(B, 1, H, W)` in [0, 1] that each pixel's depth is within 5 % of the truth."""
+        if self.decoder.confidence_head is None:
+            return (self(rgb, raw_depth, mask, fill),)
+        depth, logits = self(rgb, raw_depth, mask, fill, with_confidence=True)
+        return depth, torch.sigmoid(logits / self.cfg.decoder.confidence_temperature)
 
     def count_parameters(self) -> dict[str, int]:
         """Parameters per submodule (the names of the paper's figure) and in total."""

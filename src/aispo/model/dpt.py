@@ -3,7 +3,9 @@
 Four fused token maps on one grid g are reassembled to g*4, g*2, g, g/2 (1/4 ... 1/32 of a 256 px input at
 g = 16), refined coarse-to-fine by RefineNet fusion blocks, and a small conv head predicts at the input resolution
 either `sigmoid(x) * max_depth` (output "metric", the paper's), or a correction added to a hole fill of the raw
-depth (output "fill_residual", zero at initialisation), clamped to [0, max_depth] either way.
+depth (output "fill_residual", zero at initialisation), clamped to [0, max_depth] either way. With `confidence`, a
+second small head on the same (detached) full-resolution features gives each pixel the logit of "this depth is
+within 5 % of the truth".
 """
 
 from __future__ import annotations
@@ -57,7 +59,7 @@ def _reassemble(channels: int, level: int) -> nn.Module:
 
 class DPTHead(nn.Module):
     def __init__(self, in_dim: int, branch_channels: tuple[int, ...] = (256, 512, 1024, 1024),
-                 features: int = 192, max_depth: float = 3.0, output: str = "metric"):
+                 features: int = 192, max_depth: float = 3.0, output: str = "metric", confidence: bool = False):
         super().__init__()
         self.max_depth = max_depth
         self.output = output
@@ -73,14 +75,18 @@ class DPTHead(nn.Module):
         )
         if output == "fill_residual":
             start_near_zero(self.head[-1])
+        self.confidence_head = nn.Sequential(
+            nn.Conv2d(features // 2, 16, 3, padding=1), nn.ReLU(inplace=True),
+            nn.Conv2d(16, 16, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(16, 1, 1),
+        ) if confidence else None
         # Channels-last weights keep every conv output channels-last (PyTorch follows the weight's format):
         # oneDNN's convolutions run 3-4x faster so on CPU, and use tensor cores on GPU; the values are the same.
         self.to(memory_format=torch.channels_last)
 
-    def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int],
-                fill: torch.Tensor | None = None) -> torch.Tensor:
+    def forward(self, levels: list[torch.Tensor], out_size: tuple[int, int], fill: torch.Tensor | None = None,
+                with_confidence: bool = False) -> torch.Tensor | tuple[torch.Tensor, torch.Tensor]:
         """Four `(B, C, gh, gw)` maps (and for "fill_residual" the `(B, 1, *out_size)` fill) -> `(B, 1,
-        *out_size)` depth in metres."""
+        *out_size)` depth in metres; with `with_confidence` also the `(B, 1, *out_size)` confidence logits."""
         levels = [x.contiguous(memory_format=torch.channels_last) for x in levels]
         feats = [conv(resample(proj(x))) for x, proj, resample, conv
                  in zip(levels, self.project, self.reassemble, self.to_features)]
@@ -93,5 +99,14 @@ class DPTHead(nn.Module):
         if self.output == "fill_residual":
             # A correction of a few centimetres needs no float32 before its last layer; the full-resolution
             # 3x3 conv is the decoder's largest, ~4x faster in bf16 on AMX. Its output adds to the fill in float32.
-            return corrected(fill, run_in_float32(self.head[-1], self.head[:-1](x)), self.max_depth).contiguous()
-        return (torch.sigmoid(run_in_float32(self.head, x)) * self.max_depth).contiguous()
+            depth = corrected(fill, run_in_float32(self.head[-1], self.head[:-1](x)), self.max_depth).contiguous()
+        else:
+            depth = (torch.sigmoid(run_in_float32(self.head, x)) * self.max_depth).contiguous()
+        if not with_confidence:
+            return depth
+        if self.confidence_head is None:
+            raise ValueError("with_confidence: this decoder was built without a confidence head "
+                             "(model.decoder.confidence: false)")
+        # Detached: the confidence learns to judge the depth, never to bend it.
+        logits = run_in_float32(self.confidence_head[-1], self.confidence_head[:-1](x.detach()))
+        return depth, logits.contiguous()

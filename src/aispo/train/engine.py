@@ -25,12 +25,20 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from .. import atomic
-from ..checkpoint import CheckpointError, load_model, read_checkpoint_config, save_model
+from ..checkpoint import (
+    WEIGHTS_NAME,
+    CheckpointError,
+    load_model,
+    load_state,
+    load_tensors,
+    read_checkpoint_config,
+    save_model,
+)
 from ..config import Config, load_config
 from ..data import open_data_spec
 from ..data.loader import FrameTensorDataset, ShardSampler
 from ..data.transforms import FrameTransform
-from ..losses import completion_loss, shape_prior_loss
+from ..losses import completion_loss, confidence_loss, shape_prior_loss
 from ..metrics import frame_metrics, mask_iou, mean_over_images
 from ..registry import create_model, create_shape_prior
 from ..runtime import cpu_has_amx, git_commit
@@ -49,6 +57,7 @@ class TrainOptions:
     data: str  # "FORMAT:PATH"
     out: Path
     prior: Path | None = None
+    init: Path | None = None  # start from this model's weights (fine-tuning); new parts start fresh
     resume: bool = False
     epochs: int | None = None
     max_steps: int | None = None
@@ -69,25 +78,47 @@ class TrainingError(ValueError):
 
 
 # -- models ----------------------------------------------------------------------------------------------
+def _model_folder(path: Path, flag: str, hint: str) -> Path:
+    """A run folder (its `model/`) or a checkpoint folder."""
+    if (path / "model" / "config.json").is_file():
+        return path / "model"
+    if (path / "config.json").is_file():
+        return path
+    raise TrainingError(f"{flag} {path}: no model found (expected {path / 'model' / 'config.json'}); {hint}")
+
+
 def _prior_folder(prior: Path) -> Path:
-    """A stage-1 run folder (its `model/`) or a shape-prior checkpoint folder."""
-    if (prior / "model" / "config.json").is_file():
-        return prior / "model"
-    if (prior / "config.json").is_file():
-        return prior
-    raise TrainingError(f"--prior {prior}: no stage-1 model found (expected {prior / 'model' / 'config.json'}); "
-                        f"run `aispo train-prior` first")
+    return _model_folder(prior, "--prior", "run `aispo train-prior` first")
 
 
-def build_stage_model(stage: str, config: Config, prior: Path | None) -> nn.Module:
+def initialise_from(model: nn.Module, init: Path, stage: str) -> list[str]:
+    """Load the weights of the model `init` names into `model` (a run or checkpoint folder of the same stage);
+    weights this config adds (a new head) keep their initial values. Returns their names."""
+    folder = _model_folder(Path(init), "--init", "expected a run folder or a checkpoint folder")
+    found, _, _ = read_checkpoint_config(folder)
+    if found != KINDS[stage]:
+        raise TrainingError(f"--init {init}: a '{found}' model; stage {stage} trains '{KINDS[stage]}' models")
+    return load_state(model, load_tensors(folder / WEIGHTS_NAME), f"--init {folder}", allow_missing=True)
+
+
+def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path | None = None) -> nn.Module:
     if stage == "prior":
-        return create_shape_prior(config.model)
+        model = create_shape_prior(config.model)
+        if init is not None:
+            initialise_from(model, init, stage)
+        return model
     if (stage == "segmentation") != (config.model.arch == "segmenter"):
         raise TrainingError(f"stage {stage} cannot train model.arch {config.model.arch!r} "
                             f"(`aispo train-segmenter` trains arch 'segmenter', `aispo train` the others)")
     model = create_model(config.model)
+    fresh = initialise_from(model, init, stage) if init is not None else []
+    if fresh:
+        print(f"--init {init}: {len(fresh)} weights new in this config start fresh "
+              f"({', '.join(sorted({k.rsplit('.', 2)[0] for k in fresh})[:4])})", file=sys.stderr)
     if getattr(model, "shape_encoder", None) is None:
         return model
+    if init is not None and not any(k.startswith("shape_encoder.") for k in fresh):
+        return model  # the shape encoder came with the initial weights (frozen, as they were trained)
     if prior is None:
         raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
     folder = _prior_folder(Path(prior))
@@ -118,8 +149,15 @@ def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], con
         out = segmentation_loss(logits, material_targets(batch["instances"], batch["materials"], batch["mask"]))
         out["pred"] = logits
         return out
-    pred = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"))
+    if not (config.model.arch == "aispo" and config.model.decoder.confidence):
+        pred = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"))
+        out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
+        out["pred"] = pred
+        return out
+    pred, logits = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"), with_confidence=True)
     out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
+    out["confidence"] = confidence_loss(logits, pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
+    out["loss"] = out["loss"] + t.confidence_weight * out["confidence"]
     out["pred"] = pred
     return out
 
@@ -186,6 +224,7 @@ class Trainer:
         atomic.write_text(cfg_path, yaml.safe_dump(resolved, sort_keys=False))
         info = {
             "stage": self.opts.stage, "data": self.opts.data, "prior": str(self.opts.prior or ""),
+            "init": str(self.opts.init or ""),
             "command": " ".join(sys.argv), "commit": git_commit(), "world_size": self.dist.world_size,
             "device": str(self.device), "amp_bf16": self.amp, "global_batch": self.batch_size, "lr": self.lr,
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -211,7 +250,9 @@ class Trainer:
         train_set, val_set = self._datasets()
         self._check_or_write_run_files()
         self.dist.barrier()
-        model = build_stage_model(opts.stage, cfg, opts.prior).to(self.device)
+        # A resumed run loads its own checkpoint below; --init only seeds a new run.
+        init = opts.init if not (opts.resume and latest_checkpoint(self.run) is not None) else None
+        model = build_stage_model(opts.stage, cfg, opts.prior, init).to(self.device)
         params = [p for p in model.parameters() if p.requires_grad]
         optimizer = torch.optim.AdamW(params, lr=self.lr, weight_decay=cfg.train.weight_decay)
         steps_per_epoch = len(train_set) // self.batch_size
@@ -278,6 +319,7 @@ class Trainer:
             save_model(self.run / "model", model, cfg, kind=KINDS[opts.stage],
                        info={"steps": step, "epochs": step / steps_per_epoch, "global_batch": self.batch_size,
                              "train_frames": len(train_set), "data": opts.data, "stage": opts.stage,
+                             "init": str(opts.init or ""),
                              "wall_time_s": wall_time(), "world_size": self.dist.world_size,
                              "device": str(self.device), "commit": git_commit()})
         if writer is not None:
