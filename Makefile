@@ -22,6 +22,9 @@ $(STAMP): pyproject.toml
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q torch==2.14.1 torchvision==0.29.1
 	$(PIP) install -q -e ".[all]"
+	@# SAM 2 (the sam2 extra) is a source package: built without CUDA, against the PyTorch installed above
+	$(PIP) install -q "setuptools>=70"
+	SAM2_BUILD_CUDA=0 $(PIP) install -q --no-build-isolation "sam2==1.1.0"
 	touch $(STAMP)
 
 test: setup

@@ -117,3 +117,13 @@ def test_the_segmenter_exports_and_predicts_the_same_mask_on_onnx_runtime(tmp_pa
     assert 0.01 < by_torch.mask.mean() < 0.99
     assert np.abs(by_onnx.transparent - by_torch.transparent).max() < 0.02  # bf16 torch against float32 ONNX
     assert (by_onnx.mask != by_torch.mask).mean() < 0.005
+
+
+def test_backend_auto_takes_onnx_runtime_for_one_frame_of_an_exported_model(exported):
+    from aispo.cli.complete import resolve_backend
+
+    checkpoint, out = exported
+    assert resolve_backend("auto", out, batch=False) == "onnxruntime"
+    assert resolve_backend("auto", out, batch=True) == "torch"  # PyTorch bf16 is faster per frame once loaded
+    assert resolve_backend("auto", checkpoint, batch=False) == "torch"  # no model.onnx there
+    assert resolve_backend("torch", out, batch=False) == "torch"

@@ -58,10 +58,11 @@ BACKENDS = ("torch", "onnxruntime")
 BUNDLED_SEGMENTER = "segmenter-tiny-synth"
 
 
-def _load_segmenter(segmenter: str | Path | None, device: str, backend: str):
-    """The `MaskPredictor` `DepthCompleter.from_pretrained(segmenter=...)` names, or None."""
-    if segmenter is None:
-        return None
+def load_segmenter(segmenter, device: str = "cpu", backend: str = "torch"):
+    """The mask predictor `DepthCompleter.from_pretrained(segmenter=...)` names, or None. An object with
+    `predict(rgb, raw_depth) -> MaskPrediction` (e.g. `aispo.sam2_adapter.Sam2MaskRefiner`) is used as it is."""
+    if segmenter is None or hasattr(segmenter, "predict"):
+        return segmenter
     from .bundled import bundled
     from .segment import MaskPredictor
 
@@ -72,6 +73,8 @@ def _load_segmenter(segmenter: str | Path | None, device: str, backend: str):
             return None  # an install without one: frames without a mask get their holes filled only
     else:
         folder = Path(segmenter)
+    if backend == "onnxruntime" and not (folder / ONNX_NAME).is_file():
+        backend = "torch"  # a segmenter without an export runs on PyTorch beside an exported depth model
     return MaskPredictor.from_pretrained(folder, device=device, backend=backend)
 
 
@@ -89,15 +92,16 @@ class DepthCompleter:
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
-                        backend: str = "torch", segmenter: str | Path | None = "bundled") -> DepthCompleter:
+                        backend: str = "torch", segmenter="bundled") -> DepthCompleter:
         """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
         ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported.
         segmenter: the mask predictor for frames without a mask: "bundled" (the bundled one, if this install
-        has it), a segmenter checkpoint folder, or None (no mask: only the sensor's holes are filled)."""
+        has it), a segmenter checkpoint folder, a predictor object (`aispo.sam2_adapter.Sam2MaskRefiner`), or
+        None (no mask: only the sensor's holes are filled)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
-        masks = _load_segmenter(segmenter, device, backend)
+        masks = load_segmenter(segmenter, device, backend)
         if backend == "onnxruntime":
             kind, config, _ = read_checkpoint_config(folder)
             if kind != "aispo":

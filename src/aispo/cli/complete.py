@@ -44,9 +44,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--segmenter", default="bundled",
                         help="mask predictor for frames without --mask: bundled (default), a segmenter folder, "
                              "or none (only the sensor's holes are filled)")
+    add_sam2_arguments(parser)
     parser.add_argument("--device", default="cpu")
-    parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch",
-                        help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32")
+    parser.add_argument("--backend", choices=("auto", "torch", "onnxruntime"), default="auto",
+                        help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32; auto "
+                             "(default): onnxruntime for one frame when the folder has a model.onnx (start-up ~1 s "
+                             "instead of ~4 s: no PyTorch import), torch for batches (faster per frame once loaded)")
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
 
@@ -133,9 +136,40 @@ def read_frame(rgb_path: Path, depth_path: Path, mask_path: Path | None, args: a
     return rgb, raw, mask, K
 
 
+def resolve_backend(requested: str, checkpoint: str | Path, batch: bool) -> str:
+    """The backend `--backend auto` stands for: see its help."""
+    import importlib.util
+
+    from ..backends import ONNX_NAME
+
+    if requested != "auto":
+        return requested
+    exported = (Path(checkpoint) / ONNX_NAME).is_file() and importlib.util.find_spec("onnxruntime") is not None
+    return "onnxruntime" if exported and not batch else "torch"
+
+
+def add_sam2_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--sam2", type=Path, metavar="WEIGHTS",
+                        help="outline the segmenter's objects again with SAM 2 from these weights (.pt as Meta "
+                             "publishes them, or .safetensors; the sam2 extra), one box prompt per object")
+    parser.add_argument("--sam2-config", default=None, help="SAM 2 size (tiny, small, base_plus, large) or config "
+                                                            "path in the sam2 package (default: from the file name)")
+
+
 def _segmenter(args: argparse.Namespace):
-    """What `--segmenter` names for DepthCompleter.from_pretrained: "bundled", a folder, or None for "none"."""
-    return None if args.segmenter == "none" else args.segmenter
+    """The mask predictor `--segmenter` (and `--sam2`) name for DepthCompleter.from_pretrained: "bundled", a
+    folder, a SAM 2 refiner of one, or None for "none"."""
+    segmenter = None if args.segmenter == "none" else args.segmenter
+    if getattr(args, "sam2", None) is None:
+        return segmenter
+    from ..infer import load_segmenter
+    from ..sam2_adapter import Sam2Error, Sam2MaskRefiner
+
+    base = load_segmenter(segmenter, args.device)
+    if base is None:
+        raise Sam2Error("--sam2 takes its box prompts from the segmenter's mask; this install has no segmenter "
+                        "(or --segmenter none was given)")
+    return Sam2MaskRefiner.from_files(args.sam2, base, args.sam2_config, args.device)
 
 
 def _no_mask_note(completer) -> str:
@@ -175,7 +209,8 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_folder(args.out)
     rgb, raw, mask, K = read_frame(args.rgb, args.depth, args.mask, args, notes)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend,
+    backend = resolve_backend(args.backend, checkpoint, batch=False) if args.device == "cpu" else "torch"
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=backend,
                                                segmenter=_segmenter(args))
     if args.mask is None:
         notes.add(_no_mask_note(completer))
@@ -201,7 +236,8 @@ def run_batch(args: argparse.Namespace) -> int:
     pairs = frame_pairs(args)
     out = check_output_folder(args.out, marker=BATCH)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend,
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device,
+                                               backend=resolve_backend(args.backend, checkpoint, batch=True),
                                                segmenter=_segmenter(args))
     if args.mask is None:
         print(_no_mask_note(completer), file=sys.stderr)

@@ -44,12 +44,13 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
     from ..bundled import bundled
     from ..infer import DepthCompleter
     from ..outputs import BATCH, check_output_folder, write_completion
-    from .complete import output_options
+    from .complete import output_options, resolve_backend
 
     out = check_output_folder(args.out, marker=BATCH)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
     segmenter = None if args.segmenter == "none" else args.segmenter
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=args.backend,
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device,
+                                               backend=resolve_backend(args.backend, checkpoint, batch=True),
                                                segmenter=segmenter)
     out.mkdir(parents=True, exist_ok=True)
     saved = []

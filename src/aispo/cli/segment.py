@@ -15,6 +15,7 @@ from pathlib import Path
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..inputs import UNITS
     from . import positive_float
+    from .complete import add_sam2_arguments
 
     parser.add_argument("--rgb", required=True, type=Path, help="colour image (PNG/JPEG)")
     parser.add_argument("--depth", required=True, type=Path,
@@ -26,6 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", type=Path, default=None, help="segmenter folder (default: the bundled one)")
     parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch")
     parser.add_argument("--probabilities", action="store_true", help="also write OUT.npy: (2, H, W) float32")
+    add_sam2_arguments(parser)
     parser.add_argument("--out", required=True, type=Path, help="mask PNG to write")
 
 
@@ -46,7 +48,12 @@ def run(args: argparse.Namespace) -> int:
         raise inputs.InputError(f"{args.depth} is {raw.shape[1]}x{raw.shape[0]} but {args.rgb} is "
                                 f"{rgb.shape[1]}x{rgb.shape[0]}; align the depth to the colour image first")
     folder = args.checkpoint or bundled(BUNDLED_SEGMENTER)
-    prediction = MaskPredictor.from_pretrained(folder, backend=args.backend).predict(rgb, raw)
+    predictor = MaskPredictor.from_pretrained(folder, backend=args.backend)
+    if args.sam2 is not None:
+        from ..sam2_adapter import Sam2MaskRefiner
+
+        predictor = Sam2MaskRefiner.from_files(args.sam2, predictor, args.sam2_config)
+    prediction = predictor.predict(rgb, raw)
     write_image(args.out, prediction.mask.astype(np.uint8) * 255)
     if args.probabilities:
         with atomic.writing(args.out.with_suffix(".npy")) as tmp, open(tmp, "wb") as f:
