@@ -215,7 +215,7 @@ def test_confidence_map_is_written_and_can_thin_the_cloud(checkpoint, frame_file
     mask = cv2.imread(str(frame_files["mask"]), cv2.IMREAD_GRAYSCALE) > 0
     confidence = completer.complete(rgb, raw, mask).confidence
     assert confidence.shape == raw.shape and confidence.dtype == np.float32
-    assert 0 <= confidence.min() and confidence.max() <= 1 and confidence.std() > 0
+    assert confidence.min() >= 0 and confidence.max() <= 1 and confidence.std() > 0
     cut = float(np.median(confidence))
     out = tmp_path / "o"
     assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
