@@ -18,7 +18,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
 import cv2
@@ -27,11 +26,9 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from doc_sections import replace_section  # noqa: E402
+from doc_sections import publish, record  # noqa: E402
 
-from aispo import atomic  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
-from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 RESULTS = REPO / "benchmarks" / "results"
 
@@ -87,20 +84,14 @@ def main(argv: list[str] | None = None) -> int:
     rows = [measure(args.frames, args.checkpoint, "torch", preview) for preview in (False, True)]
     if args.onnx is not None:
         rows += [measure(args.frames, args.onnx, "onnxruntime", preview) for preview in (False, True)]
-    result = {"benchmark": "batch_fps", "frame": "Kinect v1 glasses 640x480, PNG colour + 16-bit mm depth",
-              "rows": rows, "load_before": list(load_before), "load_after": list(os.getloadavg()),
-              "machine": machine_info(), "commit": git_commit(),
-              "date": datetime.now(UTC).isoformat(timespec="seconds")}
-    atomic.write_json(args.json, result, indent=2)
-    if not args.no_doc:
-        lines = [f"`aispo complete` on a folder of {args.frames} 640x480 frames (`python benchmarks/batch_fps.py`, "
-                 f"load average {load_before[0]:.2f} before, commit {result['commit'][:7]}, "
-                 f"{result['date'][:10]}):",
-                 "", "| backend | preview.png | end to end fps | steady fps |", "|---|---|---:|---:|"]
-        lines += [f"| {r['backend']} | {'yes' if r['preview'] else 'no'} | {r['end_to_end_fps']:.2f} | "
-                  f"{r['steady_fps']:.2f} |" for r in rows]
-        replace_section(REPO / "docs" / "status.md", "batch-fps", "\n".join(lines))
-    print(f"-> {args.json}")
+    result = record("batch_fps", load_before, frame="Kinect v1 glasses 640x480, PNG colour + 16-bit mm depth",
+                    rows=rows)
+    lines = [f"`aispo complete` on a folder of {args.frames} 640x480 frames (`python benchmarks/batch_fps.py`, "
+             f"load average {load_before[0]:.2f} before, commit {result['commit'][:7]}, {result['date'][:10]}):",
+             "", "| backend | preview.png | end to end fps | steady fps |", "|---|---|---:|---:|"]
+    lines += [f"| {r['backend']} | {'yes' if r['preview'] else 'no'} | {r['end_to_end_fps']:.2f} | "
+              f"{r['steady_fps']:.2f} |" for r in rows]
+    publish(result, args.json, None if args.no_doc else "batch-fps", "\n".join(lines))
     return 0
 
 

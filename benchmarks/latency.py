@@ -19,7 +19,6 @@ import statistics
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
 from functools import partial
 from pathlib import Path
 
@@ -28,13 +27,11 @@ import torch
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from doc_sections import replace_section  # noqa: E402
+from doc_sections import publish, record  # noqa: E402
 
-from aispo import atomic  # noqa: E402
 from aispo.checkpoint import save_model  # noqa: E402
 from aispo.config import load_config  # noqa: E402
 from aispo.registry import create_model  # noqa: E402
-from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 RESULTS = REPO / "benchmarks" / "results"
 
@@ -143,14 +140,8 @@ def main(argv: list[str] | None = None) -> int:
 
     versions = {name: md.version(name) for name in ("torch", "timm", "onnxruntime")
                 if name == "torch" or "onnxruntime" in backends}
-    result = {"benchmark": "latency", "runs": args.runs, "rows": rows, "versions": versions,
-              "load_before": list(load_before), "load_after": list(os.getloadavg()),
-              "machine": machine_info(), "commit": git_commit(),
-              "date": datetime.now(UTC).isoformat(timespec="seconds")}
-    atomic.write_json(args.json, result, indent=2)
-    if not args.no_doc:
-        replace_section(REPO / "docs" / "status.md", "latency", markdown(result))
-    print(f"-> {args.json}")
+    result = record("latency", load_before, runs=args.runs, rows=rows, versions=versions)
+    publish(result, args.json, None if args.no_doc else "latency", markdown(result))
     return 0
 
 

@@ -17,22 +17,18 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from doc_sections import replace_section  # noqa: E402
-
-from aispo import atomic  # noqa: E402
-from aispo.runtime import git_commit, machine_info  # noqa: E402
+from doc_sections import publish, record  # noqa: E402
 
 FRAME = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 RESULTS = REPO / "benchmarks" / "results"
 
 
-def one_run(checkpoint: Path | None, backend: str) -> tuple[float, float]:
+def one_run(checkpoint: Path | None, backend: str, preview: bool = True) -> tuple[float, float]:
     """(seconds, peak MB) of one `aispo complete` process."""
     with tempfile.TemporaryDirectory() as out:
         command = [sys.executable, "-m", "aispo.cli", "complete",
@@ -40,7 +36,7 @@ def one_run(checkpoint: Path | None, backend: str) -> tuple[float, float]:
                    "--depth", str(FRAME / "000000080-transparent-depth-img.exr"),
                    "--mask", str(FRAME / "000000080-mask.png"),
                    "--intrinsics", str(FRAME / "camera_intrinsics.yaml"),
-                   "--backend", backend, "--out", str(Path(out) / "set")]
+                   "--backend", backend, "--out", str(Path(out) / "set")] + ([] if preview else ["--no-preview"])
         if checkpoint is not None:
             command += ["--checkpoint", str(checkpoint)]
         start = time.perf_counter()
@@ -52,14 +48,15 @@ def one_run(checkpoint: Path | None, backend: str) -> tuple[float, float]:
         return seconds, usage.ru_maxrss / 1024  # kB on Linux
 
 
-def measure(checkpoint: Path | None, backend: str, runs: int) -> dict:
-    one_run(checkpoint, backend)  # warm the file cache: the first run of a session reads the libraries from disk
-    results = [one_run(checkpoint, backend) for _ in range(runs)]
+def measure(checkpoint: Path | None, backend: str, runs: int, preview: bool = True) -> dict:
+    one_run(checkpoint, backend, preview)  # warm the file cache: a session's first run reads the libraries from disk
+    results = [one_run(checkpoint, backend, preview) for _ in range(runs)]
     seconds = [s for s, _ in results]
-    row = {"backend": backend, "checkpoint": str(checkpoint or "bundled"), "runs": runs,
+    row = {"backend": backend, "checkpoint": str(checkpoint or "bundled"), "runs": runs, "preview": preview,
            "median_s": round(statistics.median(seconds), 3), "min_s": round(min(seconds), 3),
            "peak_mb": round(max(m for _, m in results), 1)}
-    print(f"{backend}: median {row['median_s']:.2f} s, peak {row['peak_mb']:.0f} MB over {runs} runs", flush=True)
+    print(f"{backend} (preview {preview}): median {row['median_s']:.2f} s, peak {row['peak_mb']:.0f} MB over {runs} "
+          "runs", flush=True)
     return row
 
 
@@ -72,22 +69,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-doc", action="store_true")
     args = parser.parse_args(argv)
     load_before = os.getloadavg()
-    rows = [measure(args.checkpoint, "torch", args.runs)]
+    # preview.png (matplotlib) is the slowest output; without it the run ends right after the depth is written
+    rows = [measure(args.checkpoint, "torch", args.runs, preview) for preview in (True, False)]
     if args.onnx is not None:
-        rows.append(measure(args.onnx, "onnxruntime", args.runs))
-    result = {"benchmark": "startup", "frame": "ClearGrasp D435 000000080, 1280x720", "rows": rows,
-              "load_before": list(load_before), "load_after": list(os.getloadavg()), "machine": machine_info(),
-              "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
-    atomic.write_json(args.json, result, indent=2)
-    if not args.no_doc:
-        lines = [f"`aispo complete` on a 1280x720 D435 frame, fresh process each run, "
-                 f"`python benchmarks/startup.py` (load average {load_before[0]:.2f} before, commit "
-                 f"{result['commit'][:7]}, {result['date'][:10]}):", "",
-                 "| backend | checkpoint | median s | peak MB |", "|---|---|---|---|"]
-        lines += [f"| {r['backend']} | {Path(r['checkpoint']).name} | {r['median_s']:.2f} | {r['peak_mb']:.0f} |"
-                  for r in rows]
-        replace_section(REPO / "docs" / "status.md", "startup", "\n".join(lines))
-    print(f"-> {args.json}")
+        rows += [measure(args.onnx, "onnxruntime", args.runs, preview) for preview in (True, False)]
+    result = record("startup", load_before, frame="ClearGrasp D435 000000080, 1280x720", rows=rows)
+    lines = [f"`aispo complete` on a 1280x720 D435 frame, fresh process each run, "
+             f"`python benchmarks/startup.py` (load average {load_before[0]:.2f} before, commit "
+             f"{result['commit'][:7]}, {result['date'][:10]}):", "",
+             "| backend | checkpoint | preview.png | median s | peak MB |", "|---|---|---|---|---|"]
+    lines += [f"| {r['backend']} | {Path(r['checkpoint']).name} | {'yes' if r.get('preview', True) else 'no'} | "
+              f"{r['median_s']:.2f} | {r['peak_mb']:.0f} |" for r in rows]
+    publish(result, args.json, None if args.no_doc else "startup", "\n".join(lines))
     return 0
 
 
