@@ -31,6 +31,13 @@ def card(info: dict, config, evaluation: dict) -> str:
     kept_lines = "\n".join(f"- {name}: {value:.0%}" if value is not None else
                            f"- {name}: AISPO has no MAE advantage over inpainting there, none to keep"
                            for name, value in kept.items())
+    whole = []
+    for name, methods in evaluation["depth"].items():
+        mae = {r["method"]: r["all"]["mae"] * 1000 for r in methods if r.get("all")}
+        if {"raw depth", "AISPO, true mask", "AISPO, predicted mask"} <= set(mae):
+            whole.append(f"- {name}: {mae['AISPO, predicted mask']:.1f} mm with this mask, "
+                         f"{mae['AISPO, true mask']:.1f} mm with the true mask, {mae['raw depth']:.1f} mm raw depth")
+    whole_lines = "\n".join(whole)
     return f"""# segmenter-tiny-synth
 
 The mask predictor of `aispo complete` without `--mask` (`aispo.segmenter.MaterialSegmenter`): two logits per
@@ -53,7 +60,13 @@ Share of AISPO's object-MAE advantage over inpainting kept when AISPO gets this 
 true one:
 {kept_lines}
 
-Limits: trained on synthetic frames only; the real frames above are the only real masks the project has.
+Whole-image depth error (MAE over every pixel with ground truth) of AISPO given this mask, which also counts
+what a wrong mask costs on the pixels it marks by mistake:
+{whole_lines}
+
+Limits: trained on synthetic frames only; the real frames above are the only real masks the project has. On
+them the masks are far from the synthetic ones (see `docs/img/segmentation.png`): coloured opaque objects are
+marked, parts of clear bottles are missed. Give `--mask` (or `--sam2` weights) where the mask matters.
 """
 
 
