@@ -1,6 +1,6 @@
 """Batch-1 forward latency of every network preset, per backend and dtype, in one run: one table.
 
-    python benchmarks/latency.py [--presets tiny,baseline-unet,paper] [--backends torch,onnxruntime]
+    python benchmarks/latency.py [--presets tiny,segmenter,baseline-unet,paper] [--backends torch,onnxruntime]
                                  [--size 256] [--runs 20] [--device cpu|cuda]
 
 Each row: preset x backend x dtype at `--size` squared (the size the issue's targets name) and, for the
@@ -14,6 +14,7 @@ writes benchmarks/results/latency.json and the `latency` section of docs/status.
 from __future__ import annotations
 
 import argparse
+import inspect
 import os
 import statistics
 import sys
@@ -36,15 +37,16 @@ from aispo.registry import create_model  # noqa: E402
 RESULTS = REPO / "benchmarks" / "results"
 
 
-def inputs(size: tuple[int, int], device: str, with_fill: bool):
+def inputs(size: tuple[int, int], device: str, with_fill: bool) -> dict[str, torch.Tensor]:
+    """The named inputs of a network (`inference` takes the ones it reads)."""
     h, w = size
     g = torch.Generator().manual_seed(0)
     rgb = torch.rand(1, 3, h, w, generator=g)
     raw = 0.4 + 0.6 * torch.rand(1, 1, h, w, generator=g)
     mask = torch.zeros(1, 1, h, w)
     mask[..., h // 3: h // 2, w // 3: w // 2] = 1
-    kwargs = {"fill": raw.clone().to(device)} if with_fill else {}
-    return tuple(t.to(device) for t in (rgb, raw, mask)), kwargs
+    named = {"rgb": rgb, "raw_depth": raw, "mask": mask} | ({"fill": raw.clone()} if with_fill else {})
+    return {name: t.to(device) for name, t in named.items()}
 
 
 def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
@@ -65,12 +67,13 @@ def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int
     with_fill = load_config(preset).model.input.fill == "inpaint"
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
     rows = []
+    takes = inspect.signature(model.inference).parameters
     for size in sizes:
-        args, kwargs = inputs(size, device, with_fill)
+        named = {k: v for k, v in inputs(size, device, with_fill).items() if k in takes}
         for dtype in ("fp32", "bf16"):
             autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
             with torch.inference_mode(), autocast:
-                med, best = median_ms(partial(model, *args, **kwargs), runs, warmup, sync)
+                med, best = median_ms(partial(model.inference, **named), runs, warmup, sync)
             rows.append({"preset": preset, "backend": "torch", "device": device, "dtype": dtype,
                          "size": list(size), "median_ms": round(med, 2), "min_ms": round(best, 2)})
             print(f"{preset:>14} torch       {dtype} {size[0]}x{size[1]}: {med:7.1f} ms", flush=True)
@@ -89,9 +92,7 @@ def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> lis
         export_onnx(checkpoint, Path(tmp) / "onnx")
         export_s = time.perf_counter() - start
         network = OnnxNetwork(Path(tmp) / "onnx" / ONNX_NAME)
-        args, kwargs = inputs(size, "cpu", config.model.input.fill == "inpaint")
-        arrays = {name: t.numpy() for name, t in zip(("rgb", "raw_depth", "mask"), args)} | \
-            {name: t.numpy() for name, t in kwargs.items()}
+        arrays = {name: t.numpy() for name, t in inputs(size, "cpu", config.model.input.fill == "inpaint").items()}
         med, best = median_ms(partial(network, arrays), runs, warmup, lambda: None)
     print(f"{preset:>14} onnxruntime fp32 {size[0]}x{size[1]}: {med:7.1f} ms (export {export_s:.0f} s)", flush=True)
     return [{"preset": preset, "backend": "onnxruntime", "device": "cpu", "dtype": "fp32", "size": list(size),
@@ -112,9 +113,9 @@ def markdown(result: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--presets", default="tiny,baseline-unet,paper")
+    parser.add_argument("--presets", default="tiny,segmenter,baseline-unet,paper")
     parser.add_argument("--backends", default="torch,onnxruntime")
-    parser.add_argument("--onnx-presets", default="tiny,baseline-unet")
+    parser.add_argument("--onnx-presets", default="tiny,segmenter,baseline-unet")
     parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--runs", type=int, default=20)
