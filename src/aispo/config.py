@@ -234,61 +234,41 @@ def _build(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None
     """Build `cls` from `values`, each key merged over `base`, so a file may set only some keys. Without a base
     (the paper preset itself) every field without a default must be given."""
     hints = typing.get_type_hints(cls)
-    if base is None:
-        return _build_complete(cls, values, prefix, hints)
-    names = {f.name for f in dataclasses.fields(cls)}
-    changes = {}
-    for key, value in values.items():
-        where = f"{prefix}.{key}" if prefix else key
-        if key not in names:
-            raise ConfigError(f"unknown config key '{where}' (known: {', '.join(sorted(names))})")
-        if cls is Config and key == "model":
-            changes[key] = _build_model(value, where, getattr(base, key))
-        elif dataclasses.is_dataclass(hints[key]) and isinstance(value, dict):
-            changes[key] = _build(hints[key], value, where, getattr(base, key))
-        else:
-            changes[key] = _convert(value, hints[key], where)
-    return dataclasses.replace(base, **changes)
-
-
-def _build_complete(cls: type, values: dict[str, Any], prefix: str, hints: dict[str, Any]) -> Any:
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - set(fields))
     if unknown:
         where = f"{prefix}.{unknown[0]}" if prefix else unknown[0]
         raise ConfigError(f"unknown config key '{where}' (known: {', '.join(sorted(fields))})")
-    required = [n for n, f in fields.items()
-                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
-    missing = [n for n in required if n not in values]
-    if missing:
-        raise ConfigError(f"config section '{prefix or '<top>'}' lacks the key(s) {missing} (start from a preset "
-                          f"with 'base:')")
-    kwargs = {}
+    if base is None:
+        missing = [n for n, f in fields.items() if n not in values
+                   and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+        if missing:
+            raise ConfigError(f"config section '{prefix or '<top>'}' lacks the key(s) {missing} (start from a "
+                              f"preset with 'base:')")
+    built = {}
     for key, value in values.items():
         where = f"{prefix}.{key}" if prefix else key
+        under = getattr(base, key) if base is not None else None
         if cls is Config and key == "model":
-            arch = value.get("arch", "aispo") if isinstance(value, dict) else None
-            if arch not in MODEL_CONFIGS:
-                raise ConfigError(f"config key '{where}.arch': expected one of {tuple(MODEL_CONFIGS)}, got {arch!r}")
-            kwargs[key] = _build(MODEL_CONFIGS[arch], value, where)
+            built[key] = _build_model(value, where, under)
         elif dataclasses.is_dataclass(hints[key]):
             if not isinstance(value, dict):
                 raise ConfigError(f"config key '{where}': expected a mapping, got {value!r}")
-            kwargs[key] = _build(hints[key], value, where)
+            built[key] = _build(hints[key], value, where, under)
         else:
-            kwargs[key] = _convert(value, hints[key], where)
-    return cls(**kwargs)
+            built[key] = _convert(value, hints[key], where)
+    return dataclasses.replace(base, **built) if base is not None else cls(**built)
 
 
 def _build_model(values: Any, where: str, base: Any) -> Any:
     """The model section: its `arch` picks the config type; keys are merged over `base` of the same arch."""
     if not isinstance(values, dict):
         raise ConfigError(f"config key '{where}': expected a mapping, got {values!r}")
-    arch = values.get("arch", base.arch)
+    arch = values.get("arch", base.arch if base is not None else "aispo")
     if arch not in MODEL_CONFIGS:
         raise ConfigError(f"config key '{where}.arch': expected one of {tuple(MODEL_CONFIGS)}, got {arch!r}")
     cls = MODEL_CONFIGS[arch]
-    if not isinstance(base, cls):  # another architecture: only the input contract carries over
+    if base is not None and not isinstance(base, cls):  # another architecture: only the input contract carries over
         shared = {k: _to_plain(dataclasses.asdict(base))[k] for k in ("input", "max_depth") if k not in values}
         return _build(cls, {**shared, **values}, where)
     return _build(cls, values, where, base)
