@@ -46,6 +46,8 @@ def pixel_pairs(completer: DepthCompleter, frames, max_frames: int, stride: int 
     logits, right, objects = [], [], []
     for i in range(min(max_frames, len(frames))):
         frame = frames[i]
+        if not (frame.raw_depth > 0).any():
+            continue  # nothing measured: the completer refuses such a frame (as evaluation skips it)
         mask = frame.mask.astype(bool)
         result = completer.complete(frame.rgb, frame.raw_depth, mask)
         gt = frame.gt_depth
