@@ -49,7 +49,7 @@ def pixel_pairs(completer: DepthCompleter, frames, max_frames: int, stride: int 
         if not (frame.raw_depth > 0).any():
             continue  # nothing measured: the completer refuses such a frame (as evaluation skips it)
         mask = frame.mask.astype(bool)
-        result = completer.complete(frame.rgb, frame.raw_depth, mask)
+        result = completer.complete(frame.rgb, frame.raw_depth, mask if mask.any() else None)
         gt = frame.gt_depth
         valid = np.isfinite(gt) & (gt > 0) & (result.depth > 0)
         keep = np.zeros_like(valid)

@@ -120,7 +120,7 @@ def test_the_segmenter_exports_and_predicts_the_same_mask_on_onnx_runtime(tmp_pa
 
 
 def test_backend_auto_takes_onnx_runtime_for_one_frame_of_an_exported_model(exported):
-    from aispo.cli.complete import resolve_backend
+    from aispo.cli.options import resolve_backend
 
     checkpoint, out = exported
     assert resolve_backend("auto", out, batch=False) == "onnxruntime"

@@ -15,6 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from .options import add_output_arguments, add_sam2_arguments, output_options, resolve_backend
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..inputs import UNITS
@@ -51,33 +53,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default): onnxruntime for one frame when the folder has a model.onnx (start-up ~1 s "
                              "instead of ~4 s: no PyTorch import), torch for batches (faster per frame once loaded)")
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
-
-
-def add_output_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of the written output set (`aispo complete` and `aispo live`)."""
-    from . import positive_float
-
-    parser.add_argument("--max-depth", type=positive_float, default=None, metavar="M",
-                        help="workspace limit in metres: farther depth is written as 0 and left out of the cloud")
-    parser.add_argument("--min-confidence", type=probability, default=None, metavar="P",
-                        help="leave pixels whose confidence is below P (0..1) out of the point cloud (models "
-                             "with a confidence head; the depth maps keep every pixel)")
-    parser.add_argument("--no-preview", action="store_true",
-                        help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
-
-
-def probability(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {value}")
-    return value
-
-
-def output_options(args: argparse.Namespace) -> dict:
-    return {"max_depth": args.max_depth, "min_confidence": args.min_confidence, "with_preview": not args.no_preview}
 
 
 GLOB_CHARS = "*?["
@@ -134,26 +109,6 @@ def read_frame(rgb_path: Path, depth_path: Path, mask_path: Path | None, args: a
     mask = inputs.read_mask(mask_path, raw.shape, notes) if mask_path is not None else None
     K = read_intrinsics(args.intrinsics, raw.shape) if args.intrinsics is not None else None
     return rgb, raw, mask, K
-
-
-def resolve_backend(requested: str, checkpoint: str | Path, batch: bool) -> str:
-    """The backend `--backend auto` stands for: see its help."""
-    import importlib.util
-
-    from ..backends import ONNX_NAME
-
-    if requested != "auto":
-        return requested
-    exported = (Path(checkpoint) / ONNX_NAME).is_file() and importlib.util.find_spec("onnxruntime") is not None
-    return "onnxruntime" if exported and not batch else "torch"
-
-
-def add_sam2_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--sam2", type=Path, metavar="WEIGHTS",
-                        help="outline the segmenter's objects again with SAM 2 from these weights (.pt as Meta "
-                             "publishes them, or .safetensors; the sam2 extra), one box prompt per object")
-    parser.add_argument("--sam2-config", default=None, help="SAM 2 size (tiny, small, base_plus, large) or config "
-                                                            "path in the sam2 package (default: from the file name)")
 
 
 def _segmenter(args: argparse.Namespace):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .complete import add_output_arguments
+    from .options import add_output_arguments
 
     parser.add_argument("--out", required=True, type=Path, help="folder for one output set per saved frame")
     parser.add_argument("--playback", type=Path, help="a recording (.db3 or .bag) instead of a camera")
@@ -44,7 +44,7 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
     from ..bundled import bundled
     from ..infer import DepthCompleter
     from ..outputs import BATCH, check_output_folder, write_completion
-    from .complete import output_options, resolve_backend
+    from .options import output_options, resolve_backend
 
     out = check_output_folder(args.out, marker=BATCH)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))

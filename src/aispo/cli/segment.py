@@ -15,7 +15,7 @@ from pathlib import Path
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..inputs import UNITS
     from . import positive_float
-    from .complete import add_sam2_arguments
+    from .options import add_sam2_arguments
 
     parser.add_argument("--rgb", required=True, type=Path, help="colour image (PNG/JPEG)")
     parser.add_argument("--depth", required=True, type=Path,

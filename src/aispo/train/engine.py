@@ -78,23 +78,23 @@ class TrainingError(ValueError):
 
 
 # -- models ----------------------------------------------------------------------------------------------
-def _model_folder(path: Path, flag: str, hint: str) -> Path:
+def _model_folder(path: Path, flag: str, what: str, hint: str) -> Path:
     """A run folder (its `model/`) or a checkpoint folder."""
     if (path / "model" / "config.json").is_file():
         return path / "model"
     if (path / "config.json").is_file():
         return path
-    raise TrainingError(f"{flag} {path}: no model found (expected {path / 'model' / 'config.json'}); {hint}")
+    raise TrainingError(f"{flag} {path}: no {what} found (expected {path / 'model' / 'config.json'}); {hint}")
 
 
 def _prior_folder(prior: Path) -> Path:
-    return _model_folder(prior, "--prior", "run `aispo train-prior` first")
+    return _model_folder(prior, "--prior", "stage-1 model", "run `aispo train-prior` first")
 
 
 def initialise_from(model: nn.Module, init: Path, stage: str) -> list[str]:
     """Load the weights of the model `init` names into `model` (a run or checkpoint folder of the same stage);
     weights this config adds (a new head) keep their initial values. Returns their names."""
-    folder = _model_folder(Path(init), "--init", "expected a run folder or a checkpoint folder")
+    folder = _model_folder(Path(init), "--init", "model", "give a run folder or a checkpoint folder")
     found, _, _ = read_checkpoint_config(folder)
     if found != KINDS[stage]:
         raise TrainingError(f"--init {init}: a '{found}' model; stage {stage} trains '{KINDS[stage]}' models")
