@@ -149,15 +149,15 @@ def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], con
         out = segmentation_loss(logits, material_targets(batch["instances"], batch["materials"], batch["mask"]))
         out["pred"] = logits
         return out
-    if not (config.model.arch == "aispo" and config.model.decoder.confidence):
-        pred = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"))
-        out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
-        out["pred"] = pred
-        return out
-    pred, logits = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"), with_confidence=True)
+    confidence = config.model.arch == "aispo" and config.model.decoder.confidence
+    extra = {"with_confidence": True} if confidence else {}
+    outputs = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"), **extra)
+    pred, logits = outputs if confidence else (outputs, None)
     out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
-    out["confidence"] = confidence_loss(logits, pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked)
-    out["loss"] = out["loss"] + t.confidence_weight * out["confidence"]
+    if logits is not None:
+        out["confidence"] = confidence_loss(logits, pred, batch["gt_depth"], batch["mask"], t.beta_full,
+                                            t.beta_masked)
+        out["loss"] = out["loss"] + t.confidence_weight * out["confidence"]
     out["pred"] = pred
     return out
 
