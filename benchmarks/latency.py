@@ -87,7 +87,8 @@ def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> lis
     config = load_config(preset)
     torch.manual_seed(0)
     with tempfile.TemporaryDirectory() as tmp:
-        checkpoint = save_model(Path(tmp) / "ckpt", create_model(config.model), config)
+        kind = "segmenter" if config.model.arch == "segmenter" else "aispo"
+        checkpoint = save_model(Path(tmp) / "ckpt", create_model(config.model), config, kind=kind)
         start = time.perf_counter()
         export_onnx(checkpoint, Path(tmp) / "onnx")
         export_s = time.perf_counter() - start
