@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from aispo.grasp.bench import BenchConfig, read_records, record_key, run_bench, summarize
@@ -97,3 +98,27 @@ def test_config_checks(glass_root, grasp_cache):
         _config(glass_root, grasp_cache, proposer="magic")
     with pytest.raises(ValueError, match="frictions"):
         _config(glass_root, grasp_cache, frictions=(0.0,))
+
+
+def test_6dof_planner_grasps_from_gt_and_records_its_candidates(glass_root, grasp_cache):
+    records = run_bench(_config(glass_root, grasp_cache, methods=["gt"], trials=1, proposer="6dof"))
+    assert [r["outcome"] for r in records] == ["success", "success"]
+    for r in records:
+        assert 1 <= r["candidates"] <= 5 and len(r["attempts"]) == 1  # the first candidate held
+        assert r["attempts"][0]["reason"] is None and r["proposal"] == r["attempts"][0]["grasp"]
+        approach, closing = np.array(r["executed"]["approach"]), np.array(r["executed"]["closing"])
+        assert np.linalg.norm(approach) == pytest.approx(1.0) and abs(approach @ closing) < 1e-9
+        assert r["after_hold"]["target_tilt_deg"] < 30
+
+
+def test_failure_causes_of_real_trials(glass_root, grasp_cache):
+    from aispo.grasp.analysis import CAUSES, failure_cause, failure_table
+
+    records = run_bench(_config(glass_root, grasp_cache, methods=["gt", "raw"], trials=1))
+    causes = {(r["method"], r["object_id"]): failure_cause(r) for r in records}
+    assert causes[("gt", 1)] is None and causes[("gt", 2)] is None  # successes have no cause
+    assert causes[("raw", 2)] == "no_grasp_found"  # the can's pixels are holes
+    assert causes[("raw", 1)] in CAUSES[1:-1]  # aimed at the table behind the glass: a named physical cause
+    table = failure_table(records)
+    assert table["gt"]["transparent"] == {"trials": 1}
+    assert table["raw"]["specular"] == {"trials": 1, "failures": 1, "no_grasp_found": 1}

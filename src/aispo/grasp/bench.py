@@ -32,7 +32,8 @@ from ..methods import checked_depth, get_method
 from . import frames as frames_mod
 from .decomposition import default_cache_dir
 from .gripper import MAX_OPENING_M, hand_urdf
-from .proposer import MIN_POINTS, PROPOSERS, NoProposal, antipodal, top_down
+from .planner import plan_grasps
+from .proposer import MIN_POINTS, PROPOSERS, Grasp, NoProposal, antipodal, top_down
 from .scene import decompose_meshes, narrowest_top_width, prepare_assets, world_mesh
 from .stats import mcnemar_exact, wilson_interval
 from .trial import PhysicsParams, TrialSpec, run_trial, settle_shifts, trial_seed
@@ -99,7 +100,7 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
                 key = {"method": method_name, "proposer": config.proposer, "frame": name, "object_id": obj.id,
                        "material": obj.material, "category": obj.category, "true_width_m": widths[obj.id],
                        "visible_px": int((frame.instances == obj.id).sum())}
-                grasp, reason = _propose(config.proposer, depth, frame, obj.id)
+                grasps, reason = _propose(config.proposer, depth, frame, obj.id)
                 for friction in config.frictions:
                     for t in range(config.trials):
                         full = dict(key, friction=friction, trial=t, seed=trial_seed(config.seed, name, obj.id, t))
@@ -107,19 +108,25 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
                         if why:
                             skipped.append(_skip_record(full, why, config.physics))
                         else:
-                            specs.append(TrialSpec(full, grasp, reason, obj.id, assets, urdf, config.physics))
+                            specs.append(TrialSpec(full, grasps, reason, obj.id, assets, urdf, config.physics))
     return specs, skipped
 
 
-def _propose(proposer: str, depth: np.ndarray, frame, target: int):
+def _propose(proposer: str, depth: np.ndarray, frame, target: int) -> tuple[tuple[Grasp, ...], str | None]:
+    """(candidates best first, None) or ((), why there is none)."""
     camera_pose = frame.extra["camera_pose"]
-    points = backproject_world(depth, frame.K, camera_pose, mask=frame.instances == target)
+    viewpoint = camera_pose[:3, 3]
+    in_target = frame.instances == target
+    points = backproject_world(depth, frame.K, camera_pose, mask=in_target)
     try:
         if proposer == "top-down":
-            return top_down(points), None
-        return antipodal(points, camera_pose[:3, 3]), None
+            return (top_down(points),), None
+        if proposer == "antipodal":
+            return (antipodal(points, viewpoint),), None
+        others = backproject_world(depth, frame.K, camera_pose, mask=~in_target)
+        return tuple(plan_grasps(points, others, viewpoint)), None
     except NoProposal as err:
-        return None, str(err)
+        return (), str(err)
 
 
 def _not_judgeable(key: dict, shift: float, physics: PhysicsParams) -> str | None:

@@ -24,7 +24,7 @@ MAX_OPENING_M = 0.08  # 2 x 0.04 finger travel
 FINGER_JOINTS = (0, 1)
 FINGER_FRICTION = 1.0
 HAND_MAX_FORCE_N = 200.0
-FINGER_SPEED_M_S = 0.1
+FINGER_SPEED_M_S = 0.05  # per finger: the hand's 0.1 m/s opening-width speed (frankx Gripper.max_speed)
 
 _URDF = """<?xml version="1.0"?>
 <robot name="panda_hand">
@@ -73,20 +73,23 @@ def hand_urdf(cache_dir: Path) -> Path:
     return path
 
 
-def top_down_orientation(yaw: float) -> tuple[float, float, float, float]:
-    """xyzw quaternion of a hand pointing down (z -> world -z) closing along (cos yaw, sin yaw, 0)."""
-    closing = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    approach = np.array([0.0, 0.0, -1.0])
+def hand_orientation(approach: np.ndarray, closing: np.ndarray) -> tuple[float, float, float, float]:
+    """xyzw quaternion of a hand whose z axis is `approach` and whose y axis (the closing axis) is `closing`."""
+    approach = np.asarray(approach, dtype=np.float64)
+    closing = np.asarray(closing, dtype=np.float64)
     matrix = np.stack([np.cross(closing, approach), closing, approach], axis=1)
     return tuple(float(q) for q in Rotation.from_matrix(matrix).as_quat())
 
 
 class PandaHand:
-    """The hand in one pybullet client, placed so that its pad centre is at `pad_position`."""
+    """The hand in one pybullet client, placed so that its pad centre is at `pad_position`, approaching along
+    `approach` (unit (3,), hand z) and closing along `closing` (unit (3,), hand y)."""
 
-    def __init__(self, client: int, urdf: Path, pad_position: np.ndarray, yaw: float, opening_m: float):
+    def __init__(self, client: int, urdf: Path, pad_position: np.ndarray, approach: np.ndarray,
+                 closing: np.ndarray, opening_m: float):
         self.client = client
-        self.orientation = top_down_orientation(yaw)
+        self.approach = np.asarray(approach, dtype=np.float64)
+        self.orientation = hand_orientation(self.approach, closing)
         origin = self._origin(pad_position)
         self.body = p.loadURDF(str(urdf), origin, self.orientation, physicsClientId=client)
         for joint in FINGER_JOINTS:
@@ -98,18 +101,23 @@ class PandaHand:
                                              childFrameOrientation=self.orientation, physicsClientId=client)
         p.changeConstraint(self.constraint, maxForce=HAND_MAX_FORCE_N, physicsClientId=client)
 
-    @staticmethod
-    def _origin(pad_position: np.ndarray) -> tuple[float, float, float]:
-        # Top-down: the hand origin is PAD_OFFSET_M above the pad centre.
-        return (float(pad_position[0]), float(pad_position[1]), float(pad_position[2] + PAD_OFFSET_M))
+    def _origin(self, pad_position: np.ndarray) -> tuple[float, float, float]:
+        # The hand origin is PAD_OFFSET_M behind the pad centre along the approach direction.
+        origin = np.asarray(pad_position, dtype=np.float64) - PAD_OFFSET_M * self.approach
+        return (float(origin[0]), float(origin[1]), float(origin[2]))
 
     def move_pad_to(self, pad_position: np.ndarray) -> None:
         p.changeConstraint(self.constraint, self._origin(pad_position), self.orientation,
                            maxForce=HAND_MAX_FORCE_N, physicsClientId=self.client)
 
+    def remove(self) -> None:
+        """Take the hand out of the world (before the next attempt)."""
+        p.removeConstraint(self.constraint, physicsClientId=self.client)
+        p.removeBody(self.body, physicsClientId=self.client)
+
     def pad_position(self) -> np.ndarray:
         origin, _ = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
-        return np.array([origin[0], origin[1], origin[2] - PAD_OFFSET_M])
+        return np.asarray(origin) + PAD_OFFSET_M * self.approach
 
     def close(self, force_n: float) -> None:
         for joint in FINGER_JOINTS:

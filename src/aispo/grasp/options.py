@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 MODES = ("auto", "coacd", "hull")  # collision geometry
-PROPOSERS = ("top-down", "antipodal")
+PROPOSERS = ("top-down", "antipodal", "6dof")  # 6dof: aispo.grasp.planner, with retries
 APPROACH_POLICIES = ("stop-and-close", "abort")  # what the hand does on contact while approaching
 
 

@@ -40,13 +40,34 @@ class NoProposal(Exception):
     """The depth gives nothing to grasp; str(err) is the reason recorded in the trial."""
 
 
+DOWN = (0.0, 0.0, -1.0)
+
+
 @dataclass(frozen=True)
 class Grasp:
+    """A parallel-jaw grasp: where the point between the finger pads goes, along which direction the hand
+    approaches it, and along which axis the fingers close.
+
+    The top-down proposers leave `approach` at straight down and `closing` at None, which means the horizontal
+    axis at `yaw`; the 6-DoF planner (`aispo.grasp.planner`) sets both.
+    """
+
     center: tuple[float, float, float]  # pad centre in world, metres
     yaw: float  # closing axis angle in the world xy-plane, radians in [0, pi)
     opening_m: float
     width_m: float  # span the open fingers must clear along the closing axis, as the depth shows it
     too_wide: bool  # the depth says the object is wider than the gripper's opening: tried fully open
+    approach: tuple[float, float, float] = DOWN  # unit vector, the direction the hand moves in
+    closing: tuple[float, float, float] | None = None  # unit vector perpendicular to `approach`
+    score: float = 0.0  # the planner's score (higher is better); 0 for the top-down proposers
+    kind: str = "top-down"  # top-down | inclined | side
+
+    def axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(approach, closing) as unit (3,) float64 arrays."""
+        approach = np.asarray(self.approach, dtype=np.float64)
+        if self.closing is None:
+            return approach, np.array([np.cos(self.yaw), np.sin(self.yaw), 0.0])
+        return approach, np.asarray(self.closing, dtype=np.float64)
 
     def to_dict(self) -> dict:
         return asdict(self)
