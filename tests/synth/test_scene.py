@@ -65,6 +65,23 @@ def test_grasp_recipe_gives_glass_and_metal_objects_the_gripper_can_span():
     assert counts["diffuse"] < counts["specular"]
 
 
+def test_hard_grasp_recipe_packs_more_objects_touching_and_lying():
+    def stats(recipe: str) -> tuple[float, float, float]:
+        counts, lying, gaps = [], 0, []
+        for seed in range(40):
+            sc = scene.sample_scene(seed, "test", (64, 64), recipe=recipe)
+            counts.append(len(sc.instances))
+            lying += sum(inst.shape.lying for inst in sc.instances)
+            xy = np.array([inst.pose[:2, 3] for inst in sc.instances])
+            gaps += [np.sort(np.linalg.norm(xy - p, axis=1))[1] for p in xy]  # distance to the nearest neighbour
+        return float(np.mean(counts)), lying / sum(counts), float(np.median(gaps))
+
+    easy, hard = stats("grasp"), stats("grasp-hard")
+    assert hard[0] >= easy[0] + 1.5  # more objects per scene (measured: 6.8 against 4.8)
+    assert hard[1] > easy[1]  # more of them lying
+    assert hard[2] < 0.8 * easy[2]  # packed closer
+
+
 def test_grasp_width_of_a_lying_object_is_across_its_axis():
     from aispo.synth import objects
 

@@ -67,7 +67,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenes", choices=sorted(RECIPES), default=run.scenes,
                         help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
                              "several camera models, camera-like colour), tabletop (the first training recipe) or "
-                             "grasp (3-6 objects, >= 1 glass and 1 metal, each <= 6.5 cm across, for grasp-bench)")
+                             "grasp (3-6 objects, >= 1 glass and 1 metal, each <= 6.5 cm across, for grasp-bench) or "
+                             "grasp-hard (5-10 of them, packed, half touching, half of the bottles and cans lying)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

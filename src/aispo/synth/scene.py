@@ -96,6 +96,12 @@ RECIPES: dict[str, Recipe] = {
                     camera_pitch_deg=(30.0, 80.0), camera_hfov_deg=(64.0, 72.0), spread_m=(0.12, 0.3),
                     categories=GRASP_CATEGORIES, max_grasp_width_m=GRASP_MAX_WIDTH_M,
                     first_families=("glassware", "metal")),
+    # The harder grasp scenes of a bin-picking user: 5-10 objects packed closer, half of them touching a
+    # neighbour, half of those that can lie (bottles, cans, cylinders) on their side; same widths as "grasp".
+    "grasp-hard": Recipe(object_count=(5, 10), family_p=(0.4, 0.4, 0.2), camera_distance_m=(0.3, 1.2),
+                         camera_pitch_deg=(30.0, 80.0), camera_hfov_deg=(64.0, 72.0), spread_m=(0.06, 0.15),
+                         touching_p=0.5, lying_p=0.5, categories=GRASP_CATEGORIES,
+                         max_grasp_width_m=GRASP_MAX_WIDTH_M, first_families=("glassware", "metal")),
     # What real cameras see: close and far, oblique to top-down, the field of view of several camera models,
     # 1-12 objects (flat, low and lying ones included), objects touching, colour like a real sensor's.
     "varied": Recipe(object_count=(1, 12), family_p=(0.5, 0.2, 0.3), camera_distance_m=(0.25, 1.5),
