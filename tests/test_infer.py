@@ -122,6 +122,18 @@ def test_cli_without_mask_uses_the_segmenter_and_writes_its_mask(checkpoint, seg
     assert "expected a .png file name" in capsys.readouterr().err
 
 
+def test_segmenter_is_loaded_only_for_a_frame_without_a_mask(checkpoint, segmenter, frame_files):
+    completer = DepthCompleter.from_pretrained(checkpoint, segmenter=segmenter)
+    rgb, raw = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"])
+    mask = np.zeros(raw.shape, bool)
+    mask[300:400, 500:700] = True
+    assert completer.complete(rgb, raw, mask).mask_source == "given"
+    assert not completer.segmenter.loaded  # the user's mask: no segmenter network was built
+    assert completer.complete(rgb, raw).mask_source == "predicted" and completer.segmenter.loaded
+    with pytest.raises(CheckpointError, match="not a segmenter"):  # a wrong folder fails at once
+        DepthCompleter.from_pretrained(checkpoint, segmenter=checkpoint)
+
+
 def test_millimetres_declared_as_metres_is_an_error_and_writes_nothing(checkpoint, frame_files, tmp_path, capsys):
     raw = read_depth(frame_files["depth"])
     npy = tmp_path / "mm.npy"

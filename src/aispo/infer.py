@@ -59,12 +59,13 @@ BUNDLED_SEGMENTER = "segmenter-tiny-synth"
 
 
 def load_segmenter(segmenter, device: str = "cpu", backend: str = "torch"):
-    """The mask predictor `DepthCompleter.from_pretrained(segmenter=...)` names, or None. An object with
+    """The mask predictor `DepthCompleter.from_pretrained(segmenter=...)` names, or None; a checkpoint is loaded
+    on its first frame without a mask (`aispo.segment.LazyMaskPredictor`). An object with
     `predict(rgb, raw_depth) -> MaskPrediction` (e.g. `aispo.sam2_adapter.Sam2MaskRefiner`) is used as it is."""
     if segmenter is None or hasattr(segmenter, "predict"):
         return segmenter
     from .bundled import bundled
-    from .segment import MaskPredictor
+    from .segment import LazyMaskPredictor
 
     if segmenter == "bundled":
         try:
@@ -75,7 +76,7 @@ def load_segmenter(segmenter, device: str = "cpu", backend: str = "torch"):
         folder = Path(segmenter)
     if backend == "onnxruntime" and not (folder / ONNX_NAME).is_file():
         backend = "torch"  # a segmenter without an export runs on PyTorch beside an exported depth model
-    return MaskPredictor.from_pretrained(folder, device=device, backend=backend)
+    return LazyMaskPredictor(folder, device=device, backend=backend)
 
 
 class DepthCompleter:

@@ -56,3 +56,27 @@ class MaskPredictor:
                                  for c in range(logits.shape[1]))
         mask = np.maximum(transparent, specular) > self.threshold
         return MaskPrediction(mask=mask, transparent=transparent, specular=specular)
+
+
+class LazyMaskPredictor:
+    """A segmenter checkpoint that is loaded on its first `predict`: frames that come with their own mask never
+    pay for it (building the network or an ONNX Runtime session costs ~0.15-0.5 s and memory). The folder is
+    checked now, so a wrong path fails at once rather than on the first frame without a mask."""
+
+    def __init__(self, folder: str | Path, device: str = "cpu", backend: str = "torch"):
+        from .checkpoint import CheckpointError, read_checkpoint_config
+
+        self.folder, self.device, self.backend = Path(folder), device, backend
+        kind, _, _ = read_checkpoint_config(self.folder)
+        if kind != "segmenter":
+            raise CheckpointError(f"{self.folder}: a '{kind}' checkpoint, not a segmenter")
+        self._predictor: MaskPredictor | None = None
+
+    @property
+    def loaded(self) -> bool:
+        return self._predictor is not None
+
+    def predict(self, rgb: np.ndarray, raw_depth: np.ndarray) -> MaskPrediction:
+        if self._predictor is None:
+            self._predictor = MaskPredictor.from_pretrained(self.folder, self.device, self.backend)
+        return self._predictor.predict(rgb, raw_depth)

@@ -171,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
         notes.add(_no_mask_note(completer))
     for line in notes.lines:
         print(line, file=sys.stderr)
-    result = completer.complete(rgb, raw, mask, K=K)
+    result = completer.complete(rgb, raw, mask)  # the output set back-projects its own (filtered) cloud
     summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, result.mask)
     written = write_completion(out, rgb, raw, result, K, summary, **output_options(args))
     print(f"wrote {out}: " + ", ".join(written))
@@ -206,7 +206,7 @@ def run_batch(args: argparse.Namespace) -> int:
             print(f"aispo complete: skipped {name}: {err}", file=sys.stderr)
             failed.append({"frame": name, "error": str(err)})
             continue
-        result = completer.complete(rgb, raw, mask, K=K)
+        result = completer.complete(rgb, raw, mask)
         summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, result.mask)
         write_completion(out / name, rgb, raw, result, K, summary, **output_options(args))
         done.append(name)

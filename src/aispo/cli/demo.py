@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     gt, raw, mask = frame.gt_depth, frame.raw_depth, frame.mask
     start = time.perf_counter()
     completer = DepthCompleter.from_pretrained(checkpoint)
-    result = completer.complete(frame.rgb, raw, mask, K=frame.K)
+    result = completer.complete(frame.rgb, raw, mask)
     print(f"AISPO ({Path(checkpoint).name}): {1000 * (time.perf_counter() - start):.0f} ms incl. loading")
     methods = {"raw depth": raw, "inpainting (OpenCV NS)": inpaint_depth(raw, mask), "AISPO": result.depth}
     print(f"\nframe {frame.source.get('id')} ({frame.size[1]}x{frame.size[0]}, "

@@ -57,7 +57,7 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
     bar = tqdm(desc="complete", unit="frame", dynamic_ncols=True, total=source.max_frames)
     try:
         for frame in source:
-            result = completer.complete(frame.rgb, frame.depth, K=frame.K)
+            result = completer.complete(frame.rgb, frame.depth)  # write_completion back-projects
             bar.update(1)
             if frame.index % every:
                 continue
