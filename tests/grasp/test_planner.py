@@ -93,3 +93,11 @@ def test_no_points_or_table_only_is_no_proposal():
 def test_too_wide_object_has_no_grasp():
     with pytest.raises(NoProposal, match="no collision-free antipodal grasp"):
         plan_grasps(_visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA)
+
+
+def test_fallback_is_the_top_down_heuristic_last():
+    target = _visible_cylinder(0.03, 0.12)
+    planned = plan_grasps(target, np.empty((0, 3)), CAMERA, fallback=True)
+    assert planned[-1].kind == "fallback" and all(g.kind != "fallback" for g in planned[:-1])
+    only = plan_grasps(_visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA, fallback=True)
+    assert [g.kind for g in only] == ["fallback"] and only[0].too_wide  # nothing antipodal: tried fully open

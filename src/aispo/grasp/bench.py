@@ -124,7 +124,7 @@ def _propose(proposer: str, depth: np.ndarray, frame, target: int) -> tuple[tupl
         if proposer == "antipodal":
             return (antipodal(points, viewpoint),), None
         others = backproject_world(depth, frame.K, camera_pose, mask=~in_target)
-        return tuple(plan_grasps(points, others, viewpoint)), None
+        return tuple(plan_grasps(points, others, viewpoint, fallback=True)), None
     except NoProposal as err:
         return (), str(err)
 

@@ -25,7 +25,8 @@ two contacts' outward normal . closing direction on the surfaces the fingers pre
 closing line, inside any friction cone); + 2 x the pad depth (m, up to 3 cm: deeper grasps hold better);
 - 3 x the horizontal distance (m) from the grasp centre to the middle of the target's extent (torque on
 lift); - 0.15 x the approach's tilt from vertical (radians: straight down is what a bin-picking robot
-reaches most easily). Candidates are returned best first, one per approach direction and closing axis.
+reaches most easily). Candidates are returned best first, one per approach direction and closing axis;
+with `fallback`, the top-down heuristic's grasp comes last (the benchmark's `6dof` proposer uses it).
 
 Hand geometry, in the pad frame (t along the approach from the point between the pads, u along the closing
 axis, v = u x t), from the collision meshes of pybullet_data's franka_panda (hand.obj, finger.obj; the pad
@@ -35,12 +36,13 @@ outside the opening, t in [-46.6, +7.2] mm; the palm |u| <= 104 mm, |v| <= 31.6 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import contextlib
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .gripper import MAX_OPENING_M
-from .proposer import CLEARANCE_M, MIN_MARGIN_M, MIN_POINTS, Grasp, NoProposal, point_normals
+from .proposer import CLEARANCE_M, MIN_MARGIN_M, MIN_POINTS, Grasp, NoProposal, point_normals, top_down
 
 
 @dataclass(frozen=True)
@@ -176,8 +178,9 @@ def _outward(normals: np.ndarray, points: np.ndarray, centroid: np.ndarray) -> n
 
 
 def plan_grasps(target: np.ndarray, others: np.ndarray, viewpoint: np.ndarray, hand: HandBoxes = PANDA,
-                max_candidates: int = 5) -> list[Grasp]:
-    """Collision-free antipodal grasps on `target`, best first (see the module docstring).
+                max_candidates: int = 5, fallback: bool = False) -> list[Grasp]:
+    """Collision-free antipodal grasps on `target`, best first (see the module docstring). `fallback`: append
+    `aispo.grasp.proposer.top_down`'s grasp (kind "fallback") as the last candidate.
 
     target: (N, 3) float world metres (z up, table at z = 0); others: (M, 3); viewpoint: (3,) camera centre.
     Raises NoProposal with the reason when no candidate passes.
@@ -205,10 +208,15 @@ def plan_grasps(target: np.ndarray, others: np.ndarray, viewpoint: np.ndarray, h
             best = _best_on_axes(target, others, normals, centroid, approach, closing, tilt, kind, hand)
             if best is not None:
                 found.append(best)
-    if not found:
-        raise NoProposal("no collision-free antipodal grasp fits the hand (all approaches and closing axes tried)")
     found.sort(key=lambda item: -item[0])
-    return [grasp for _, grasp in found[:max_candidates]]
+    grasps = [grasp for _, grasp in found[:max_candidates]]
+    if fallback:
+        # The top-down heuristic, last: thin glass often shows too little of its sides for the checks.
+        with contextlib.suppress(NoProposal):
+            grasps.append(replace(top_down(target), kind="fallback"))
+    if not grasps:
+        raise NoProposal("no collision-free antipodal grasp fits the hand (all approaches and closing axes tried)")
+    return grasps
 
 
 def _best_on_axes(target, others, normals, centroid, approach, closing, tilt, kind,
