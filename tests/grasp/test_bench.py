@@ -104,7 +104,7 @@ def test_6dof_planner_grasps_from_gt_and_records_its_candidates(glass_root, gras
     records = run_bench(_config(glass_root, grasp_cache, methods=["gt"], trials=1, proposer="6dof"))
     assert [r["outcome"] for r in records] == ["success", "success"]
     for r in records:
-        assert 1 <= r["candidates"] <= 5 and len(r["attempts"]) == 1  # the first candidate held
+        assert 2 <= r["candidates"] <= 6 and len(r["attempts"]) == 1  # planned + the fallback; the first held
         assert r["attempts"][0]["reason"] is None and r["proposal"] == r["attempts"][0]["grasp"]
         approach, closing = np.array(r["executed"]["approach"]), np.array(r["executed"]["closing"])
         assert np.linalg.norm(approach) == pytest.approx(1.0) and abs(approach @ closing) < 1e-9

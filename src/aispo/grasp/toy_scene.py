@@ -9,13 +9,13 @@ meshes (pybullet's rayTestBatch) through pixel centres at integer coordinates, t
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from aispo import atomic
 from aispo.data import io
 from aispo.data.datasets.dreds import write_instance_mask
 
@@ -173,14 +173,15 @@ def write_toy_frame(scene_dir: Path, index: int, objects: list[ToyObject], *, ca
         if save_geometry:
             mesh_rel = f"{prefix.name}_meshes/inst{k:02d}.obj"
             (scene_dir / mesh_rel).parent.mkdir(exist_ok=True)
-            obj.mesh.export(scene_dir / mesh_rel)
+            with atomic.writing(scene_dir / mesh_rel) as tmp:
+                obj.mesh.export(tmp, file_type="obj")
             entry["mesh"] = mesh_rel
         instances.append(entry)
         meta_lines.append(f"{k} 0 {MATERIAL_CODES[obj.material]}")
-    Path(f"{prefix}_meta.txt").write_text("\n".join(meta_lines) + "\n")
+    atomic.write_text(f"{prefix}_meta.txt", "\n".join(meta_lines) + "\n")
     frame = {"format": "aispo-synth", "version": 1, "K": K.tolist(), "resolution": list(size),
              "camera_pose": camera_pose.tolist(), "split": scene_dir.parent.name, "seed": None,
              "instances": instances}
     path = Path(f"{prefix}_frame.json")
-    path.write_text(json.dumps(frame, indent=1))
+    atomic.write_json(path, frame)  # last: a frame whose JSON exists is complete
     return path
