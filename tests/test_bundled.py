@@ -28,3 +28,26 @@ def test_bundled_model_beats_inpainting_on_real_glass(testdata_dir):
         inpainted.append(frame_metrics(filled, frame.gt_depth, frame.mask, "cleargrasp")["object"])
     ours, inpainted = mean_over_images(ours), mean_over_images(inpainted)
     assert ours["mae"] < inpainted["mae"] and ours["delta_110"] > inpainted["delta_110"]
+
+
+@pytest.mark.skipif(not (BUNDLED / "config.json").is_file(), reason="no bundled model in this checkout")
+def test_a_16_9_frame_and_its_4_3_centre_crop_get_the_same_depth_on_the_shared_glass(testdata_dir):
+    """The aspect-true pipeline: the crop reaches the network at the same pixel scale (test_preprocess checks
+    the inputs); what differs is only the context the network's attention sees. Tolerance: a median of 15 mm
+    over the glass pixels, under the D435's own depth noise at 0.7-1 m (~2 % of range); measured 8-9 mm on
+    these frames with the model of 2026-12-16."""
+    import numpy as np
+
+    completer = DepthCompleter.from_pretrained(BUNDLED, segmenter=None)
+    for frame in open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp"):
+        h, w = frame.raw_depth.shape
+        assert (w, h) == (1280, 720)
+        columns = slice((w - h * 4 // 3) // 2, (w + h * 4 // 3) // 2)
+        full = completer.complete(frame.rgb, frame.raw_depth, frame.mask).depth[:, columns]
+        crop = completer.complete(*(np.ascontiguousarray(a[:, columns])
+                                    for a in (frame.rgb, frame.raw_depth, frame.mask))).depth
+        glass = frame.mask[:, columns]
+        assert glass.sum() > 20_000
+        assert np.median(np.abs(full - crop)[glass]) < 0.015
+        assert np.array_equal(full[~glass & (frame.raw_depth[:, columns] > 0)],
+                              crop[~glass & (frame.raw_depth[:, columns] > 0)])  # measured depth is kept in both
