@@ -13,7 +13,8 @@ Causes, checked in this order (the first that applies names the trial):
 | slip_on_lift | held after closing, then fell or slid out on the lift or hold (`dropped`, `one_finger_contact`) |
 | other | anything else (listed with the trial's own reason) |
 
-For trials with several attempts the last attempt is classified (the one whose outcome ended the trial).
+For trials with several attempts the first attempt is classified: its failure is the root cause (a target the
+first attempt knocked over is often toppled by the time the last one comes).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ def failure_cause(record: dict) -> str | None:
         return None
     if record["outcome"] == "no_proposal":
         return "no_grasp_found"
-    attempt = record["attempts"][-1] if record.get("attempts") else record
+    attempt = record["attempts"][0] if record.get("attempts") else record
     reason = attempt.get("reason", record["reason"]) or record["reason"]
     grasp = attempt.get("grasp") or record.get("proposal") or {}
     if grasp.get("too_wide"):
