@@ -51,7 +51,7 @@ def test_can_gets_antipodal_grasps_best_first_clear_of_the_table():
         approach, closing = g.axes()
         assert abs(approach @ closing) < 1e-9
         assert 0.01 <= g.width_m <= MAX_OPENING_M - 0.01
-        assert g.opening_m == pytest.approx(min(g.width_m + 0.015, MAX_OPENING_M))
+        assert g.opening_m == pytest.approx(min(g.width_m + 0.02, MAX_OPENING_M))
         corners = _hand_corners(np.array(g.center), approach, closing, g.opening_m, PANDA)
         assert corners[:, 2].min() >= TABLE_CLEARANCE_M
     best = grasps[0]

@@ -7,7 +7,7 @@ Causes, checked in this order (the first that applies names the trial):
 | no_grasp_found | the proposer returned nothing (`no_proposal`) |
 | too_wide | the depth said the object is wider than the opening; the hand tried fully open |
 | target_toppled | the target turned > `TOPPLE_DEG` before the lift (pushed over on the approach or while closing) |
-| collision_on_approach | the guarded approach stopped on the table or another object > `SHORT_M` before the goal |
+| collision_on_approach | the guarded approach stopped > `SHORT_M` short on anything (target rim, neighbour, table) |
 | empty_close | the fingers closed on nothing of the target (`missed`) |
 | wrong_object | another object rose with the target or instead of it (`other_object_lifted`) |
 | slip_on_lift | held after closing, then fell or slid out on the lift or hold (`dropped`, `one_finger_contact`) |
@@ -41,8 +41,7 @@ def failure_cause(record: dict) -> str | None:
     if (attempt.get("after_close") or {}).get("target_tilt_deg", 0.0) > TOPPLE_DEG:
         return "target_toppled"
     approach = attempt.get("approach") or {}
-    blocked = [w for w in approach.get("with", []) if w != "target"]
-    if approach.get("contact") and blocked and approach.get("short_m", SHORT_M + 1) > SHORT_M:
+    if approach.get("contact") and approach.get("short_m", SHORT_M + 1) > SHORT_M:
         return "collision_on_approach"
     if reason in ("missed", "aborted_on_contact"):
         return "empty_close" if reason == "missed" else "collision_on_approach"

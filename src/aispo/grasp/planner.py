@@ -13,7 +13,7 @@ camera ray (both contacts are then on the silhouette, where a single view sees t
 the target's middle and 1 cm either side; pad depths 2, 3 and 4 cm past the target's first point along the
 approach. A candidate is kept when
   * the target points between the fingers (>= `MIN_POINTS_BETWEEN`) span at least 1 cm and at most the
-    opening less 5 mm per side;
+    opening less 5 mm per side (the hand then opens to the span + 2 cm, at most 8 cm);
   * the contacts are antipodal: at each end of that span the mean outward normal (PCA, flipped away from the
     target's centroid) lies within 60 degrees of the closing line (`MIN_QUALITY`);
   * no other point lies between the fingers (it would be grasped too);
@@ -42,7 +42,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .gripper import MAX_OPENING_M
-from .proposer import CLEARANCE_M, MIN_MARGIN_M, MIN_POINTS, Grasp, NoProposal, point_normals, top_down
+from .proposer import MIN_MARGIN_M, MIN_POINTS, Grasp, NoProposal, point_normals, top_down
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,9 @@ class HandBoxes:
 PANDA = HandBoxes()
 PREGRASP_M = 0.10  # the hand starts this far back along the approach (trial.PhysicsParams.pregrasp_m)
 COLLISION_MARGIN_M = 0.003
+# Opening = span + 2 cm where it fits (the top-down heuristic's 1.5 cm put a fingertip on the rim of lying cans:
+# the seen span is a few mm short of the true one, and execution noise adds up to 6 mm).
+PLANNER_CLEARANCE_M = 0.02
 TABLE_CLEARANCE_M = 0.004
 TABLE_POINTS_BELOW_M = 0.005  # cloud points this close to the table plane are the table
 SIDE_MIN_HEIGHT_M = 0.08
@@ -241,7 +244,7 @@ def _best_on_axes(target, others, normals, centroid, approach, closing, tilt, ki
             width = u_hi - u_lo
             if not MIN_WIDTH_M <= width <= MAX_OPENING_M - 2 * MIN_MARGIN_M:
                 continue
-            opening = min(width + CLEARANCE_M, MAX_OPENING_M)
+            opening = min(width + PLANNER_CLEARANCE_M, MAX_OPENING_M)
             u0 = (u_lo + u_hi) / 2
             intruders = (np.abs(f.ou - u0) < opening / 2) & (np.abs(f.ov - v0) <= hand.finger_half_v) \
                 & (f.ot - t0 >= hand.finger_t[0]) & (f.ot - t0 <= hand.finger_t[1])
