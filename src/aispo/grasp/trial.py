@@ -13,9 +13,10 @@ force between the hand and anything exceeds 20 N, the hand stops where it is and
 
 Retries: a planner may give several candidates, best first; up to `attempts` of them are tried in one trial,
 in the same world (whatever the earlier attempts moved stays moved). The next candidate is tried only when a
-robot would notice the failure from its own sensors: an aborted approach, or fingers that closed on nothing
-(the gap at most `min_gap_m`) after closing or after the hold. A wrong object lifted or a target held by one
-finger ends the trial.
+robot would notice the failure from its own sensors: an approach blocked more than `blocked_m` (1 cm) short
+of the goal (given up at once while candidates are left; the last candidate follows the approach policy), an
+aborted approach, or fingers that closed on nothing (the gap at most `min_gap_m`) after closing or after the
+hold. A wrong object lifted or a target held by one finger ends the trial.
 
 Success (all required, on the final state): the target's centre of mass rises >= 10 cm above its settled
 height after the hold; both fingers touch the target at the end; finger gap > 2 mm; no other object rose more
@@ -66,6 +67,7 @@ class PhysicsParams:
     noise_xy_m: float = 0.002  # execution noise per trial seed (paired across methods)
     noise_yaw_deg: float = 2.0
     attempts: int = 3  # candidates tried per trial (the 6dof planner gives several; top-down proposers one)
+    blocked_m: float = 0.01  # an approach stopped this far short is given up while candidates are left
 
     def __post_init__(self) -> None:
         if self.approach_policy not in APPROACH_POLICIES:
@@ -203,11 +205,12 @@ class _World:
         self.settled = self.orientations()[spec.target]
         record["attempts"] = []
         reason = None
-        for grasp in spec.grasps[:phys.attempts]:
+        candidates = spec.grasps[:phys.attempts]
+        for number, grasp in enumerate(candidates, start=1):
             attempt: dict = {}
             record["attempts"].append(attempt)
             hand = self._hand(attempt, grasp, spec)
-            success, reason, retry = self._attempt(attempt, hand, spec, base_heights)
+            success, reason, retry = self._attempt(attempt, hand, spec, base_heights, last=number == len(candidates))
             attempt["reason"] = reason
             if success or not retry:
                 break
@@ -228,13 +231,16 @@ class _World:
         return PandaHand(self.client, spec.hand_urdf, center - phys.pregrasp_m * approach, approach, closing,
                          grasp.opening_m)
 
-    def _attempt(self, attempt: dict, hand: PandaHand, spec: TrialSpec,
-                 base_heights: dict[int, float]) -> tuple[bool, str | None, bool]:
-        """One candidate from the approach to the end of the hold: (success, reason, worth a retry)."""
+    def _attempt(self, attempt: dict, hand: PandaHand, spec: TrialSpec, base_heights: dict[int, float],
+                 last: bool = True) -> tuple[bool, str | None, bool]:
+        """One candidate from the approach to the end of the hold: (success, reason, worth a retry). With
+        candidates left, an approach blocked more than `blocked_m` short of the goal is given up for the next
+        (the robot knows where it stopped); the last candidate follows the approach policy."""
         phys = self.physics
         approach_info = self._descend(hand, self.goal)
         attempt["approach"] = approach_info
-        if approach_info["contact"] and phys.approach_policy == "abort":
+        blocked = approach_info["contact"] and approach_info["short_m"] > phys.blocked_m
+        if approach_info["contact"] and (phys.approach_policy == "abort" or (blocked and not last)):
             return False, "aborted_on_contact", True
         hand.close(phys.finger_force_n)
         self.run(phys.close_s)
@@ -284,7 +290,8 @@ class _World:
                         "short_m": float(np.linalg.norm(goal - stop)),
                         "with": [names.get(b, "table") for b in touched]}
         self.run(0.05)  # let the hand come to rest at the goal before closing
-        return {"contact": False, "max_force_n": peak, "stopped_at_z_m": float(hand.pad_position()[2]), "with": []}
+        return {"contact": False, "max_force_n": peak, "stopped_at_z_m": float(hand.pad_position()[2]),
+                "short_m": 0.0, "with": []}
 
     def _lift(self, hand: PandaHand) -> None:
         phys = self.physics
