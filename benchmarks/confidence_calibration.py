@@ -160,7 +160,8 @@ def calibrate(checkpoint: Path, data: Path, max_frames: int = 120, write: bool =
     splits["synthetic test"] = report(pixel_pairs(completer, test, max_frames), temperature)
     real = open_dataset(REAL, format="cleargrasp")
     splits["real D435 (ClearGrasp)"] = report(pixel_pairs(completer, real, len(real), stride=1), temperature)
-    result = {"checkpoint": str(checkpoint), "temperature": temperature, "val_frames": min(max_frames, len(val)),
+    shown = checkpoint.resolve().relative_to(REPO) if checkpoint.resolve().is_relative_to(REPO) else checkpoint
+    result = {"checkpoint": str(shown), "temperature": temperature, "val_frames": min(max_frames, len(val)),
               "splits": splits, "machine": machine_info(), "commit": git_commit(),
               "date": datetime.now(UTC).isoformat(timespec="seconds")}
     atomic.write_json(json_path, result, indent=2)

@@ -74,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
 
     model_dir = args.run / "model"
     _, config, info = read_checkpoint_config(model_dir)
+    run_record = args.run / "run.json"  # the learning rate the run used (`aispo train --lr` overrides the config's)
+    if run_record.is_file() and "lr" not in info:
+        info = {**info, "lr": json.loads(run_record.read_text()).get("lr")}
     _, _, prior_info = read_checkpoint_config(args.prior / "model")
     candidate = real_scores(model_dir)
     if (args.out / "config.json").is_file():
@@ -204,7 +207,7 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         f"- Stage 1 (shape prior): {prior_info.get('steps')} steps ({prior_info.get('epochs', 0):.1f} epochs), "
         f"global batch {prior_info.get('global_batch')}, wall time {prior_info.get('wall_time_s', 0) / 60:.0f} min.",
         f"- Stage 2 (full network, shape encoder frozen): {info.get('steps')} steps ({info.get('epochs', 0):.1f} "
-        f"epochs), global batch {info.get('global_batch')}, AdamW lr {config.train.lr:g}, wall time "
+        f"epochs), global batch {info.get('global_batch')}, AdamW lr {info.get('lr') or config.train.lr:g}, wall time "
         f"{info.get('wall_time_s', 0) / 60:.0f} min"
         + (f", fine-tuned from `{info['init']}` (`aispo train --init`)." if info.get("init") else "."),
         f"- Total {hours:.1f} h on {m['cpu']} ({m['cores']} cores), device {info.get('device')}, commit "

@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     for name, depth in methods.items():
         print(_row(name, frame_metrics(depth, gt, mask, "cleargrasp")["object"]))
     summary = {"demo": str(frame.source.get("path")), "checkpoint": str(checkpoint), "size": list(raw.shape)}
-    written = write_output_set(out, frame.rgb, raw, result.depth, mask, frame.K, summary, gt=gt)
+    written = write_output_set(out, frame.rgb, raw, result.depth, mask, frame.K, summary, gt=gt,
+                               confidence=result.confidence)
     print(f"\nwrote {out}: " + ", ".join(written))
     return 0
 

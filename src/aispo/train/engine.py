@@ -318,6 +318,7 @@ class Trainer:
         if self.dist.is_main:
             save_model(self.run / "model", model, cfg, kind=KINDS[opts.stage],
                        info={"steps": step, "epochs": step / steps_per_epoch, "global_batch": self.batch_size,
+                             "lr": float(scheduler.base_lrs[0]),
                              "train_frames": len(train_set), "data": opts.data, "stage": opts.stage,
                              "init": str(opts.init or ""),
                              "wall_time_s": wall_time(), "world_size": self.dist.world_size,
