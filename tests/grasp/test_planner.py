@@ -14,18 +14,9 @@ from aispo.grasp.planner import (
 )
 from aispo.grasp.proposer import NoProposal
 
+from .test_proposer import _cylinder_points as _visible_cylinder  # the side facing the camera (-y) + top
+
 CAMERA = np.array([0.1, -0.6, 0.5])  # in front of the objects (-y), above the table
-
-
-def _visible_cylinder(radius: float, height: float, center=(0.1, -0.05), n: int = 3000) -> np.ndarray:
-    """The half of a cylinder's side facing the camera (-y) and its top disc, as a depth camera sees them."""
-    rng = np.random.default_rng(0)
-    angle = rng.uniform(np.pi, 2 * np.pi, n)
-    side = np.stack([center[0] + radius * np.cos(angle), center[1] + radius * np.sin(angle),
-                     rng.uniform(0.006, height, n)], axis=1)
-    r, a = radius * np.sqrt(rng.uniform(0, 1, n)), rng.uniform(0, 2 * np.pi, n)
-    top = np.stack([center[0] + r * np.cos(a), center[1] + r * np.sin(a), np.full(n, height)], axis=1)
-    return np.concatenate([side, top])
 
 
 def _unit(v) -> float:
