@@ -29,9 +29,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, help="JSON lines output, one record per trial; rerun to resume")
     parser.add_argument("--friction", type=_floats, default=(0.3, 0.5, 1.0),
                         help="object friction grid (finger friction is 1.0; Bullet multiplies), default 0.3,0.5,1.0")
-    parser.add_argument("--proposer", choices=PROPOSERS, default="top-down")
+    parser.add_argument("--proposer", choices=PROPOSERS, default="top-down",
+                        help="top-down (the heuristic of the committed table, default), antipodal (top-down "
+                             "friction-cone pairs) or 6dof (the planner: inclined and side approaches, "
+                             "collision-checked against the cloud, up to 3 candidates per trial)")
     parser.add_argument("--approach", choices=APPROACH_POLICIES, default="stop-and-close",
-                        help="what the hand does when it touches something on the way down (> 20 N)")
+                        help="what the hand does when it touches something on the way in (> 20 N)")
     parser.add_argument("--noise", type=_floats, default=(2.0, 2.0), metavar="MM,DEG",
                         help="execution noise per trial seed: sigma of the hand's position (mm) and yaw (deg), "
                              "clipped at 3 sigma; default 2,2")
