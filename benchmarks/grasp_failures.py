@@ -29,7 +29,7 @@ RESULTS = REPO / "benchmarks" / "results"
 
 
 def markdown(result: dict) -> str:
-    lines = [f"`python benchmarks/grasp_failures.py --data {result['data']}"
+    lines = [f"`python benchmarks/grasp_failures.py --data {result['data']} --methods {','.join(result['methods'])}"
              + (f" --max-frames {result['max_frames']}" if result["max_frames"] else "")
              + f"` ({result['frames']} frames, friction grid {result['frictions']}, commit {result['commit'][:7]}, "
              f"{result['date'][:10]}). Failures by cause, share of the judged trials:", ""]
@@ -64,7 +64,8 @@ def main() -> int:
         records = run_bench(config)
         frames = len({r["frame"] for r in records})
         parts[proposer] = {"summary": summarize(records), "failures": failure_table(records)}
-    result = record("grasp_failures", load_before, data=args.data, max_frames=args.max_frames, frames=frames,
+    result = record("grasp_failures", load_before, data=args.data, methods=args.methods.split(","),
+                    max_frames=args.max_frames, frames=frames,
                     frictions=list(frictions), proposers=parts)
     publish(result, args.json, None if args.no_doc else "grasp-failures", markdown(result),
             doc=REPO / "docs" / "grasp-benchmark.md")
