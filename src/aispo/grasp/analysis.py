@@ -34,7 +34,7 @@ def failure_cause(record: dict) -> str | None:
     if record["outcome"] == "no_proposal":
         return "no_grasp_found"
     attempt = record["attempts"][0] if record.get("attempts") else record
-    reason = attempt.get("reason", record["reason"]) or record["reason"]
+    reason = attempt.get("reason") or record["reason"]
     grasp = attempt.get("grasp") or record.get("proposal") or {}
     if grasp.get("too_wide"):
         return "too_wide"

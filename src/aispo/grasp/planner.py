@@ -58,7 +58,7 @@ class HandBoxes:
 
 
 PANDA = HandBoxes()
-PREGRASP_M = 0.10  # the hand starts this far back along the approach (trial.PhysicsParams.pregrasp_m)
+PREGRASP_M = 0.10  # the hand starts this far back along the approach (the default of trial.PhysicsParams)
 COLLISION_MARGIN_M = 0.003
 # Opening = span + 2 cm where it fits (the top-down heuristic's 1.5 cm put a fingertip on the rim of lying cans:
 # the seen span is a few mm short of the true one, and execution noise adds up to 6 mm).
@@ -232,10 +232,11 @@ def _best_on_axes(target, others, normals, centroid, approach, closing, tilt, ki
     for offset in SLAB_OFFSETS_M:
         v0 = v_mid + offset
         in_slab = np.abs(f.v - v0) <= hand.finger_half_v
+        if not in_slab.any():
+            continue
+        first = float(f.t[in_slab].min())  # the slab's nearest point along the approach
         for depth in PAD_DEPTHS_M:
-            t0 = float(f.t[in_slab].min()) + depth if in_slab.any() else None
-            if t0 is None:
-                break
+            t0 = first + depth
             dt = f.t - t0
             between = in_slab & (dt >= hand.finger_t[0]) & (dt <= hand.finger_t[1])
             if between.sum() < MIN_POINTS_BETWEEN:

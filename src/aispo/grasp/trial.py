@@ -41,6 +41,7 @@ from scipy.spatial.transform import Rotation
 
 from .gripper import PandaHand
 from .options import APPROACH_POLICIES  # noqa: F401 - part of this module's interface
+from .planner import PREGRASP_M
 from .proposer import Grasp
 from .scene import ObjectAsset, add_table, load_objects
 
@@ -49,7 +50,7 @@ from .scene import ObjectAsset, add_table, load_objects
 class PhysicsParams:
     timestep_s: float = 1 / 240
     settle_s: float = 0.25
-    pregrasp_m: float = 0.10
+    pregrasp_m: float = PREGRASP_M  # the planner sweeps its collision check over the same distance
     descend_m_s: float = 0.15
     contact_stop_n: float = 20.0
     approach_policy: str = "stop-and-close"
@@ -209,8 +210,9 @@ class _World:
         for number, grasp in enumerate(candidates, start=1):
             attempt: dict = {}
             record["attempts"].append(attempt)
-            hand = self._hand(attempt, grasp, spec)
-            success, reason, retry = self._attempt(attempt, hand, spec, base_heights, last=number == len(candidates))
+            hand, goal = self._hand(attempt, grasp, spec)
+            success, reason, retry = self._attempt(attempt, hand, goal, spec, base_heights,
+                                                   last=number == len(candidates))
             attempt["reason"] = reason
             if success or not retry:
                 break
@@ -220,24 +222,24 @@ class _World:
         record.update({k: v for k, v in record["attempts"][-1].items() if k not in ("reason", "grasp")})
         return _finish(record, reason is None, reason)
 
-    def _hand(self, attempt: dict, grasp: Grasp, spec: TrialSpec) -> PandaHand:
-        """The hand at the candidate's pre-grasp pose (with the trial's execution noise)."""
+    def _hand(self, attempt: dict, grasp: Grasp, spec: TrialSpec) -> tuple[PandaHand, np.ndarray]:
+        """The hand at the candidate's pre-grasp pose, and its pad goal (both with the trial's execution noise)."""
         phys = self.physics
         center, approach, closing = executed_pose(grasp, int(spec.key["seed"]), phys)
         attempt["grasp"] = grasp.to_dict()
         attempt["executed"] = {"center": [float(c) for c in center], "approach": [float(a) for a in approach],
                                "closing": [float(c) for c in closing]}
-        self.goal = center
-        return PandaHand(self.client, spec.hand_urdf, center - phys.pregrasp_m * approach, approach, closing,
+        hand = PandaHand(self.client, spec.hand_urdf, center - phys.pregrasp_m * approach, approach, closing,
                          grasp.opening_m)
+        return hand, center
 
-    def _attempt(self, attempt: dict, hand: PandaHand, spec: TrialSpec, base_heights: dict[int, float],
-                 last: bool = True) -> tuple[bool, str | None, bool]:
+    def _attempt(self, attempt: dict, hand: PandaHand, goal: np.ndarray, spec: TrialSpec,
+                 base_heights: dict[int, float], last: bool = True) -> tuple[bool, str | None, bool]:
         """One candidate from the approach to the end of the hold: (success, reason, worth a retry). With
         candidates left, an approach blocked more than `blocked_m` short of the goal is given up for the next
         (the robot knows where it stopped); the last candidate follows the approach policy."""
         phys = self.physics
-        approach_info = self._descend(hand, self.goal)
+        approach_info = self._descend(hand, goal)
         attempt["approach"] = approach_info
         blocked = approach_info["contact"] and approach_info["short_m"] > phys.blocked_m
         if approach_info["contact"] and (phys.approach_policy == "abort" or (blocked and not last)):
