@@ -31,13 +31,14 @@ def glass_root(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def wide_root(tmp_path_factory) -> Path:
-    """One frame: a 10 cm box (wider than the 8 cm opening) next to the cup, a cube hanging 5 cm up and a can
-    outside the camera's view."""
+    """One frame: a 10 cm box (wider than the 8 cm opening) next to the cup, a cube hanging 5 cm up, a can
+    outside the camera's view and a can cut by the image's left edge."""
     root = tmp_path_factory.mktemp("wide")
     objects = [ts.ToyObject(ts.box_mesh((0.10, 0.10, 0.06)), "diffuse", "box", (0.15, 0.0), 0.0),
                _cup_and_can()[0],
                ts.ToyObject(ts.box_mesh((0.04, 0.04, 0.04)), "diffuse", "cube", (-0.12, 0.0), 0.0, z=0.05),
-               ts.ToyObject(ts.can_mesh(), "specular", "can", (0.55, 0.0), 0.0)]
+               ts.ToyObject(ts.can_mesh(), "specular", "can", (0.55, 0.0), 0.0),
+               ts.ToyObject(ts.can_mesh(), "specular", "can", (-0.26, 0.0), 0.0)]
     ts.write_toy_frame(root / "test" / "00000", 0, objects, camera_pose=_camera(), size=SIZE, focal=FOCAL)
     return root
 

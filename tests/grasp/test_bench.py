@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from aispo.grasp.bench import BenchConfig, read_records, record_key, run_bench, summarize
+from aispo.grasp.bench import BenchConfig, read_records, record_key, run_bench, summarize, touches_border
 from aispo.grasp.frames import GeometryMissingError
 
 
@@ -72,9 +72,9 @@ def test_antipodal_proposer_grasps_from_gt(glass_root, grasp_cache):
     assert all(r["proposer"] == "antipodal" for r in records)
 
 
-def test_too_wide_unseen_and_not_at_rest_targets_are_skipped_with_messages(wide_root, grasp_cache):
+def test_too_wide_unseen_cut_and_not_at_rest_targets_are_skipped_with_messages(wide_root, grasp_cache):
     records = run_bench(_config(wide_root, grasp_cache, methods=["gt"], trials=1))
-    box, cup, cube, hidden = (_by(records, "gt", i) for i in (1, 2, 3, 4))
+    box, cup, cube, hidden, cut = (_by(records, "gt", i) for i in (1, 2, 3, 4, 5))
     assert [r["outcome"] for r in box] == ["skipped"]
     assert ("10.0 cm across at the grasp height; the gripper's 8.0 cm opening needs 5 mm to spare on each side "
             "(at most 7.0 cm)") in box[0]["reason"]
@@ -85,7 +85,19 @@ def test_too_wide_unseen_and_not_at_rest_targets_are_skipped_with_messages(wide_
     assert hidden[0]["outcome"] == "skipped" and hidden[0]["reason"] == (
         "not_visible: object 4 (can) covers 0 pixels of the frame's instance mask; no depth method can be judged "
         "on fewer than 20")
-    assert summarize(records)["skipped"] == {"not_visible": 1, "object_too_wide": 1, "target_unstable": 1}
+    assert cut[0]["outcome"] == "skipped" and cut[0]["visible_px"] > 1000 and cut[0]["reason"] == (
+        "cut_by_border: object 5 (can) reaches the image border; part of it is out of view, where no depth method "
+        "sees it")
+    assert summarize(records)["skipped"] == {"cut_by_border": 1, "not_visible": 1, "object_too_wide": 1,
+                                             "target_unstable": 1}
+
+
+def test_touches_border():
+    mask = np.zeros((6, 8), dtype=bool)
+    mask[2:4, 2:6] = True
+    assert not touches_border(mask)
+    mask[3, 1] = True
+    assert touches_border(mask) and not touches_border(mask, border_px=1)
 
 
 def test_frame_without_geometry_stops_the_run(nogeom_root, grasp_cache):

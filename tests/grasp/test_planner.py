@@ -7,9 +7,12 @@ from aispo.grasp.gripper import MAX_OPENING_M
 from aispo.grasp.planner import (
     PANDA,
     TABLE_CLEARANCE_M,
+    _contact_quality,
+    _Frame,
     _hand_corners,
     approach_directions,
     closing_axes,
+    grasp_score,
     plan_grasps,
 )
 from aispo.grasp.proposer import NoProposal
@@ -51,19 +54,24 @@ def test_can_gets_antipodal_grasps_best_first_clear_of_the_table():
     assert np.linalg.norm(np.array(best.center[:2]) - (0.1, -0.05)) < 0.01
 
 
-def _wall(x: float) -> np.ndarray:
-    """A sheet of points in the plane x = `x`, 12 cm wide (y) and 15 cm tall, as a neighbour's side."""
+def _wall(x: float, top: float = 0.15) -> np.ndarray:
+    """A sheet of points in the plane x = `x`, 12 cm wide (y) and up to `top` tall, as a neighbour's side."""
     rng = np.random.default_rng(2)
-    return np.stack([np.full(4000, x), rng.uniform(-0.11, 0.01, 4000), rng.uniform(0.006, 0.15, 4000)], axis=1)
+    return np.stack([np.full(4000, x), rng.uniform(-0.11, 0.01, 4000), rng.uniform(0.006, top, 4000)], axis=1)
 
 
-def test_a_neighbour_1_cm_away_rules_out_closing_towards_it():
+def test_a_neighbour_1_cm_away_keeps_the_fingers_out_of_it():
     target = _visible_cylinder(0.03, 0.12)  # axis at x = 0.1; the free best grasp closes along x
     assert abs(plan_grasps(target, np.empty((0, 3)), CAMERA)[0].axes()[1][0]) > 0.95
-    for g in plan_grasps(target, _wall(0.14), CAMERA):
+    # An 8 cm neighbour 1 cm from the 12 cm can: a finger may pass on its side only above it.
+    grasps = plan_grasps(target, _wall(0.14, top=0.08), CAMERA)
+    for g in grasps:
         approach, closing = g.axes()
-        corners = _hand_corners(np.array(g.center), approach, closing, g.opening_m, PANDA)
-        assert corners[:16, 0].max() < 0.14  # neither finger reaches into the neighbour
+        fingers = _hand_corners(np.array(g.center), approach, closing, g.opening_m, PANDA)[:16]
+        beside = fingers[:, 0] > 0.14 - 0.003
+        assert fingers[beside, 2].min() > 0.08 if beside.any() else True
+    assert any((_hand_corners(np.array(g.center), *g.axes(), g.opening_m, PANDA)[:16, 0] > 0.14).any()
+               for g in grasps)  # and some do: the wall is below them
 
 
 def test_neighbours_on_both_sides_leave_only_axes_a_single_view_cannot_judge():
@@ -92,3 +100,36 @@ def test_fallback_is_the_top_down_heuristic_last():
     assert planned[-1].kind == "fallback" and all(g.kind != "fallback" for g in planned[:-1])
     only = plan_grasps(_visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA, fallback=True)
     assert [g.kind for g in only] == ["fallback"] and only[0].too_wide  # nothing antipodal: tried fully open
+
+
+def _two_contacts(lean_deg: float) -> tuple[_Frame, np.ndarray]:
+    """Contact patches at u = -/+3 cm for a straight-down approach (t = -z) closing along x, their outward
+    normals tilted `lean_deg` out of the closing line: > 0 leans them up, back towards the palm."""
+    u = np.repeat([-0.03, 0.03], 10)
+    lean = np.deg2rad(lean_deg)
+    normals = np.stack([np.sign(u) * np.cos(lean), np.zeros(20), np.full(20, np.sin(lean))], axis=1)
+    zeros = np.zeros(20)
+    return _Frame(zeros, u, zeros, zeros[:0], zeros[:0], zeros[:0]), normals
+
+
+def test_contacts_leaning_back_towards_the_palm_score_below_the_same_lean_towards_the_tips():
+    down, along_x = np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0])
+    everything = np.ones(20, dtype=bool)
+    quality = {}
+    for lean in (0.0, 20.0, -20.0):
+        frame, normals = _two_contacts(lean)
+        quality[lean] = _contact_quality(frame, everything, normals, down, along_x)
+    assert quality[0.0] == pytest.approx(1.0)
+    assert quality[-20.0] == pytest.approx(np.cos(np.deg2rad(20.0)))  # towards the tips: plain cosine
+    # back towards the palm (a lying can above its axis): cos 20 less 0.3 x tan 20
+    assert quality[20.0] == pytest.approx(np.cos(np.deg2rad(20.0)) - 0.3 * np.sin(np.deg2rad(20.0))
+                                          / np.cos(np.deg2rad(20.0)))
+
+
+def test_grasp_score_costs_height_above_the_middle_but_not_below():
+    middle = np.array([0.1, 0.0, 0.1])
+    at = grasp_score(1.0, 0.03, middle, middle, 0.0)
+    assert grasp_score(1.0, 0.03, middle + (0, 0, 0.05), middle, 0.0) == pytest.approx(at - 0.3)
+    assert grasp_score(1.0, 0.03, middle - (0, 0, 0.05), middle, 0.0) == pytest.approx(at)
+    assert grasp_score(1.0, 0.03, middle + (0.05, 0, 0), middle, 0.0) == pytest.approx(at - 0.15)
+    assert grasp_score(1.0, 0.02, middle, middle, np.pi / 2) == pytest.approx(at - 0.02 - 0.15 * np.pi / 2)

@@ -47,6 +47,10 @@ NON_LAMBERTIAN = ("transparent", "specular")
 # nearly all failures on 7.3-7.9 cm objects whose rim a finger landed on.
 FIT_MARGIN_M = 0.005
 GRASPABLE_WIDTH_M = MAX_OPENING_M - 2 * FIT_MARGIN_M
+# A target whose mask reaches this close to the image border is partly out of view: a robot would look again
+# before grasping it. Measured on 40 grasp frames with true depth: the 6dof planner's approach collisions on
+# diffuse boxes were fingertips landing on the part of a box beyond the frame's edge.
+BORDER_PX = 2
 
 
 @dataclass
@@ -99,7 +103,8 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
             for obj in objects:
                 key = {"method": method_name, "proposer": config.proposer, "frame": name, "object_id": obj.id,
                        "material": obj.material, "category": obj.category, "true_width_m": widths[obj.id],
-                       "visible_px": int((frame.instances == obj.id).sum())}
+                       "visible_px": int((frame.instances == obj.id).sum()),
+                       "at_border": touches_border(frame.instances == obj.id)}
                 grasps, reason = _propose(config.proposer, depth, frame, obj.id)
                 for friction in config.frictions:
                     for t in range(config.trials):
@@ -129,6 +134,13 @@ def _propose(proposer: str, depth: np.ndarray, frame, target: int) -> tuple[tupl
         return (), str(err)
 
 
+def touches_border(mask: np.ndarray, border_px: int = BORDER_PX) -> bool:
+    """Does the (H, W) bool mask have a pixel within `border_px` of the image's edge?"""
+    inner = np.zeros_like(mask)
+    inner[border_px:-border_px, border_px:-border_px] = True
+    return bool((mask & ~inner).any())
+
+
 def _not_judgeable(key: dict, shift: float, physics: PhysicsParams) -> str | None:
     """Why no depth method can be judged on this target (from the true geometry and physics), or None."""
     what = f"object {key['object_id']} ({key['category']})"
@@ -139,6 +151,9 @@ def _not_judgeable(key: dict, shift: float, physics: PhysicsParams) -> str | Non
     if key["visible_px"] < MIN_POINTS:
         return (f"not_visible: {what} covers {key['visible_px']} pixels of the frame's instance mask; "
                 f"no depth method can be judged on fewer than {MIN_POINTS}")
+    if key.get("at_border"):
+        return (f"cut_by_border: {what} reaches the image border; part of it is out of view, where no depth "
+                f"method sees it")
     if shift > physics.unstable_m:
         return (f"target_unstable: {what} moved {shift * 100:.1f} cm while the scene settled without the hand "
                 f"(friction {key['friction']}); its saved pose is not at rest in simulation")
