@@ -57,6 +57,20 @@ def backproject_world(depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
     return points @ pose[:3, :3].T + pose[:3, 3]
 
 
+def backproject_world_labelled(depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
+                               labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`backproject_world` of every valid pixel once, with each point's value of the (H, W) `labels` image (e.g.
+    instance ids): split one cloud by label instead of back-projecting it per label."""
+    pose = np.asarray(camera_pose, dtype=np.float64)
+    if pose.shape != (4, 4):
+        raise ValueError(f"camera_pose: expected a 4x4 camera-to-world matrix, got shape {pose.shape}")
+    labels = np.asarray(labels)
+    if labels.shape != np.shape(depth):
+        raise ValueError(f"labels {labels.shape} and depth {np.shape(depth)} must be the same (H, W)")
+    v, u, points = _camera_points(depth, K, None)
+    return points @ pose[:3, :3].T + pose[:3, 3], labels[v, u]
+
+
 PLY_FIELDS = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
 PLY_COLOURS = [("red", "u1"), ("green", "u1"), ("blue", "u1")]
 

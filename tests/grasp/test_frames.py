@@ -5,7 +5,7 @@ import pytest
 import trimesh
 
 from aispo.data import open_dataset
-from aispo.geometry import backproject_world
+from aispo.geometry import backproject_world, backproject_world_labelled
 from aispo.grasp.frames import GeometryMissingError, iter_frames, parse_data_spec, scene_objects
 from aispo.grasp.scene import world_mesh
 
@@ -48,6 +48,18 @@ def test_backproject_shapes_and_errors():
     np.testing.assert_allclose(points, [[(2 - 1.5) / 100 * 2, (1 - 1.5) / 100 * 2, 2.0]])
     with pytest.raises(ValueError, match="same"):
         backproject_world(depth, K, np.eye(4), mask=np.ones((3, 4), bool))
+
+
+def test_one_labelled_cloud_splits_into_the_per_instance_clouds(glass_root):
+    _, frame = _frame(glass_root)
+    pose = frame.extra["camera_pose"]
+    points, ids = backproject_world_labelled(frame.raw_depth, frame.K, pose, frame.instances)
+    assert len(points) == len(ids) == int((np.isfinite(frame.raw_depth) & (frame.raw_depth > 0)).sum())
+    for label in (0, 1, 2):
+        np.testing.assert_array_equal(points[ids == label],
+                                      backproject_world(frame.raw_depth, frame.K, pose, mask=frame.instances == label))
+    with pytest.raises(ValueError, match="labels .* must be the same"):
+        backproject_world_labelled(frame.raw_depth, frame.K, pose, frame.instances[1:])
 
 
 def test_frame_without_geometry_is_a_clear_error(nogeom_root):

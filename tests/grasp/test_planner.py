@@ -17,7 +17,7 @@ from aispo.grasp.planner import (
 )
 from aispo.grasp.proposer import NoProposal
 
-from .test_proposer import _cylinder_points as _visible_cylinder  # the side facing the camera (-y) + top
+from .clouds import visible_cylinder
 
 CAMERA = np.array([0.1, -0.6, 0.5])  # in front of the objects (-y), above the table
 
@@ -37,7 +37,7 @@ def test_directions_and_axes_are_unit_and_perpendicular():
 
 
 def test_can_gets_antipodal_grasps_best_first_clear_of_the_table():
-    target = _visible_cylinder(0.03, 0.12)
+    target = visible_cylinder(0.03, 0.12)
     grasps = plan_grasps(target, np.empty((0, 3)), CAMERA)
     assert 1 <= len(grasps) <= 5
     assert [g.score for g in grasps] == sorted((g.score for g in grasps), reverse=True)
@@ -61,7 +61,7 @@ def _wall(x: float, top: float = 0.15) -> np.ndarray:
 
 
 def test_a_neighbour_1_cm_away_keeps_the_fingers_out_of_it():
-    target = _visible_cylinder(0.03, 0.12)  # axis at x = 0.1; the free best grasp closes along x
+    target = visible_cylinder(0.03, 0.12)  # axis at x = 0.1; the free best grasp closes along x
     assert abs(plan_grasps(target, np.empty((0, 3)), CAMERA)[0].axes()[1][0]) > 0.95
     # An 8 cm neighbour 1 cm from the 12 cm can: a finger may pass on its side only above it.
     grasps = plan_grasps(target, _wall(0.14, top=0.08), CAMERA)
@@ -78,7 +78,7 @@ def test_neighbours_on_both_sides_leave_only_axes_a_single_view_cannot_judge():
     # Walls 1 cm from the can at x = 0.06 and 0.14: the only free closing axes point along the camera ray,
     # where one of the two contacts is on the unseen back of the can.
     with pytest.raises(NoProposal, match="no collision-free antipodal grasp"):
-        plan_grasps(_visible_cylinder(0.03, 0.12), np.concatenate([_wall(0.06), _wall(0.14)]), CAMERA)
+        plan_grasps(visible_cylinder(0.03, 0.12), np.concatenate([_wall(0.06), _wall(0.14)]), CAMERA)
 
 
 def test_no_points_or_table_only_is_no_proposal():
@@ -91,14 +91,14 @@ def test_no_points_or_table_only_is_no_proposal():
 
 def test_too_wide_object_has_no_grasp():
     with pytest.raises(NoProposal, match="no collision-free antipodal grasp"):
-        plan_grasps(_visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA)
+        plan_grasps(visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA)
 
 
 def test_fallback_is_the_top_down_heuristic_last():
-    target = _visible_cylinder(0.03, 0.12)
+    target = visible_cylinder(0.03, 0.12)
     planned = plan_grasps(target, np.empty((0, 3)), CAMERA, fallback=True)
     assert planned[-1].kind == "fallback" and all(g.kind != "fallback" for g in planned[:-1])
-    only = plan_grasps(_visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA, fallback=True)
+    only = plan_grasps(visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA, fallback=True)
     assert [g.kind for g in only] == ["fallback"] and only[0].too_wide  # nothing antipodal: tried fully open
 
 

@@ -5,20 +5,11 @@ import pytest
 
 from aispo.grasp.proposer import NoProposal, antipodal, top_down
 
-
-def _cylinder_points(radius: float, height: float, center=(0.1, -0.05), n: int = 2000) -> np.ndarray:
-    """Points on the visible (camera at -y) half of a cylinder's side plus its top disk."""
-    rng = np.random.default_rng(0)
-    angle = rng.uniform(np.pi, 2 * np.pi, n)
-    side = np.stack([center[0] + radius * np.cos(angle), center[1] + radius * np.sin(angle),
-                     rng.uniform(0, height, n)], axis=1)
-    r, a = radius * np.sqrt(rng.uniform(0, 1, n)), rng.uniform(0, 2 * np.pi, n)
-    top = np.stack([center[0] + r * np.cos(a), center[1] + r * np.sin(a), np.full(n, height)], axis=1)
-    return np.concatenate([side, top])
+from .clouds import visible_cylinder
 
 
 def test_top_down_on_a_can():
-    grasp = top_down(_cylinder_points(0.03, 0.12))
+    grasp = top_down(visible_cylinder(0.03, 0.12))
     assert grasp.center[:2] == pytest.approx((0.1, -0.05), abs=2e-3)
     assert grasp.center[2] == pytest.approx(0.12 - 0.03, abs=1e-3)
     assert grasp.width_m == pytest.approx(0.06, abs=2e-3)
@@ -36,7 +27,7 @@ def test_top_down_box_closes_across_the_narrow_side_and_low_objects_stay_above_t
 
 
 def test_too_wide_opens_fully():
-    grasp = top_down(_cylinder_points(0.05, 0.08))
+    grasp = top_down(visible_cylinder(0.05, 0.08))
     assert grasp.too_wide and grasp.opening_m == 0.08 and grasp.width_m == pytest.approx(0.10, abs=3e-3)
 
 
@@ -48,7 +39,7 @@ def test_no_points_no_proposal():
 
 
 def test_antipodal_on_a_can_grasps_across_its_visible_silhouette():
-    points = _cylinder_points(0.033, 0.12)
+    points = visible_cylinder(0.033, 0.12)
     grasp = antipodal(points, viewpoint=np.array([0.1, -0.6, 0.5]))
     assert grasp.width_m == pytest.approx(0.066, abs=3e-3)
     assert abs(np.cos(grasp.yaw)) == pytest.approx(1.0, abs=0.02)  # across the silhouette, x

@@ -27,7 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 from .. import atomic
-from ..geometry import backproject_world
+from ..geometry import backproject_world_labelled
 from ..methods import checked_depth, get_method
 from . import frames as frames_mod
 from .decomposition import default_cache_dir
@@ -100,12 +100,13 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
         shifts = {f: settle_shifts(assets, f, config.physics) for f in config.frictions}
         for method_name, method in methods.items():
             depth = checked_depth(method_name, method(frame), frame)
+            cloud = backproject_world_labelled(depth, frame.K, frame.extra["camera_pose"], frame.instances)
             for obj in objects:
                 key = {"method": method_name, "proposer": config.proposer, "frame": name, "object_id": obj.id,
                        "material": obj.material, "category": obj.category, "true_width_m": widths[obj.id],
                        "visible_px": int((frame.instances == obj.id).sum()),
                        "at_border": touches_border(frame.instances == obj.id)}
-                grasps, reason = _propose(config.proposer, depth, frame, obj.id)
+                grasps, reason = _propose(config.proposer, cloud, frame.extra["camera_pose"][:3, 3], obj.id)
                 for friction in config.frictions:
                     for t in range(config.trials):
                         full = dict(key, friction=friction, trial=t, seed=trial_seed(config.seed, name, obj.id, t))
@@ -117,19 +118,18 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
     return specs, skipped
 
 
-def _propose(proposer: str, depth: np.ndarray, frame, target: int) -> tuple[tuple[Grasp, ...], str | None]:
-    """(candidates best first, None) or ((), why there is none)."""
-    camera_pose = frame.extra["camera_pose"]
-    viewpoint = camera_pose[:3, 3]
-    in_target = frame.instances == target
-    points = backproject_world(depth, frame.K, camera_pose, mask=in_target)
+def _propose(proposer: str, cloud: tuple[np.ndarray, np.ndarray], viewpoint: np.ndarray,
+             target: int) -> tuple[tuple[Grasp, ...], str | None]:
+    """(candidates best first, None) or ((), why there is none); `cloud`: the frame's world points and their
+    instance ids (`backproject_world_labelled`)."""
+    points, ids = cloud
+    in_target = ids == target
     try:
         if proposer == "top-down":
-            return (top_down(points),), None
+            return (top_down(points[in_target]),), None
         if proposer == "antipodal":
-            return (antipodal(points, viewpoint),), None
-        others = backproject_world(depth, frame.K, camera_pose, mask=~in_target)
-        return tuple(plan_grasps(points, others, viewpoint, fallback=True)), None
+            return (antipodal(points[in_target], viewpoint),), None
+        return tuple(plan_grasps(points[in_target], points[~in_target], viewpoint, fallback=True)), None
     except NoProposal as err:
         return (), str(err)
 
