@@ -84,22 +84,25 @@ def _inpaint(checkpoint: Path | None) -> DepthMethod:
     return lambda frame: inpaint_depth(frame.raw_depth, frame.mask)
 
 
-def _learned(default: str) -> MethodFactory:
+def _learned(default: str, predicted_mask: bool = False) -> MethodFactory:
     """A trained network (AISPO or the U-Net baseline) through aispo.infer: the network's depth on the mask and
-    the holes, the sensor's where it measured outside the mask."""
+    the holes, the sensor's where it measured outside the mask. The mask is the frame's own, or with
+    `predicted_mask` the bundled segmenter's (what a user without masks gets; the frame's mask is not used)."""
 
     def factory(checkpoint: Path | None) -> DepthMethod:
         from aispo.bundled import bundled
         from aispo.infer import DepthCompleter
 
         folder = checkpoint or bundled(default)
-        # The frame's own mask only: a benchmark that let a segmenter fill in masks would measure that instead.
-        completer = DepthCompleter.from_pretrained(folder, segmenter=None)  # CheckpointError names the folder
+        # Without predicted_mask, no segmenter at all: a table of true-mask rows must not measure a segmenter.
+        completer = DepthCompleter.from_pretrained(folder, **({} if predicted_mask else {"segmenter": None}))
+
         def method(frame: Frame) -> np.ndarray:
             if not (frame.raw_depth > 0).any():  # nothing measured to complete from: no depth, as inpainting
                 return np.zeros_like(frame.raw_depth)
             # A frame without objects has an empty mask: the API refuses an empty mask given on purpose.
-            return completer.complete(frame.rgb, frame.raw_depth, frame.mask if frame.mask.any() else None).depth
+            mask = None if predicted_mask or not frame.mask.any() else frame.mask
+            return completer.complete(frame.rgb, frame.raw_depth, mask).depth
 
         return method
 
@@ -111,3 +114,4 @@ register("raw", _raw)
 register("inpaint", _inpaint)
 register("aispo", _learned("aispo-tiny-synth"))
 register("unet", _learned("baseline-unet-synth"))
+register("aispo-segmented", _learned("aispo-tiny-synth", predicted_mask=True))

@@ -22,3 +22,17 @@ def test_registry(glass_root, tmp_path):
         checked_depth("x", frame.gt_depth * 1000, frame)
     with pytest.raises(ValueError, match="expected \\(H, W\\)"):
         checked_depth("x", frame.gt_depth[:10], frame)
+
+
+
+def test_aispo_segmented_completes_with_the_segmenters_mask(glass_root):
+    import numpy as np
+
+    from aispo.bundled import bundled
+    from aispo.infer import DepthCompleter
+
+    frame = open_dataset(glass_root, "synthetic")[0]
+    depth = checked_depth("aispo-segmented", get_method("aispo-segmented")(frame), frame)
+    expected = DepthCompleter.from_pretrained(bundled("aispo-tiny-synth")).complete(frame.rgb, frame.raw_depth, None)
+    assert expected.mask_source == "predicted"
+    np.testing.assert_allclose(depth, expected.depth, atol=1e-6)
