@@ -4,7 +4,12 @@ Makes small toy frames (a thin-walled glass cup and a can, random placement), pl
 here, untimed, into a temporary cache), then times the simulation of ground-truth-depth trials, which all run
 the full sequence (descend, close, lift, 1 s hold): the slowest kind of trial.
 
-    .venv/bin/python benchmarks/grasp_throughput.py [--frames 8] [--trials 5] [--workers 2]
+    .venv/bin/python benchmarks/grasp_throughput.py [--frames 8] [--trials 5] [--workers 2] [--proposer 6dof]
+    .venv/bin/python benchmarks/grasp_throughput.py --data synthetic:data/grasp --max-frames 20 --trials 1
+
+With `--data`, engine frames instead of toy ones (their meshes must be decomposed already, or the untimed
+planning does it). Planning (depth, proposals) is timed separately from the simulation; both are reported,
+and trials per minute end to end.
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ import numpy as np
 from aispo import atomic  # noqa: E402
 from aispo.grasp import toy_scene as ts
 from aispo.grasp.bench import BenchConfig, execute_trials, plan
+from aispo.grasp.frames import mesh_paths, parse_data_spec
+from aispo.grasp.scene import decompose_meshes
 from aispo.runtime import git_commit, machine_info
 
 REPO = Path(__file__).resolve().parents[1]
@@ -54,23 +61,37 @@ def main() -> int:
     parser.add_argument("--frames", type=int, default=8)
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--proposer", default="6dof")
+    parser.add_argument("--data", help="FORMAT:PATH of engine frames (default: toy frames made here)")
+    parser.add_argument("--max-frames", type=int, default=None)
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "grasp_throughput.json")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp) / "frames"
-        make_frames(root, args.frames, seed=0)
+        if args.data:
+            root, extra = parse_data_spec(args.data), {}
+        else:
+            root, extra = Path(tmp) / "frames", {"cache_dir": Path(tmp) / "cache"}
+            make_frames(root, args.frames, seed=0)
         config = BenchConfig(root=root, methods=["gt"], trials=args.trials, workers=args.workers,
-                             cache_dir=Path(tmp) / "cache", progress=False)
+                             proposer=args.proposer, max_frames=args.max_frames, progress=False, **extra)
+        decompose_meshes(mesh_paths(root, args.max_frames), config.cache_dir, config.collision, args.workers, False)
+        start = time.perf_counter()
         specs, _ = plan(config)
+        planning = time.perf_counter() - start
         start = time.perf_counter()
         records = list(execute_trials(specs, args.workers))
         seconds = time.perf_counter() - start
+    frames = len({r["frame"] for r in records})
     result = {
         "benchmark": "grasp_throughput", "machine": machine(), "workers": args.workers, "trials": len(records),
-        "frames": args.frames, "frictions": list(config.frictions), "seconds": round(seconds, 3),
-        "trials_per_minute": round(60 * len(records) / seconds, 1), "target_trials_per_minute": 200,
+        "data": args.data or "toy frames", "frames": frames, "proposer": args.proposer,
+        "frictions": list(config.frictions), "seconds": round(seconds, 3), "planning_seconds": round(planning, 3),
+        "trials_per_minute": round(60 * len(records) / seconds, 1),
+        "trials_per_minute_with_planning": round(60 * len(records) / (seconds + planning), 1),
+        "target_trials_per_minute": 300,
         "success_rate": sum(r["success"] for r in records) / len(records),
-        "note": "wall time of the simulation phase incl. worker start-up; planning (depth, proposals, CoACD) excluded",
+        "note": "simulation: wall time incl. worker start-up; planning: depth + proposals of every target in one "
+                "process (CoACD done beforehand, untimed)",
     }
     atomic.write_json(args.out, result)
     print(json.dumps(result, indent=1))
