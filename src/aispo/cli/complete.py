@@ -4,6 +4,7 @@
                    [--intrinsics camera.yaml] [--checkpoint DIR] --out DIR
     aispo complete --rgb 'frames/*_color.png' --depth 'frames/*_depth.png' [--mask 'frames/*_mask.png'] --out DIR
     aispo complete --bag session.db3 --out DIR          # a RealSense recording, every frame
+    aispo complete --rgb color.mp4 --depth depth.mkv [--intrinsics camera.yaml] --out DIR   # a video pair
 
 Every argument, input file and the output folder is checked before the model is loaded; the outputs are
 written as one set (`aispo.outputs`), so --out holds this run's complete set or the previous one's.
@@ -23,13 +24,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from . import positive_float
 
     parser.add_argument("--rgb", type=Path,
-                        help="colour image (PNG/JPEG, 8 or 16 bit), or a folder / quoted glob of them (batch)")
+                        help="colour image (PNG/JPEG, 8 or 16 bit), a folder / quoted glob of them (batch), or a "
+                             "colour video (with a depth video as --depth)")
     parser.add_argument("--bag", type=Path,
                         help="a RealSense recording (.db3 or .bag) instead of --rgb/--depth: every frame, with the "
                              "device's depth scale, alignment and intrinsics (the realsense extra)")
     parser.add_argument("--depth", type=Path,
                         help="raw depth aligned to the colour image: 16-bit PNG (millimetres unless --depth-scale), "
-                             "EXR or NPY (metres); a folder / glob for a batch, paired with --rgb in name order")
+                             "EXR or NPY (metres); a folder / glob for a batch, paired with --rgb in name order; or a "
+                             "lossless 16-bit depth video (FFV1 .mkv, see aispo.video) paired frame by frame")
     parser.add_argument("--depth-scale", type=positive_float, default=None,
                         help="metres per unit of an integer depth image (default 0.001: millimetres, RealSense)")
     parser.add_argument("--depth-unit", choices=sorted(UNITS), default=None,
@@ -158,6 +161,10 @@ def run(args: argparse.Namespace) -> int:
             return complete_stream(source, args)
     if args.rgb is None or args.depth is None:
         raise inputs.InputError("give --rgb and --depth (files, folders or globs), or --bag RECORDING")
+    from ..video import is_video
+
+    if is_video(args.rgb) or is_video(args.depth):
+        return run_video(args)
     if is_batch(args.rgb) or is_batch(args.depth):
         return run_batch(args)
     notes = inputs.Notes([])
@@ -213,6 +220,36 @@ def run_batch(args: argparse.Namespace) -> int:
     atomic.write_json(out / BATCH, {"checkpoint": str(checkpoint), "frames": done, "failed": failed}, indent=2)
     print(f"wrote {len(done)} output set(s) to {out}" + (f"; {len(failed)} frame(s) skipped" if failed else ""))
     return 2 if failed else 0
+
+
+def run_video(args: argparse.Namespace) -> int:
+    """A colour video and a lossless 16-bit depth video (`aispo.video`), frame by frame: the model loaded once,
+    one output set per frame in OUT/<frame number>/, OUT/batch.json listing them."""
+    import cv2
+
+    from .. import inputs
+    from ..data.intrinsics import read_intrinsics
+    from ..video import VideoPairSource, is_video
+    from .live import complete_stream
+
+    if not (is_video(args.rgb) and is_video(args.depth)):
+        raise inputs.InputError(f"--rgb {args.rgb} / --depth {args.depth}: a video pair needs both as videos "
+                                f"(colour: any codec; depth: 16-bit FFV1 .mkv)")
+    if args.mask is not None:
+        raise inputs.InputError("--mask with videos: one mask cannot fit every frame; leave it out and the "
+                                "segmenter predicts each frame's mask")
+    if args.depth_unit is not None and args.depth_scale is not None:
+        raise inputs.InputError(f"--depth-scale {args.depth_scale} and --depth-unit {args.depth_unit}: give one")
+    scale = args.depth_scale or (inputs.UNITS[args.depth_unit] if args.depth_unit else 0.001)
+    K = None
+    if args.intrinsics is not None:
+        probe = cv2.VideoCapture(str(args.rgb))
+        size = (int(probe.get(cv2.CAP_PROP_FRAME_HEIGHT)), int(probe.get(cv2.CAP_PROP_FRAME_WIDTH)))
+        probe.release()
+        K = read_intrinsics(args.intrinsics, size)
+    with VideoPairSource(args.rgb, args.depth, K=K, depth_scale=scale, unit_stated=args.depth_unit is not None) \
+            as source:
+        return complete_stream(source, args, name=f"{args.rgb} + {args.depth}")
 
 
 def register(commands, common) -> None:

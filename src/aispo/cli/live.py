@@ -36,8 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", default="cpu")
 
 
-def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
-    """Complete every frame of an open `RealSenseSource`; one output set per `every`-th frame in args.out."""
+def complete_stream(source, args: argparse.Namespace, every: int = 1, name: str | None = None) -> int:
+    """Complete every frame of an open `RealSenseSource` (or `aispo.video.VideoPairSource`); one output set per
+    `every`-th frame in args.out. `name`: what the summaries call the source (default: the recording or
+    "camera")."""
     from tqdm import tqdm
 
     from .. import atomic
@@ -62,7 +64,8 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1) -> int:
             if frame.index % every:
                 continue
             name = f"{frame.index:06d}"
-            summary = {"source": str(getattr(args, "playback", None) or getattr(args, "bag", None) or "camera"),
+            summary = {"source": name or str(getattr(args, "playback", None) or getattr(args, "bag", None)
+                                             or "camera"),
                        "frame": frame.index, "timestamp_ms": frame.timestamp_ms, "depth_scale": source.depth_scale,
                        "checkpoint": str(checkpoint), "size": list(frame.depth.shape)}
             write_completion(out / name, frame.rgb, frame.depth, result, frame.K, summary, **output_options(args))
