@@ -74,6 +74,7 @@ def main() -> int:
             make_frames(root, args.frames, seed=0)
         config = BenchConfig(root=root, methods=["gt"], trials=args.trials, workers=args.workers,
                              proposer=args.proposer, max_frames=args.max_frames, progress=False, **extra)
+        # CoACD first, untimed: plan() would otherwise time it (its own call then finds every mesh cached)
         decompose_meshes(mesh_paths(root, args.max_frames), config.cache_dir, config.collision, args.workers, False)
         start = time.perf_counter()
         specs, _ = plan(config)

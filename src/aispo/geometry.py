@@ -50,20 +50,23 @@ def backproject_world(depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
                       mask: np.ndarray | None = None) -> np.ndarray:
     """(N, 3) float64 world points of the valid depth pixels (in `mask`); camera_pose is (4, 4)
     camera-to-world with OpenCV camera axes (x right, y down, z forward)."""
+    pose = _checked_pose(camera_pose)
+    _, _, points = _camera_points(depth, K, mask)
+    return points @ pose[:3, :3].T + pose[:3, 3]
+
+
+def _checked_pose(camera_pose: np.ndarray) -> np.ndarray:
     pose = np.asarray(camera_pose, dtype=np.float64)
     if pose.shape != (4, 4):
         raise ValueError(f"camera_pose: expected a 4x4 camera-to-world matrix, got shape {pose.shape}")
-    _, _, points = _camera_points(depth, K, mask)
-    return points @ pose[:3, :3].T + pose[:3, 3]
+    return pose
 
 
 def backproject_world_labelled(depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
                                labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """`backproject_world` of every valid pixel once, with each point's value of the (H, W) `labels` image (e.g.
     instance ids): split one cloud by label instead of back-projecting it per label."""
-    pose = np.asarray(camera_pose, dtype=np.float64)
-    if pose.shape != (4, 4):
-        raise ValueError(f"camera_pose: expected a 4x4 camera-to-world matrix, got shape {pose.shape}")
+    pose = _checked_pose(camera_pose)
     labels = np.asarray(labels)
     if labels.shape != np.shape(depth):
         raise ValueError(f"labels {labels.shape} and depth {np.shape(depth)} must be the same (H, W)")

@@ -109,13 +109,9 @@ def read_rgb(path: str | Path) -> np.ndarray:
     return np.ascontiguousarray(image[..., ::-1])  # OpenCV gives BGR
 
 
-def read_depth(path: str | Path, depth_scale: float | None = None, unit: str | None = None) -> np.ndarray:
-    """A depth file -> (H, W) float32 metres, 0 = missing (NaN and inf in float files mean missing).
-
-    Integer PNG/TIFF (16 or 32 bit): `depth_scale` metres per unit, default 0.001 (millimetres), or `unit`.
-    Float EXR/TIFF/NPY: metres, or `unit`; `depth_scale` is refused (it would rescale metres).
-    """
-    path = readable_file(path, "depth", DEPTH_SUFFIXES)
+def integer_depth_scale(depth_scale: float | None = None, unit: str | None = None) -> float:
+    """Metres per unit of integer depth from `--depth-scale` or `--depth-unit` (one of them; default 0.001,
+    millimetres), checked."""
     if depth_scale is not None and unit is not None:
         raise InputError(f"--depth-scale {depth_scale} and --depth-unit {unit}: give one of them")
     if unit is not None and unit not in UNITS:
@@ -123,6 +119,17 @@ def read_depth(path: str | Path, depth_scale: float | None = None, unit: str | N
     if depth_scale is not None and not (np.isfinite(depth_scale) and depth_scale > 0):
         raise InputError(f"--depth-scale {depth_scale}: expected a positive number of metres per unit "
                          f"(0.001 for millimetres)")
+    return depth_scale if depth_scale is not None else UNITS[unit] if unit else 0.001
+
+
+def read_depth(path: str | Path, depth_scale: float | None = None, unit: str | None = None) -> np.ndarray:
+    """A depth file -> (H, W) float32 metres, 0 = missing (NaN and inf in float files mean missing).
+
+    Integer PNG/TIFF (16 or 32 bit): `depth_scale` metres per unit, default 0.001 (millimetres), or `unit`.
+    Float EXR/TIFF/NPY: metres, or `unit`; `depth_scale` is refused (it would rescale metres).
+    """
+    path = readable_file(path, "depth", DEPTH_SUFFIXES)
+    integer_scale = integer_depth_scale(depth_scale, unit)
     depth = _load(path, "depth image")
     if depth.ndim == 3 and depth.shape[2] in (3, 4) and np.all(depth[..., 0:1] == depth[..., :3]):
         depth = depth[..., 0]  # EXR depth often stores three equal channels
@@ -133,7 +140,7 @@ def read_depth(path: str | Path, depth_scale: float | None = None, unit: str | N
                          f"in millimetres, or EXR/NPY in metres")
     stated = unit is not None  # --depth-scale says how to read integers, not that the result is right
     if np.issubdtype(depth.dtype, np.integer):
-        scale = depth_scale if depth_scale is not None else UNITS[unit] if unit else 0.001
+        scale = integer_scale
         metres = depth.astype(np.float64) * scale
     elif np.issubdtype(depth.dtype, np.floating):
         if depth_scale is not None:

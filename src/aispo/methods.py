@@ -95,7 +95,7 @@ def _learned(default: str, predicted_mask: bool = False) -> MethodFactory:
 
         folder = checkpoint or bundled(default)
         # Without predicted_mask, no segmenter at all: a table of true-mask rows must not measure a segmenter.
-        completer = DepthCompleter.from_pretrained(folder, **({} if predicted_mask else {"segmenter": None}))
+        completer = DepthCompleter.from_pretrained(folder, segmenter="bundled" if predicted_mask else None)
 
         def method(frame: Frame) -> np.ndarray:
             if not (frame.raw_depth > 0).any():  # nothing measured to complete from: no depth, as inpainting

@@ -61,6 +61,7 @@ class VideoPairSource:
             raise InputError(f"depth scale {depth_scale}: expected a positive number of metres per unit")
         self.K, self.depth_scale, self.max_frames, self.fps = K, float(depth_scale), max_frames, fps
         self.unit_stated = unit_stated  # the user named the unit: skip the plausibility check of the values
+        self.size: tuple[int, int] | None = None  # (H, W) of the colour video, once open
         self._rgb: cv2.VideoCapture | None = None
         self._depth: cv2.VideoCapture | None = None
 
@@ -73,6 +74,7 @@ class VideoPairSource:
             raise InputError(f"{self.rgb_path} has {counts[0]} frames but {self.depth_path} has {counts[1]}; "
                              f"expected one depth frame per colour frame")
         self.fps = self.fps or (self._rgb.get(cv2.CAP_PROP_FPS) or None)
+        self.size = (int(self._rgb.get(cv2.CAP_PROP_FRAME_HEIGHT)), int(self._rgb.get(cv2.CAP_PROP_FRAME_WIDTH)))
         return self
 
     def __exit__(self, *exc) -> None:

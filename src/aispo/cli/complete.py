@@ -225,8 +225,6 @@ def run_batch(args: argparse.Namespace) -> int:
 def run_video(args: argparse.Namespace) -> int:
     """A colour video and a lossless 16-bit depth video (`aispo.video`), frame by frame: the model loaded once,
     one output set per frame in OUT/<frame number>/, OUT/batch.json listing them."""
-    import cv2
-
     from .. import inputs
     from ..data.intrinsics import read_intrinsics
     from ..video import VideoPairSource, is_video
@@ -238,17 +236,11 @@ def run_video(args: argparse.Namespace) -> int:
     if args.mask is not None:
         raise inputs.InputError("--mask with videos: one mask cannot fit every frame; leave it out and the "
                                 "segmenter predicts each frame's mask")
-    if args.depth_unit is not None and args.depth_scale is not None:
-        raise inputs.InputError(f"--depth-scale {args.depth_scale} and --depth-unit {args.depth_unit}: give one")
-    scale = args.depth_scale or (inputs.UNITS[args.depth_unit] if args.depth_unit else 0.001)
-    K = None
-    if args.intrinsics is not None:
-        probe = cv2.VideoCapture(str(args.rgb))
-        size = (int(probe.get(cv2.CAP_PROP_FRAME_HEIGHT)), int(probe.get(cv2.CAP_PROP_FRAME_WIDTH)))
-        probe.release()
-        K = read_intrinsics(args.intrinsics, size)
-    with VideoPairSource(args.rgb, args.depth, K=K, depth_scale=scale, unit_stated=args.depth_unit is not None) \
+    scale = inputs.integer_depth_scale(args.depth_scale, args.depth_unit)
+    with VideoPairSource(args.rgb, args.depth, depth_scale=scale, unit_stated=args.depth_unit is not None) \
             as source:
+        if args.intrinsics is not None:
+            source.K = read_intrinsics(args.intrinsics, source.size)
         return complete_stream(source, args, name=f"{args.rgb} + {args.depth}")
 
 

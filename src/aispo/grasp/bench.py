@@ -97,6 +97,7 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
         objects = frames_mod.scene_objects(frame)
         assets = tuple(prepare_assets(objects, config.cache_dir, config.collision))
         widths = {obj.id: narrowest_top_width(world_mesh(obj)) for obj in objects}  # true geometry
+        seen = {obj.id: frame.instances == obj.id for obj in objects}
         shifts = {f: settle_shifts(assets, f, config.physics) for f in config.frictions}
         for method_name, method in methods.items():
             depth = checked_depth(method_name, method(frame), frame)
@@ -104,8 +105,7 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
             for obj in objects:
                 key = {"method": method_name, "proposer": config.proposer, "frame": name, "object_id": obj.id,
                        "material": obj.material, "category": obj.category, "true_width_m": widths[obj.id],
-                       "visible_px": int((frame.instances == obj.id).sum()),
-                       "at_border": touches_border(frame.instances == obj.id)}
+                       "visible_px": int(seen[obj.id].sum()), "at_border": touches_border(seen[obj.id])}
                 grasps, reason = _propose(config.proposer, cloud, frame.extra["camera_pose"][:3, 3], obj.id)
                 for friction in config.frictions:
                     for t in range(config.trials):
