@@ -91,8 +91,8 @@ def main() -> int:
         "trials_per_minute_with_planning": round(60 * len(records) / (seconds + planning), 1),
         "target_trials_per_minute": 300,
         "success_rate": sum(r["success"] for r in records) / len(records),
-        "note": "simulation: wall time incl. worker start-up; planning: depth + proposals of every target in one "
-                "process (CoACD done beforehand, untimed)",
+        "note": "simulation: wall time incl. worker start-up; planning: depth + proposals of every target in "
+                f"{args.workers} processes, incl. their start-up (CoACD done beforehand, untimed)",
     }
     atomic.write_json(args.out, result)
     print(json.dumps(result, indent=1))

@@ -30,6 +30,16 @@ def glass_root(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="session")
+def two_frame_root(tmp_path_factory) -> Path:
+    """Two scenes: the cup and can of `glass_root`, and the same two seen from the other side."""
+    root = tmp_path_factory.mktemp("two-frames")
+    ts.write_toy_frame(root / "test" / "00000", 0, _cup_and_can(), camera_pose=_camera(), size=SIZE, focal=FOCAL)
+    ts.write_toy_frame(root / "test" / "00001", 0, _cup_and_can(), size=SIZE, focal=FOCAL,
+                       camera_pose=ts.orbit_camera(azimuth_deg=100.0, target=(0.075, 0.0, 0.05)))
+    return root
+
+
+@pytest.fixture(scope="session")
 def wide_root(tmp_path_factory) -> Path:
     """One frame: a 10 cm box (wider than the 8 cm opening) next to the cup, a cube hanging 5 cm up, a can
     outside the camera's view and a can cut by the image's left edge."""

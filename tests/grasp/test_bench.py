@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from aispo.grasp.bench import BenchConfig, read_records, record_key, run_bench, summarize, touches_border
+from aispo.grasp.bench import BenchConfig, plan, read_records, record_key, run_bench, summarize, touches_border
 from aispo.grasp.frames import GeometryMissingError
 
 
@@ -134,3 +134,14 @@ def test_failure_causes_of_real_trials(glass_root, grasp_cache):
     table = failure_table(records)
     assert table["gt"]["transparent"] == {"trials": 1}
     assert table["raw"]["specular"] == {"trials": 1, "failures": 1, "no_grasp_found": 1}
+
+
+def test_planning_in_two_processes_gives_the_single_process_plan(two_frame_root, grasp_cache):
+    def planned(workers):
+        specs, skipped = plan(_config(two_frame_root, grasp_cache, methods=["gt", "raw"], workers=workers))
+        return [(s.key, s.grasps, s.no_proposal) for s in specs], skipped
+
+    single, pooled = planned(1), planned(2)
+    assert {key["frame"] for key, _, _ in single[0]} == {"test/00000/0000", "test/00001/0000"}
+    assert all(grasps for key, grasps, _ in single[0] if key["method"] == "gt")
+    assert pooled == single  # same candidates in the same frame order

@@ -1,9 +1,10 @@
 """The grasp benchmark loop: frames x targets x friction grid x trial seeds, for one or more depth methods.
 
-Planning (main process): per frame, run each depth method once, back-project the target's masked depth,
-propose a grasp, prepare the collision assets (cached). Execution: trials in worker processes (one pybullet
-client each), results in plan order, one JSON line per trial appended as it arrives. A rerun with the same
---json file resumes: finished trials are kept, a torn last line (interrupted write) is dropped.
+Planning (frames in worker processes, results in frame order): per frame, run each depth method once,
+back-project the target's masked depth, propose grasps, prepare the collision assets (cached). Execution:
+trials in worker processes (one pybullet client each), results in plan order, one JSON line per trial
+appended as it arrives. A rerun with the same --json file resumes: finished trials are kept, a torn last
+line (interrupted write) is dropped.
 
 Targets no depth method can be judged on get one "skipped" record per trial key, with the reason, and are
 excluded from the rates: those whose true geometry at the grasp height does not fit the open gripper with
@@ -17,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import json
 import multiprocessing
+import os
 import sys
 from collections import defaultdict
 from collections.abc import Iterable
@@ -84,37 +86,71 @@ def record_key(record: dict) -> tuple:
 
 
 def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
-    """All trial specs (not yet run) and the records that need no simulation (skipped targets)."""
+    """All trial specs (not yet run) and the records that need no simulation (skipped targets), in frame order.
+    Frames are planned in `config.workers` processes (each loads the depth methods once); the result is the
+    same for any number of workers."""
     decompose_meshes(frames_mod.mesh_paths(config.root, config.max_frames), config.cache_dir, config.collision,
                      config.workers, config.progress)
-    count, frames = frames_mod.iter_frames(config.root, config.max_frames)
-    methods = {name: get_method(name, config.checkpoint) for name in config.methods}
-    urdf = str(hand_urdf(config.cache_dir))
+    count = frames_mod.frame_count(config.root, config.max_frames)
     specs: list[TrialSpec] = []
     skipped: list[dict] = []
-    for name, frame in tqdm(frames, total=count, desc="planning frames", unit="frame",
-                            disable=not config.progress):
-        objects = frames_mod.scene_objects(frame)
-        assets = tuple(prepare_assets(objects, config.cache_dir, config.collision))
-        widths = {obj.id: narrowest_top_width(world_mesh(obj)) for obj in objects}  # true geometry
-        seen = {obj.id: frame.instances == obj.id for obj in objects}
-        shifts = {f: settle_shifts(assets, f, config.physics) for f in config.frictions}
-        for method_name, method in methods.items():
-            depth = checked_depth(method_name, method(frame), frame)
-            cloud = backproject_world_labelled(depth, frame.K, frame.extra["camera_pose"], frame.instances)
-            for obj in objects:
-                key = {"method": method_name, "proposer": config.proposer, "frame": name, "object_id": obj.id,
-                       "material": obj.material, "category": obj.category, "true_width_m": widths[obj.id],
-                       "visible_px": int(seen[obj.id].sum()), "at_border": touches_border(seen[obj.id])}
-                grasps, reason = _propose(config.proposer, cloud, frame.extra["camera_pose"][:3, 3], obj.id)
-                for friction in config.frictions:
-                    for t in range(config.trials):
-                        full = dict(key, friction=friction, trial=t, seed=trial_seed(config.seed, name, obj.id, t))
-                        why = _not_judgeable(full, shifts[friction][obj.id], config.physics)
-                        if why:
-                            skipped.append(_skip_record(full, why, config.physics))
-                        else:
-                            specs.append(TrialSpec(full, grasps, reason, obj.id, assets, urdf, config.physics))
+    for frame_specs, frame_skipped in tqdm(_planned_frames(config, count), total=count, desc="planning frames",
+                                           unit="frame", disable=not config.progress):
+        specs += frame_specs
+        skipped += frame_skipped
+    return specs, skipped
+
+
+def _planned_frames(config: BenchConfig, count: int) -> Iterable[tuple[list[TrialSpec], list[dict]]]:
+    if config.workers <= 1 or count < 2:
+        _start_planner(config, 1)
+        yield from map(_plan_frame, range(count))
+        return
+    with multiprocessing.get_context("spawn").Pool(config.workers, _start_planner, (config, config.workers)) as pool:
+        yield from pool.imap(_plan_frame, range(count))
+
+
+_PLANNER: dict = {}  # per process: the config, the dataset, the depth methods and the hand's URDF
+
+
+def _start_planner(config: BenchConfig, workers: int) -> None:
+    """Loads what planning a frame needs, once per process; a network method gets this process's share of the
+    cores (two networks on two threads each would fight over two cores)."""
+    methods = {name: get_method(name, config.checkpoint) for name in config.methods}
+    if workers > 1 and "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(max(1, (os.cpu_count() or 1) // workers))
+    _PLANNER.update(config=config, dataset=frames_mod.open_frames(config.root), methods=methods,
+                    urdf=str(hand_urdf(config.cache_dir)))
+
+
+def _plan_frame(index: int) -> tuple[list[TrialSpec], list[dict]]:
+    """The trial specs and skip records of frame `index`: every method's depth, cloud and candidates per target."""
+    config, methods, urdf = _PLANNER["config"], _PLANNER["methods"], _PLANNER["urdf"]
+    dataset = _PLANNER["dataset"]
+    name, frame = dataset.entries[index].id, dataset[index]
+    objects = frames_mod.scene_objects(frame)
+    assets = tuple(prepare_assets(objects, config.cache_dir, config.collision))
+    widths = {obj.id: narrowest_top_width(world_mesh(obj)) for obj in objects}  # true geometry
+    seen = {obj.id: frame.instances == obj.id for obj in objects}
+    shifts = {f: settle_shifts(assets, f, config.physics) for f in config.frictions}
+    specs: list[TrialSpec] = []
+    skipped: list[dict] = []
+    for method_name, method in methods.items():
+        depth = checked_depth(method_name, method(frame), frame)
+        cloud = backproject_world_labelled(depth, frame.K, frame.extra["camera_pose"], frame.instances)
+        for obj in objects:
+            key = {"method": method_name, "proposer": config.proposer, "frame": name, "object_id": obj.id,
+                   "material": obj.material, "category": obj.category, "true_width_m": widths[obj.id],
+                   "visible_px": int(seen[obj.id].sum()), "at_border": touches_border(seen[obj.id])}
+            grasps, reason = _propose(config.proposer, cloud, frame.extra["camera_pose"][:3, 3], obj.id)
+            for friction in config.frictions:
+                for t in range(config.trials):
+                    full = dict(key, friction=friction, trial=t, seed=trial_seed(config.seed, name, obj.id, t))
+                    why = _not_judgeable(full, shifts[friction][obj.id], config.physics)
+                    if why:
+                        skipped.append(_skip_record(full, why, config.physics))
+                    else:
+                        specs.append(TrialSpec(full, grasps, reason, obj.id, assets, urdf, config.physics))
     return specs, skipped
 
 

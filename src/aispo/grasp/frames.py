@@ -52,9 +52,21 @@ def parse_data_spec(spec: str) -> Path:
     return root
 
 
+def open_frames(root: Path):
+    """The engine frames under `root` (`aispo.data.open_dataset(root, "synthetic")`): `.entries[i].id` is the
+    frame id such as 'test/00012/0003', `[i]` the `Frame`, in the loader's sorted order."""
+    return open_dataset(root, "synthetic")
+
+
+def frame_count(root: Path, limit: int | None = None) -> int:
+    """How many frames a run over `root` plans: all of them, or the first `limit`."""
+    count = len(open_frames(root))
+    return count if limit is None else min(limit, count)
+
+
 def iter_frames(root: Path, limit: int | None = None) -> tuple[int, Iterator[tuple[str, Frame]]]:
-    """(count, iterator of (frame id such as 'test/00012/0003', Frame)) in the loader's sorted order."""
-    dataset = open_dataset(root, "synthetic")
+    """(count, iterator of (frame id, Frame)) for the first `limit` frames, in the loader's sorted order."""
+    dataset = open_frames(root)
     count = len(dataset) if limit is None else min(limit, len(dataset))
     return count, ((dataset.entries[i].id, dataset[i]) for i in range(count))
 
@@ -63,7 +75,7 @@ def mesh_paths(root: Path, limit: int | None = None) -> list[Path]:
     """The distinct existing mesh files the first `limit` frames name (read from their JSON only)."""
     from aispo.data.datasets.synthetic import read_frame_json
 
-    dataset = open_dataset(root, "synthetic")
+    dataset = open_frames(root)
     found = set()
     for entry in dataset.entries[:limit]:
         path = entry.files["json"]
