@@ -81,11 +81,6 @@ def recording(tmp_path_factory):
     return path
 
 
-PLAYBACK_RACE = pytest.mark.xfail(strict=False, reason="known race: librealsense playback can run ahead of the "
-                                  "pipeline's one-frame queue, dropping frames on a busy machine (issue #15 note)")
-
-
-@PLAYBACK_RACE
 def test_a_recording_gives_aligned_metric_depth_colour_and_the_colour_intrinsics(recording):
     with RealSenseSource.playback(recording) as source:
         frames = list(source)
@@ -98,6 +93,26 @@ def test_a_recording_gives_aligned_metric_depth_colour_and_the_colour_intrinsics
         assert frame.depth.dtype == np.float32 and np.allclose(measured, 0.70 + 0.01 * i, atol=1e-4)
         assert (frame.depth[35:45, 45:65] == 0).all()  # the hole stays a hole after alignment
         np.testing.assert_allclose(frame.K, [[FX, 0, W / 2], [0, FX, H / 2], [0, 0, 1]])
+
+
+def test_every_recorded_frame_comes_once_however_slowly_it_is_read(recording):
+    # The pipeline's syncer used to hand out the first depth frame alone now and then (1 run in ~12), so the
+    # first frame was lost; reading the sensors and pairing by timestamp keeps all of them, every time.
+    for _ in range(5):
+        with RealSenseSource.playback(recording) as source:
+            depths = [round(float(f.depth.max()), 3) for f in source]
+        assert depths == [0.70, 0.71, 0.72]
+    with RealSenseSource.playback(recording) as source:
+        slow = []
+        for frame in source:
+            time.sleep(0.3)  # completion slower than the recording's 30 fps
+            slow.append(frame.index)
+    assert slow == list(range(FRAMES))
+
+
+def test_max_frames_stops_early_and_closes_the_recording(recording):
+    with RealSenseSource.playback(recording, max_frames=1) as source:
+        assert [f.index for f in source] == [0]
 
 
 def test_bad_recordings_are_clear_errors(tmp_path):
@@ -113,7 +128,6 @@ def checkpoint(tmp_path_factory):
     return save_model(tmp_path_factory.mktemp("ckpt") / "tiny", aispo.create_model("tiny"), load_config("tiny"))
 
 
-@PLAYBACK_RACE
 @pytest.mark.parametrize("command", ["complete", "live"])
 def test_the_recording_is_completed_frame_by_frame_with_its_own_intrinsics(recording, checkpoint, tmp_path, command):
     out = tmp_path / "out"

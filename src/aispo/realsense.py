@@ -13,22 +13,16 @@ stream's intrinsics (the depth is resampled into the colour camera, so K is the 
 
 from __future__ import annotations
 
+import queue
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .streams import CapturedFrame
+
 RECORDING_SUFFIXES = (".db3", ".bag")  # librealsense 2.59 records ROS 2 bags (.db3) and plays both
-
-
-@dataclass
-class CapturedFrame:
-    rgb: np.ndarray  # (H, W, 3) uint8
-    depth: np.ndarray  # (H, W) float32 metres, 0 = missing, aligned to the colour image
-    K: np.ndarray  # (3, 3) float64, the colour camera's
-    index: int
-    timestamp_ms: float
+PLAYBACK_QUEUE = 8  # recorded frames read ahead of completion (each a few MB at most)
 
 
 def _rs():
@@ -41,15 +35,23 @@ def _rs():
 
 
 class RealSenseSource:
-    """Aligned colour + depth frames from a camera or a recording; use as a context manager and iterate."""
+    """Aligned colour + depth frames from a camera or a recording; use as a context manager and iterate.
 
-    def __init__(self, config, playback: bool, max_frames: int | None = None, timeout_ms: int = 2000):
+    A camera runs through `rs.pipeline` (its syncer pairs depth and colour; a slow consumer gets the latest
+    pair, as a robot wants). A recording is read from its playback device's sensors instead, with non-real-time
+    playback held back by a small queue, and each depth frame paired with the colour frame of the same time
+    here: the pipeline's syncer may hand out a recording's first depth frame before its colour partner arrives,
+    and that frame would be lost (librealsense's advice for reading every frame of a recording)."""
+
+    def __init__(self, config=None, recording: Path | None = None, max_frames: int | None = None,
+                 timeout_ms: int = 2000):
         self._rs = _rs()
         self._config = config
-        self._playback = playback
+        self._recording = recording
         self.max_frames = max_frames
         self.timeout_ms = timeout_ms
         self._pipeline = None
+        self._sensors: list = []
 
     @classmethod
     def live(cls, width: int = 640, height: int = 480, fps: int = 30, serial: str | None = None,
@@ -65,7 +67,7 @@ class RealSenseSource:
             if record.suffix.lower() != ".db3":
                 raise ValueError(f"--record {record}: librealsense writes ROS 2 bags; name the file *.db3")
             config.enable_record_to_file(str(record))
-        return cls(config, playback=False, max_frames=max_frames)
+        return cls(config, max_frames=max_frames)
 
     @classmethod
     def playback(cls, path: str | Path, max_frames: int | None = None) -> RealSenseSource:
@@ -74,58 +76,117 @@ class RealSenseSource:
             raise ValueError(f"{path}: expected a RealSense recording ({', '.join(RECORDING_SUFFIXES)})")
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no such recording")
-        config = _rs().config()
-        config.enable_device_from_file(str(path), repeat_playback=False)
-        return cls(config, playback=True, max_frames=max_frames)
+        return cls(recording=path, max_frames=max_frames)
 
     def __enter__(self) -> RealSenseSource:
-        rs = self._rs
-        self._pipeline = rs.pipeline()
+        device = self._open_recording() if self._recording is not None else self._open_camera()
+        self.depth_scale = float(device.first_depth_sensor().get_depth_scale())
+        self._align = self._rs.align(self._rs.stream.color)
+        return self
+
+    def _open_camera(self):
+        self._pipeline = self._rs.pipeline()
         try:
-            profile = self._pipeline.start(self._config)
+            return self._pipeline.start(self._config).get_device()
         except RuntimeError as err:
             raise RuntimeError(f"cannot start the RealSense stream: {err}") from None
-        device = profile.get_device()
-        self._player = None
-        if self._playback:
-            self._player = device.as_playback()
-            self._player.set_real_time(False)  # every recorded frame, as fast as completion runs
-            # The pipeline holds one frame set: playback runs only while we wait for the next one (paused from
-            # the start and while a frame is completed), so none is replaced before it is read.
-            self._player.pause()
-        self.depth_scale = float(device.first_depth_sensor().get_depth_scale())
-        self._align = rs.align(rs.stream.color)
-        return self
+
+    def _open_recording(self):
+        rs = self._rs
+        try:
+            device = rs.context().load_device(str(self._recording))
+        except RuntimeError as err:
+            raise RuntimeError(f"cannot open the recording {self._recording}: {err}") from None
+        self._player = device.as_playback()
+        self._player.set_real_time(False)  # every recorded frame, as fast as completion takes them
+        self._frames: queue.Queue = queue.Queue(maxsize=PLAYBACK_QUEUE)
+        self._closing = False
+        self._partner = None
+        self._pairs = rs.frame_queue(1)
+        self._compose = rs.processing_block(self._composite)
+        self._compose.start(self._pairs)
+        self._sensors = list(device.query_sensors())
+        for sensor in self._sensors:
+            sensor.open(sensor.get_stream_profiles())
+            sensor.start(self._on_frame)
+        return device
+
+    def _on_frame(self, frame) -> None:
+        """Playback's callback: non-real-time playback waits while the queue is full, so no frame is dropped."""
+        frame.keep()
+        while not self._closing:
+            try:
+                self._frames.put(frame, timeout=0.1)
+                return
+            except queue.Full:
+                continue
+
+    def _composite(self, depth, source) -> None:
+        source.frame_ready(source.allocate_composite_frame([depth, self._partner]))
 
     def __exit__(self, *exc) -> None:
         if self._pipeline is not None:
             self._pipeline.stop()
             self._pipeline = None
+        if self._sensors:
+            self._closing = True  # a callback waiting for room gives up
+            for sensor in self._sensors:
+                sensor.stop()
+                sensor.close()
+            self._sensors = []
 
     def __iter__(self) -> Iterator[CapturedFrame]:
-        if self._pipeline is None:
+        if self._pipeline is None and not self._sensors:
             raise RuntimeError("use RealSenseSource as a context manager: `with RealSenseSource.live() as s:`")
-        index, waited = 0, 0
-        while self.max_frames is None or index < self.max_frames:
-            if self._player is not None:
-                self._player.resume()
+        index = 0
+        for frames in self._recorded_sets() if self._sensors else self._camera_sets():
+            if self.max_frames is not None and index >= self.max_frames:
+                return
+            frame = self._captured(self._align.process(frames), index)
+            if frame is not None:
+                yield frame
+                index += 1
+
+    def _camera_sets(self):
+        while True:
             ok, frames = self._pipeline.try_wait_for_frames(self.timeout_ms)
-            if self._player is not None:
-                self._player.pause()
             if not ok:
-                waited += self.timeout_ms
-                if self._player is not None and self._player.current_status() == self._rs.playback_status.stopped:
+                raise RuntimeError(f"no frame from the camera within {self.timeout_ms} ms")
+            yield frames
+
+    def _recorded_sets(self):
+        """Depth + colour framesets of the recording in order: each depth frame with the colour frame whose
+        timestamp is within half a frame period of it; a frame without such a partner is left out."""
+        rs = self._rs
+        held: dict = {}
+        waited = 0
+        while True:
+            try:
+                frame = self._frames.get(timeout=self.timeout_ms / 1000)
+            except queue.Empty:
+                if self._player.current_status() == rs.playback_status.stopped and self._frames.empty():
                     return  # the recording has ended
-                if self._player is None or waited >= 15 * self.timeout_ms:  # a busy machine delays playback
-                    raise RuntimeError(f"no frame from the {'recording' if self._player else 'camera'} "
-                                       f"within {waited} ms")
+                waited += self.timeout_ms
+                if waited >= 15 * self.timeout_ms:  # a busy machine delays playback, but not this long
+                    raise RuntimeError(f"no frame from the recording {self._recording} within {waited} ms") from None
                 continue
             waited = 0
-            frame = self._captured(self._align.process(frames), index)
-            if frame is None:
+            kind = frame.profile.stream_type()
+            if kind not in (rs.stream.depth, rs.stream.color):
                 continue
-            yield frame
-            index += 1
+            held[kind] = frame
+            if len(held) < 2:
+                continue
+            depth, colour = held[rs.stream.depth], held[rs.stream.color]
+            half_period_ms = 500.0 / (colour.profile.fps() or 30)
+            if abs(depth.get_timestamp() - colour.get_timestamp()) > half_period_ms:
+                older = rs.stream.depth if depth.get_timestamp() < colour.get_timestamp() else rs.stream.color
+                del held[older]  # no partner will come for it
+                continue
+            held.clear()
+            self._partner = colour
+            self._compose.invoke(depth)
+            yield self._pairs.wait_for_frame().as_frameset()
 
     def _captured(self, frames, index: int) -> CapturedFrame | None:
         rs = self._rs

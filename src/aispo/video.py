@@ -22,7 +22,7 @@ import numpy as np
 
 from . import atomic
 from .inputs import InputError, check_depth
-from .realsense import CapturedFrame
+from .streams import CapturedFrame
 
 VIDEO_SUFFIXES = (".mp4", ".mkv", ".avi", ".mov", ".webm")
 DEPTH_FOURCC = "FFV1"
@@ -49,7 +49,7 @@ def _frame_count(capture: cv2.VideoCapture) -> int | None:
 
 
 class VideoPairSource:
-    """Iterates (colour, depth) frame pairs of two videos as `aispo.realsense.CapturedFrame`s (K may be None:
+    """Iterates (colour, depth) frame pairs of two videos as `aispo.streams.CapturedFrame`s (K may be None:
     no point cloud). Use as a context manager; `max_frames` stops early. Each depth frame gets the checks of a
     depth file (`aispo.inputs.check_depth`: finite, a plausible median unless `unit_stated`)."""
 

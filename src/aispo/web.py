@@ -29,10 +29,12 @@ def example_files(folder: Path = EXAMPLE) -> dict[str, str] | None:
     return {k: str(v) for k, v in files.items()} if all(p.is_file() for p in files.values()) else None
 
 
-def _display_cloud(points: np.ndarray, colours: np.ndarray, path: Path) -> Path:
-    """A subsample of the cloud, mirrored to the viewer's y-up axes, as a PLY for gradio's Model3D."""
-    from .geometry import write_ply
+def _display_cloud(cloud: Path, path: Path) -> Path:
+    """A subsample of the output set's cloud.ply, mirrored to the viewer's y-up axes, as a PLY for gradio's
+    Model3D: the page shows the cloud it offers for download."""
+    from .geometry import read_ply, write_ply
 
+    points, colours = read_ply(cloud)
     if len(points) > CLOUD_POINTS:
         keep = np.random.default_rng(0).choice(len(points), CLOUD_POINTS, replace=False)
         points, colours = points[keep], colours[keep]
@@ -56,14 +58,14 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
                          f"{rgb.shape[1]}x{rgb.shape[0]}; align the depth to the colour image first")
     mask = read_mask(mask_file, raw.shape, notes) if mask_file else None
     K = read_intrinsics(intrinsics_file, raw.shape) if intrinsics_file else None
-    result = completer.complete(rgb, raw, mask, K=K)
+    result = completer.complete(rgb, raw, mask)  # the output set back-projects, once
     out = Path(tempfile.mkdtemp(prefix="aispo-web-")) / "outputs"
     summary = {"rgb": Path(rgb_file).name, "depth": Path(depth_file).name, "size": list(raw.shape),
                "mask_fraction": float(result.mask.mean())}
     write_completion(out, rgb, raw, result, K, summary)
     shown = {"preview": str(out / "preview.png"), "files": sorted(str(p) for p in out.iterdir()), "cloud": None}
-    if result.points is not None:
-        shown["cloud"] = str(_display_cloud(result.points, result.colors, out.parent / "view.ply"))
+    if (out / "cloud.ply").is_file():
+        shown["cloud"] = str(_display_cloud(out / "cloud.ply", out.parent / "view.ply"))
     changed = float(((result.depth != raw) & (result.depth > 0)).mean())
     mask_text = {"given": "your mask", "predicted": "the segmenter's mask", "none": "no mask (holes only)"}
     shown["summary"] = "\n".join([f"**{raw.shape[1]}x{raw.shape[0]}**, completed with "
