@@ -8,7 +8,6 @@ import socket
 from pathlib import Path
 
 import pytest
-import torch
 
 gr = pytest.importorskip("gradio")
 sync_api = pytest.importorskip("playwright.sync_api")
@@ -16,8 +15,7 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 if CHROMIUM is None:
     pytest.skip("no Chromium on this machine (make setup installs Debian's)", allow_module_level=True)
 
-import aispo  # noqa: E402
-from aispo.config import load_config  # noqa: E402
+from aispo.bundled import bundled  # noqa: E402
 from aispo.infer import DepthCompleter  # noqa: E402
 from aispo.web import build_app, complete_files, example_files  # noqa: E402
 
@@ -34,9 +32,8 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def completer():
-    torch.manual_seed(0)
-    config = load_config("tiny")
-    return DepthCompleter(aispo.create_model(config.model), config.model.input)
+    # The bundled model, so the page (and the docs' screenshot) shows what a user gets.
+    return DepthCompleter.from_pretrained(bundled("aispo-tiny-synth"), segmenter=None)
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +67,7 @@ def test_the_page_completes_the_example_in_a_real_browser(server, tmp_path):
         summary = page.inner_text("#summary")
         outputs = page.inner_text("#outputs").replace("\n", "")  # the page breaks a name before its suffix
         src = page.get_attribute("#preview img", "src")
+        page.wait_for_selector("#cloud canvas", timeout=60_000)  # the 3-D viewer was given the cloud
         page.screenshot(path=str(shot), full_page=True)
         browser.close()
     assert "your mask" in summary and "filled or corrected" in summary

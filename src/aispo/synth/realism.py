@@ -16,6 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from aispo.data.io import write_image
 from aispo.data.record import Frame
 from aispo.data.stats import CLASSES, Counts, frame_counts, pixel_classes, summarise
 
@@ -112,7 +113,7 @@ def figure(synthetic: list[Frame], real: list[Frame], path: Path, height: int = 
         parts += [_label(name, width), np.pad(row, ((0, 4), (0, width - row.shape[1]), (0, 0)), constant_values=255)]
     image = np.concatenate(parts, axis=0)
     path.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(path), image[..., ::-1], [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    write_image(path, image[..., ::-1], [cv2.IMWRITE_PNG_COMPRESSION, 9])
 
 
 def pick_examples(frames: list[Frame], count: int) -> list[Frame]:
