@@ -15,7 +15,7 @@ approach. A candidate is kept when
   * the target points between the fingers (>= `MIN_POINTS_BETWEEN`) span at least 1 cm and at most the
     opening less 5 mm per side (the hand then opens to the span + 2 cm, at most 8 cm);
   * the contacts are antipodal: at each end of that span the mean outward normal (PCA, flipped away from the
-    target's centroid) lies within 60 degrees of the closing line (`MIN_QUALITY`);
+    target's centroid) lies within 45 degrees of the closing line (`MIN_QUALITY`);
   * no other point lies between the fingers (it would be grasped too);
   * the two fingers and the palm, swept back along the approach over the pre-grasp distance, contain no point
     of the cloud (target or not; `COLLISION_MARGIN_M` around the hand's boxes);
@@ -28,10 +28,9 @@ its axis, a bottle's shoulder); + 2 x the pad depth (m, up to 3 cm: deeper grasp
 horizontal distance (m) from the grasp centre to the middle of the target's extent (torque on lift); - 6 x
 the height (m) of the grasp above that middle (held by its neck, a bottle turns about the closing axis and
 slips out); - 0.15 x the approach's tilt from vertical (radians: straight down is what a bin-picking robot
-reaches most easily). Measured on the first 40 frames of the grasp recipe with true depth (3 frictions),
-the two lever terms moved transparent targets from 0.92 to 0.95 and specular 0.93 to 0.90, diffuse 0.74 to
-0.81 (n = 228 / 153 / 42). Candidates are returned best first, one per approach direction and closing axis;
-with `fallback`, the top-down heuristic's grasp comes last (the benchmark's `6dof` proposer uses it).
+reaches most easily); how they were chosen: docs/grasp-benchmark.md. Candidates are returned best first, one
+per approach direction and closing axis; with `fallback`, the top-down heuristic's grasp comes last (the
+benchmark's `6dof` proposer uses it).
 
 Hand geometry, in the pad frame (t along the approach from the point between the pads, u along the closing
 axis, v = u x t), from the collision meshes of pybullet_data's franka_panda (hand.obj, finger.obj; the pad
@@ -80,7 +79,11 @@ CLOSING_STEP_DEG = 15.0
 MAX_VIEW_COSINE = 0.5  # |closing . camera ray| at most cos(60 deg)
 CONTACT_BAND_M = 0.004
 MAX_FACING = 0.7  # |normal . approach| below this: a surface the fingers slide along and press on
-MIN_QUALITY = 0.5  # both contact normals within 60 degrees of the closing line (PCA normals are noisy)
+# Both contact normals within ~45 degrees of the closing line (PCA normals are noisy, so not the friction cone
+# itself). 60 degrees let diagonal chords of lying cans through, which slip or land a finger on the rim; with
+# true depth on the 120 grasp frames not used for tuning, 45 degrees took GT success from 0.887 to 0.907
+# (docs/grasp-benchmark.md).
+MIN_QUALITY = 0.7
 MIN_WIDTH_M = 0.01  # narrower spans are slivers of a partly seen surface, not an object between the fingers
 MAX_TARGET_POINTS = 1500
 MAX_OTHER_POINTS = 4000
