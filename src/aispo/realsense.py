@@ -14,6 +14,7 @@ stream's intrinsics (the depth is resampled into the colour camera, so K is the 
 from __future__ import annotations
 
 import queue
+from collections import deque
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -106,9 +107,13 @@ class RealSenseSource:
         self._compose = rs.processing_block(self._composite)
         self._compose.start(self._pairs)
         self._sensors = list(device.query_sensors())
+        # Playback starts with the first sensor started; paused until every sensor listens, the first colour
+        # frame cannot pass before the colour sensor's callback exists.
+        self._player.pause()
         for sensor in self._sensors:
             sensor.open(sensor.get_stream_profiles())
             sensor.start(self._on_frame)
+        self._player.resume()
         return device
 
     def _on_frame(self, frame) -> None:
@@ -156,9 +161,12 @@ class RealSenseSource:
 
     def _recorded_sets(self):
         """Depth + colour framesets of the recording in order: each depth frame with the colour frame whose
-        timestamp is within half a frame period of it; a frame without such a partner is left out."""
+        timestamp is within half a frame period of it; a frame without such a partner is left out. The two
+        sensors deliver in their own threads, so their frames interleave in any order; each stream's own
+        frames come in order, so the older of two unmatched heads can have no partner left."""
         rs = self._rs
-        held: dict = {}
+        waiting = {rs.stream.depth: deque(), rs.stream.color: deque()}
+        depths, colours = waiting[rs.stream.depth], waiting[rs.stream.color]
         waited = 0
         while True:
             try:
@@ -172,21 +180,20 @@ class RealSenseSource:
                 continue
             waited = 0
             kind = frame.profile.stream_type()
-            if kind not in (rs.stream.depth, rs.stream.color):
+            if kind not in waiting:
                 continue
-            held[kind] = frame
-            if len(held) < 2:
-                continue
-            depth, colour = held[rs.stream.depth], held[rs.stream.color]
-            half_period_ms = 500.0 / (colour.profile.fps() or 30)
-            if abs(depth.get_timestamp() - colour.get_timestamp()) > half_period_ms:
-                older = rs.stream.depth if depth.get_timestamp() < colour.get_timestamp() else rs.stream.color
-                del held[older]  # no partner will come for it
-                continue
-            held.clear()
-            self._partner = colour
-            self._compose.invoke(depth)
-            yield self._pairs.wait_for_frame().as_frameset()
+            waiting[kind].append(frame)
+            while depths and colours:
+                depth, colour = depths[0], colours[0]
+                half_period_ms = 500.0 / (colour.profile.fps() or 30)
+                if abs(depth.get_timestamp() - colour.get_timestamp()) > half_period_ms:
+                    (depths if depth.get_timestamp() < colour.get_timestamp() else colours).popleft()
+                    continue
+                depths.popleft()
+                colours.popleft()
+                self._partner = colour
+                self._compose.invoke(depth)
+                yield self._pairs.wait_for_frame().as_frameset()
 
     def _captured(self, frames, index: int) -> CapturedFrame | None:
         rs = self._rs
