@@ -91,7 +91,7 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
     same for any number of workers."""
     decompose_meshes(frames_mod.mesh_paths(config.root, config.max_frames), config.cache_dir, config.collision,
                      config.workers, config.progress)
-    count = frames_mod.frame_count(config.root, config.max_frames)
+    count = frames_mod.frame_count(frames_mod.open_frames(config.root), config.max_frames)
     specs: list[TrialSpec] = []
     skipped: list[dict] = []
     for frame_specs, frame_skipped in tqdm(_planned_frames(config, count), total=count, desc="planning frames",

@@ -58,16 +58,15 @@ def open_frames(root: Path):
     return open_dataset(root, "synthetic")
 
 
-def frame_count(root: Path, limit: int | None = None) -> int:
-    """How many frames a run over `root` plans: all of them, or the first `limit`."""
-    count = len(open_frames(root))
-    return count if limit is None else min(limit, count)
+def frame_count(dataset, limit: int | None = None) -> int:
+    """How many frames of `dataset` (`open_frames`) a run plans: all of them, or the first `limit`."""
+    return len(dataset) if limit is None else min(limit, len(dataset))
 
 
 def iter_frames(root: Path, limit: int | None = None) -> tuple[int, Iterator[tuple[str, Frame]]]:
     """(count, iterator of (frame id, Frame)) for the first `limit` frames, in the loader's sorted order."""
     dataset = open_frames(root)
-    count = len(dataset) if limit is None else min(limit, len(dataset))
+    count = frame_count(dataset, limit)
     return count, ((dataset.entries[i].id, dataset[i]) for i in range(count))
 
 
