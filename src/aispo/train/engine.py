@@ -132,6 +132,12 @@ def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path
     return model
 
 
+def stage_fill(stage: str, config: Config) -> str:
+    """The hole fill the loader computes for `stage`: only stage 2 feeds one to the network. (The inpainting
+    fill costs about as much as a stage-1 step on this CPU; stage 1 and the segmenter never read it.)"""
+    return config.model.input.fill if stage == "completion" else "push_pull"
+
+
 def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], config: Config):
     t = config.train
     if stage == "prior":
@@ -234,7 +240,7 @@ class Trainer:
     def _loader(self, dataset, epoch: int, skip_batches: int) -> DataLoader:
         spec = self.config.model.input
         tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=True),
-                                     self.config.train.seed, fill=spec.fill)
+                                     self.config.train.seed, fill=stage_fill(self.opts.stage, self.config))
         per_rank = self.batch_size // self.dist.world_size
         sampler = ShardSampler(len(dataset), self.config.train.seed, epoch, self.dist.rank, self.dist.world_size,
                                per_rank, skip_batches)
@@ -338,7 +344,7 @@ def validate(stage: str, model: nn.Module, dataset, config: Config, device: torc
     model.eval()
     spec = config.model.input
     tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed,
-                                 fill=spec.fill)
+                                 fill=stage_fill(stage, config))
     n = len(tensors) if max_frames is None else min(max_frames, len(tensors))
     losses, objects, alls = [], [], []
     for i in range(n):
