@@ -5,6 +5,8 @@
     atomic.write_json(path, data)
     with atomic.output_set(folder) as tmp:  # a whole set of files, replaced in one step
         ...
+    with atomic.file_group(folder, ".partial-0001", last="0001_frame.json") as stage:
+        cv2.imwrite(str(stage("0001_color.png")), image)   # files added to a shared folder, `last` last
 
 The temporary name sits in the target's own folder (a rename across file systems is not atomic), starts with
 a dot and ends in `.tmp`, so no loader's pattern matches it, and is removed when the writer fails.
@@ -18,7 +20,7 @@ import json
 import os
 import shutil
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -88,3 +90,44 @@ def output_set(folder: str | Path) -> Iterator[Path]:
             shutil.rmtree(tmp, ignore_errors=True)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+
+
+def staged_name(name: str) -> str:
+    """`name` with `.part` before its extension ("0001_color.part.png"): no loader's suffix pattern matches it,
+    although loaders walk every sub-folder, staging ones included."""
+    stem, dot, suffix = name.rpartition(".")
+    return f"{stem}.part.{suffix}" if dot else f"{name}.part"
+
+
+@contextlib.contextmanager
+def file_group(folder: str | Path, staging: str, last: str) -> Iterator[Callable[[str], Path]]:
+    """Add several files (or folders) to the shared `folder` so that `last` appears only once all the others are
+    in place: a reader takes `last` as the mark of a complete group.
+
+    Yields `stage(name)`, the path to write entry `name` to: `folder/staging/<staged_name(name)>`. On success each
+    staged entry replaces `folder/name`, `last` after the rest; the staging folder is always deleted. A staging
+    folder a killed writer left behind is deleted when the next group of that name starts. A crash between the
+    renames leaves some entries in place without `last`: the group counts as absent and is written again.
+    """
+    folder = Path(folder)
+    staging_dir = folder / staging
+    if staging_dir.exists():
+        shutil.rmtree(staging_dir)
+    staging_dir.mkdir(parents=True)
+    names: list[str] = []
+
+    def stage(name: str) -> Path:
+        names.append(name)
+        return staging_dir / staged_name(name)
+
+    try:
+        yield stage
+        if last not in names:
+            raise OSError(f"{folder}: the group's last file {last} was not written")
+        for name in sorted(names, key=lambda n: n == last):
+            final = folder / name
+            if final.is_dir():
+                shutil.rmtree(final)
+            os.replace(staging_dir / staged_name(name), final)
+    finally:
+        shutil.rmtree(staging_dir, ignore_errors=True)

@@ -11,7 +11,7 @@ exists.
                                    NNNN_frame.json           intrinsics, poses, instances (written last)
 
 Every file first goes to `<scene>/.partial-NNNN/` under a name no loader matches (`NNNN_color.part.png`),
-then is renamed into place; the JSON is renamed last.
+then is renamed into place, the JSON last (`atomic.file_group`).
 A crash leaves at most a `.partial-*` folder and some renamed files of a frame without JSON; the next run
 deletes the folder and rewrites that frame.
 """
@@ -19,7 +19,6 @@ deletes the folder and rewrites that frame.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -55,46 +54,24 @@ def write_frame(out: Path, split: str, scene_id: int, frame: FrameData, slot_par
     of the renderer slot it used (IOR, metal)."""
     folder = scene_dir(out, split, scene_id)
     prefix = f"{frame.view:04d}"
-    partial = folder / f".partial-{prefix}"
-    if partial.exists():
-        shutil.rmtree(partial)
-    partial.mkdir(parents=True)
-    names: list[str] = []
-
-    def target(name: str) -> Path:
-        # "NNNN_color.part.png": no loader role ("_color.png", ...) matches a file before its rename
-        names.append(name)
-        return partial / _part_name(name)
-
-    io.write_rgb(target(f"{prefix}_color.png"), frame.rgb)
-    io.write_depth(target(f"{prefix}_simDepthImage.exr"), frame.raw_depth)
-    io.write_depth(target(f"{prefix}_depth_120.exr"), frame.gt_depth)
-    write_instance_mask(target(f"{prefix}_mask.exr"), frame.instances)
-    _write_text(target(f"{prefix}_meta.txt"), meta_lines(frame))
-    mesh_dir = target(f"{prefix}_meshes")
-    mesh_dir.mkdir()
-    for inst in frame.scene.instances:
-        write_obj(mesh_dir / f"inst{inst.id:02d}.obj", *meshes.merge_duplicates(inst.shape.vertices,
-                                                                                inst.shape.faces))
-    if save_ir:
-        io.write_image(target(f"{prefix}_ir_l.png"), frame.ir_left)
-        io.write_image(target(f"{prefix}_ir_r.png"), frame.ir_right)
-    record = frame_record(frame, split, slot_params, save_ir, generator)
     json_name = f"{prefix}_frame.json"
-    _write_text(partial / _part_name(json_name), json.dumps(record, indent=1))
-    for name in names:
-        final = folder / name
-        if final.is_dir():
-            shutil.rmtree(final)
-        os.replace(partial / _part_name(name), final)
-    os.replace(partial / _part_name(json_name), folder / json_name)  # last: marks the frame complete
-    partial.rmdir()
+    with atomic.file_group(folder, f".partial-{prefix}", last=json_name) as stage:
+        io.write_rgb(stage(f"{prefix}_color.png"), frame.rgb)
+        io.write_depth(stage(f"{prefix}_simDepthImage.exr"), frame.raw_depth)
+        io.write_depth(stage(f"{prefix}_depth_120.exr"), frame.gt_depth)
+        write_instance_mask(stage(f"{prefix}_mask.exr"), frame.instances)
+        stage(f"{prefix}_meta.txt").write_text(meta_lines(frame))
+        mesh_dir = stage(f"{prefix}_meshes")
+        mesh_dir.mkdir()
+        for inst in frame.scene.instances:
+            write_obj(mesh_dir / f"inst{inst.id:02d}.obj", *meshes.merge_duplicates(inst.shape.vertices,
+                                                                                    inst.shape.faces))
+        if save_ir:
+            io.write_image(stage(f"{prefix}_ir_l.png"), frame.ir_left)
+            io.write_image(stage(f"{prefix}_ir_r.png"), frame.ir_right)
+        record = frame_record(frame, split, slot_params, save_ir, generator)
+        stage(json_name).write_text(json.dumps(record, indent=1))
     return folder / f"{prefix}_frame.json"
-
-
-def _part_name(name: str) -> str:
-    stem, dot, suffix = name.rpartition(".")
-    return f"{stem}.part.{suffix}" if dot else f"{name}.part"
 
 
 def frame_record(frame: FrameData, split: str, slot_params: dict[int, dict], save_ir: bool,
