@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import shutil
 import socket
+import time
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 
 gr = pytest.importorskip("gradio")
@@ -22,6 +25,23 @@ from aispo.web import build_app, complete_files, example_files  # noqa: E402
 # Chromium's background services try the network at start; this machine has none (refused connections).
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def _painted_fraction(png: bytes) -> float:
+    """The share of a screenshot's pixels that are not the page's white (a blank panel has only its label)."""
+    image = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR).astype(np.int16)
+    return float(((255 - image).max(axis=2) > 40).mean())
+
+
+def _wait_for_painted(locator, fraction: float, timeout_s: float) -> float:
+    """Poll `locator`'s screenshot until more than `fraction` of it is painted (the 3-D viewer draws the cloud
+    a moment after its canvas appears); returns the last fraction seen."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        seen = _painted_fraction(locator.screenshot())
+        if seen > fraction or time.monotonic() > deadline:
+            return seen
+        time.sleep(0.5)
 
 
 def _free_port() -> int:
@@ -68,11 +88,13 @@ def test_the_page_completes_the_example_in_a_real_browser(server, tmp_path):
         outputs = page.inner_text("#outputs").replace("\n", "")  # the page breaks a name before its suffix
         src = page.get_attribute("#preview img", "src")
         page.wait_for_selector("#cloud canvas", timeout=60_000)  # the 3-D viewer was given the cloud
+        cloud_painted = _wait_for_painted(page.locator("#cloud"), 0.03, timeout_s=60)  # blank: 0.2 %, drawn: ~9 %
         page.screenshot(path=str(shot), full_page=True)
         browser.close()
     assert "your mask" in summary and "filled or corrected" in summary
     assert "depth.png" in outputs and "cloud.ply" in outputs
     assert src and ("preview" in src or src.startswith("data:image"))
+    assert cloud_painted > 0.03, f"the point-cloud panel stayed blank ({cloud_painted:.1%} painted)"
     assert shot.stat().st_size > 50_000
     docs = Path(__file__).resolve().parents[1] / "docs" / "img" / "web.png"
     if docs.parent.is_dir():
