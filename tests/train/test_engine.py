@@ -110,6 +110,22 @@ def test_init_fine_tunes_a_model_and_starts_a_new_head_fresh(dataset, prior_run,
         Trainer(_opts("completion", dataset, tmp_path / "third", init=prior_run, max_steps=1)).fit()
 
 
+def test_an_explicit_prior_replaces_the_shape_encoder_of_init(dataset, prior_run, tmp_path):
+    first = tmp_path / "first"
+    Trainer(_opts("completion", dataset, first, prior=prior_run, epochs=1, lr=2e-3)).fit()
+    other_prior = tmp_path / "other-prior"  # a second stage-1 model, trained longer: other weights
+    Trainer(_opts("prior", dataset, other_prior, init=prior_run, max_steps=2, lr=2e-3)).fit()
+    second = tmp_path / "second"
+    Trainer(_opts("completion", dataset, second, init=first, prior=other_prior, max_steps=1, lr=1e-3)).fit()
+    before = load_tensors(first / "model" / "model.safetensors")
+    after = load_tensors(second / "model" / "model.safetensors")
+    new_prior = load_tensors(other_prior / "model" / "model.safetensors")
+    shape_keys = [k for k in after if k.startswith("shape_encoder.") and after[k].is_floating_point()]
+    assert shape_keys and any(not torch.equal(before[k], after[k]) for k in shape_keys)
+    for key in shape_keys:
+        assert torch.equal(after[key], new_prior["encoder." + key.removeprefix("shape_encoder.")]), key
+
+
 def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "aispo.cli", *args]
 

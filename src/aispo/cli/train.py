@@ -32,7 +32,8 @@ def add_prior_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_completion_arguments(parser: argparse.ArgumentParser) -> None:
     _common(parser)
-    parser.add_argument("--prior", type=Path, help="stage-1 run folder (from `aispo train-prior`)")
+    parser.add_argument("--prior", type=Path, help="stage-1 run folder (from `aispo train-prior`); with --init it "
+                                                   "replaces the initial model's shape encoder")
 
 
 def _run(stage: str, args: argparse.Namespace) -> int:

@@ -117,10 +117,13 @@ def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path
               f"({', '.join(sorted({k.rsplit('.', 2)[0] for k in fresh})[:4])})", file=sys.stderr)
     if getattr(model, "shape_encoder", None) is None:
         return model
-    if init is not None and not any(k.startswith("shape_encoder.") for k in fresh):
-        return model  # the shape encoder came with the initial weights (frozen, as they were trained)
+    came_with_init = init is not None and not any(k.startswith("shape_encoder.") for k in fresh)
     if prior is None:
+        if came_with_init:
+            return model  # the shape encoder came with the initial weights (frozen, as they were trained)
         raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
+    if came_with_init:  # a new stage-1 model under a fine-tuned network: the rest of it adapts to the new features
+        print(f"--prior {prior} replaces the shape encoder of --init {init}", file=sys.stderr)
     folder = _prior_folder(Path(prior))
     _, prior_cfg, _ = read_checkpoint_config(folder)
     for key in ("shape_encoder", "input"):
