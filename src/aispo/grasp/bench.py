@@ -21,7 +21,7 @@ import multiprocessing
 import os
 import sys
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -101,13 +101,25 @@ def plan(config: BenchConfig) -> tuple[list[TrialSpec], list[dict]]:
     return specs, skipped
 
 
-def _planned_frames(config: BenchConfig, count: int) -> Iterable[tuple[list[TrialSpec], list[dict]]]:
-    if config.workers <= 1 or count < 2:
-        _start_planner(config, 1)
-        yield from map(_plan_frame, range(count))
+def _in_order(func: Callable, items: Sequence, workers: int, initializer: Callable | None = None,
+              initargs: tuple = (), chunksize: int = 1) -> Iterable:
+    """`func` over `items`, results in order: in this process for one worker or one item, else in `workers`
+    spawned processes (pybullet and torch are not fork-safe); `initializer(*initargs)` runs first in each."""
+    if workers <= 1 or len(items) < 2:
+        if initializer is not None:
+            initializer(*initargs)
+        yield from map(func, items)
         return
-    with multiprocessing.get_context("spawn").Pool(config.workers, _start_planner, (config, config.workers)) as pool:
-        yield from pool.imap(_plan_frame, range(count))
+    with multiprocessing.get_context("spawn").Pool(workers, initializer, initargs) as pool:
+        yield from pool.imap(func, items, chunksize=chunksize)
+
+
+def _planned_frames(config: BenchConfig, count: int) -> Iterable[tuple[list[TrialSpec], list[dict]]]:
+    try:
+        yield from _in_order(_plan_frame, range(count), config.workers, _start_planner,
+                             (config, min(config.workers, count)))
+    finally:
+        _PLANNER.clear()  # planned in this process: the depth networks are not needed any more
 
 
 _PLANNER: dict = {}  # per process: the config, the dataset, the depth methods and the hand's URDF
@@ -260,11 +272,7 @@ def _emit(out, record: dict, done: dict) -> None:
 
 
 def execute_trials(specs: list[TrialSpec], workers: int) -> Iterable[dict]:
-    if workers <= 1 or len(specs) < 2:
-        yield from map(run_trial, specs)
-        return
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
-        yield from pool.imap(run_trial, specs, chunksize=4)
+    yield from _in_order(run_trial, specs, workers, chunksize=4)
 
 
 def summarize(records: list[dict], reference: str | None = None) -> dict:
