@@ -3,8 +3,11 @@ bands (top of the object to bottom), with the ground truth, the models' and inpa
 raw depth the sensor returned in each band.
 
     python benchmarks/real_error_bands.py [--model v6=checkpoints/aispo-tiny-synth --model v7=runs/v7-aispo/model]
+                                          [--synthetic data/varied2]
 
-Objects are the connected parts of the frame's mask (at least 500 pixels with ground truth). Writes
+Objects are the connected parts of the frame's mask (at least 500 pixels with ground truth). With --synthetic,
+the same band profile of the raw depth (how much the simulated sensor returns, and how far off) for the
+transparent and specular objects of that engine data's val split, to compare with the real sensor's. Writes
 benchmarks/results/real_error_bands.json and prints one table per object.
 """
 
@@ -64,11 +67,43 @@ def band_row(part: np.ndarray, gt: np.ndarray, raw: np.ndarray, depths: dict[str
     return row
 
 
+def synthetic_profile(root: Path, bands: int, max_frames: int) -> dict:
+    """Mean over the engine's transparent / specular objects (val split, every third frame) of each band's raw
+    presence and raw error where present (mm)."""
+    frames = open_dataset(root, format="synthetic", split="val")
+    rows: dict[str, list[list[float]]] = {"transparent": [], "specular": [], "transparent upright bottles": []}
+    for index in range(0, min(len(frames), 3 * max_frames), 3):
+        frame = frames[index]
+        for instance, material in frame.material.items():
+            if material not in rows:
+                continue
+            params = frame.extra["params"].get(instance, {})
+            upright_bottle = material == "transparent" and "neck_radius" in params and not params.get("lying")
+            for _, parts in object_bands(frame.gt_depth, frame.instances == instance, bands):
+                present = [frame.raw_depth[part] > 0 for part in parts]
+                errors = [np.abs(frame.raw_depth[part][ok] - frame.gt_depth[part][ok]).mean() * 1000 if ok.any()
+                          else np.nan for part, ok in zip(parts, present, strict=True)]
+                rows[material].append([float(ok.mean()) for ok in present] + errors)
+                if upright_bottle:
+                    rows["transparent upright bottles"].append(rows[material][-1])
+    profile = {}
+    for material, values in rows.items():
+        table = np.asarray(values, np.float64).reshape(-1, 2 * bands)
+        profile[material] = {"objects": len(values),
+                             "raw_present": np.round(np.nanmean(table[:, :bands], axis=0), 3).tolist(),
+                             "raw_error_mm": np.round(np.nanmean(table[:, bands:], axis=0), 1).tolist()}
+        print(f"\nsynthetic {material} ({len(values)} objects), top to bottom: raw present "
+              f"{profile[material]['raw_present']}, raw error where present mm {profile[material]['raw_error_mm']}")
+    return profile
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--model", type=_named_path, action="append",
                         help="NAME=PATH of an AISPO checkpoint or run model (repeatable; default the bundled one)")
     parser.add_argument("--bands", type=int, default=8)
+    parser.add_argument("--synthetic", type=Path, help="engine data folder whose val split to profile too")
+    parser.add_argument("--synthetic-frames", type=int, default=80)
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "real_error_bands.json")
     args = parser.parse_args(argv)
     models = args.model or [("bundled", REPO / "checkpoints" / "aispo-tiny-synth")]
@@ -92,6 +127,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"  {row['rows'][0]:4d}-{row['rows'][1]:4d}  {row['raw_present']:.2f}  {row['gt_median_m']:.3f}"
                       f"  {cells}")
         result["frames"][name] = objects
+    if args.synthetic is not None:
+        result["synthetic"] = {"root": str(args.synthetic),
+                               **synthetic_profile(args.synthetic, args.bands, args.synthetic_frames)}
     atomic.write_json(args.json, result)
     print(f"\nwrote {args.json}")
     return 0
