@@ -205,7 +205,9 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "",
         "## Training",
         f"- Stage 1 (shape prior): {prior_info.get('steps')} steps ({prior_info.get('epochs', 0):.1f} epochs), "
-        f"global batch {prior_info.get('global_batch')}, wall time {prior_info.get('wall_time_s', 0) / 60:.0f} min.",
+        f"global batch {prior_info.get('global_batch')}, wall time {prior_info.get('wall_time_s', 0) / 60:.0f} min"
+        + (f", fine-tuned from `{prior_info['init']}` (`aispo train-prior --init`)."
+           if prior_info.get("init") else "."),
         f"- Stage 2 (full network, shape encoder frozen): {info.get('steps')} steps ({info.get('epochs', 0):.1f} "
         f"epochs), global batch {info.get('global_batch')}, AdamW lr {info.get('lr') or config.train.lr:g}, wall time "
         f"{info.get('wall_time_s', 0) / 60:.0f} min"
