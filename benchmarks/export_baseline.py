@@ -14,29 +14,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
-from datetime import UTC, datetime
+import sys
 from pathlib import Path
 
-from aispo import atomic
-from aispo.checkpoint import read_checkpoint_config
-from aispo.data import open_dataset
-from aispo.evaluate import evaluate
-from aispo.methods import get_method
-from aispo.runtime import git_commit, machine_info
-
 REPO = Path(__file__).resolve().parents[1]
-REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
+sys.path.insert(0, str(REPO / "benchmarks"))
 
+from export_bundled import compare, copy_model  # noqa: E402
 
-def scores(data: Path, checkpoint: Path) -> dict:
-    """Raw depth, inpainting and the U-Net at `checkpoint` on the synthetic test split and the real frames."""
-    sets = {"synthetic_test": open_dataset(data, format="synthetic", split="test"),
-            "real_cleargrasp": open_dataset(REAL, format="cleargrasp")}
-    methods = {"raw depth": get_method("raw"), "OpenCV inpainting": get_method("inpaint"),
-               "U-Net baseline": get_method("unet", checkpoint)}
-    return {name: [evaluate(frames, method, label, "native", progress=False) for label, method in methods.items()]
-            for name, frames in sets.items()}
+from aispo import atomic  # noqa: E402
+from aispo.checkpoint import read_checkpoint_config  # noqa: E402
 
 
 def _row(result: dict) -> str:
@@ -84,16 +71,11 @@ def main(argv: list[str] | None = None) -> int:
     if config.model.arch != "unet":
         raise SystemExit(f"{model_dir}: a {config.model.arch!r} model, not the U-Net baseline")
     run = json.loads((args.run / "run.json").read_text())
-    args.out.mkdir(parents=True, exist_ok=True)
-    for name in ("model.safetensors", "config.json"):  # weights first: config.json marks a complete folder
-        with atomic.writing(args.out / name) as tmp:
-            shutil.copyfile(model_dir / name, tmp)
-    results = scores(args.data, args.out)
-    machine = machine_info()
-    record = {"run": str(args.run), "info": info, "run_settings": run, "results": results, "machine": machine,
-              "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
+    copy_model(model_dir, args.out)
+    record = compare(args.data, {"U-Net baseline": args.out}, info, {}, method="unet") | {"run_settings": run}
+    results = record["results"]
     atomic.write_json(args.json, record, indent=2)
-    atomic.write_text(args.out / "MODEL_CARD.md", card(info, run, results, machine))
+    atomic.write_text(args.out / "MODEL_CARD.md", card(info, run, results, record["machine"]))
     for name, rows in results.items():
         print(name, "; ".join(f"{r['method']} {r['object']['mae'] * 1000:.1f} mm / {r['object']['delta_105']:.1f} %"
                               for r in rows))

@@ -48,12 +48,21 @@ def better_on_real(candidate: dict, current: dict) -> bool:
     return c["mae"] < b["mae"] and c["delta_105"] > b["delta_105"]
 
 
-def compare(data: Path, models: dict[str, Path], info: dict, prior_info: dict) -> dict:
-    """Raw depth, inpainting and each model on the synthetic test split and the real D435 frames."""
+def copy_model(model_dir: Path, out: Path) -> None:
+    """The run's model files into `out`, weights first: config.json marks a complete folder."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in ("model.safetensors", "config.json"):
+        with atomic.writing(out / name) as tmp:
+            shutil.copyfile(model_dir / name, tmp)
+
+
+def compare(data: Path, models: dict[str, Path], info: dict, prior_info: dict, method: str = "aispo") -> dict:
+    """Raw depth, inpainting and each model (`aispo.methods` name `method`) on the synthetic test split and the
+    real D435 frames."""
     test = open_dataset(data, format="synthetic", split="test")
     real = open_dataset(REAL, format="cleargrasp")
     methods = {"raw depth": ("raw", None), "OpenCV inpainting": ("inpaint", None),
-               **{name: ("aispo", folder) for name, folder in models.items()}}
+               **{name: (method, folder) for name, folder in models.items()}}
     results = {"synthetic_test": [], "real_cleargrasp": []}
     for label, (method, ckpt) in methods.items():
         results["synthetic_test"].append(evaluate(test, get_method(method, ckpt), label, "native", progress=False))
@@ -90,10 +99,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"not exported: {model_dir} is not better than {args.out} on the real frames; both measured in "
                   f"benchmarks/results/candidate_model.json")
             return 1
-    args.out.mkdir(parents=True, exist_ok=True)
-    for name in ("model.safetensors", "config.json"):  # weights first: config.json marks a complete folder
-        with atomic.writing(args.out / name) as tmp:
-            shutil.copyfile(model_dir / name, tmp)
+    copy_model(model_dir, args.out)
     (args.out / "model.onnx").unlink(missing_ok=True)  # an older model's export must not outlive it
     if config.model.decoder.confidence:
         from confidence_calibration import calibrate
