@@ -3,11 +3,12 @@ bands (top of the object to bottom), with the ground truth, the models' and inpa
 raw depth the sensor returned in each band.
 
     python benchmarks/real_error_bands.py [--model v6=checkpoints/aispo-tiny-synth --model v7=runs/v7-aispo/model]
-                                          [--synthetic data/varied2]
+                                          [--synthetic data/varied2 [--glass-returns tiny]]
 
 Objects are the connected parts of the frame's mask (at least 500 pixels with ground truth). With --synthetic,
 the same band profile of the raw depth (how much the simulated sensor returns, and how far off) for the
-transparent and specular objects of that engine data's val split, to compare with the real sensor's. Writes
+transparent and specular objects of that engine data's val split, to compare with the real sensor's; with
+--glass-returns PRESET, as that preset's training sees it (`aispo.data.glass_returns`). Writes
 benchmarks/results/real_error_bands.json and prints one table per object.
 """
 
@@ -21,7 +22,9 @@ import cv2
 import numpy as np
 
 from aispo import atomic
+from aispo.config import GlassReturnsConfig, load_config
 from aispo.data import open_dataset
+from aispo.data.glass_returns import randomise_glass_returns
 from aispo.methods import get_method
 from aispo.runtime import git_commit, machine_info
 
@@ -67,13 +70,15 @@ def band_row(part: np.ndarray, gt: np.ndarray, raw: np.ndarray, depths: dict[str
     return row
 
 
-def synthetic_profile(root: Path, bands: int, max_frames: int) -> dict:
+def synthetic_profile(root: Path, bands: int, max_frames: int, glass: GlassReturnsConfig | None = None) -> dict:
     """Mean over the engine's transparent / specular objects (val split, every third frame) of each band's raw
-    presence and raw error where present (mm)."""
+    presence and raw error where present (mm); with `glass`, after that training-time redraw of the returns."""
     frames = open_dataset(root, format="synthetic", split="val")
     rows: dict[str, list[list[float]]] = {"transparent": [], "specular": [], "transparent upright bottles": []}
     for index in range(0, min(len(frames), 3 * max_frames), 3):
         frame = frames[index]
+        if glass is not None:
+            frame = randomise_glass_returns(frame, np.random.default_rng(index), glass)
         for instance, material in frame.material.items():
             if material not in rows:
                 continue
@@ -104,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bands", type=int, default=8)
     parser.add_argument("--synthetic", type=Path, help="engine data folder whose val split to profile too")
     parser.add_argument("--synthetic-frames", type=int, default=80)
+    parser.add_argument("--glass-returns", metavar="PRESET",
+                        help="profile the engine data as this config's training sees it (train.glass_returns)")
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "real_error_bands.json")
     args = parser.parse_args(argv)
     models = args.model or [("bundled", REPO / "checkpoints" / "aispo-tiny-synth")]
@@ -128,8 +135,9 @@ def main(argv: list[str] | None = None) -> int:
                       f"  {cells}")
         result["frames"][name] = objects
     if args.synthetic is not None:
-        result["synthetic"] = {"root": str(args.synthetic),
-                               **synthetic_profile(args.synthetic, args.bands, args.synthetic_frames)}
+        glass = load_config(args.glass_returns).train.glass_returns if args.glass_returns else None
+        result["synthetic"] = {"root": str(args.synthetic), "glass_returns": args.glass_returns,
+                               **synthetic_profile(args.synthetic, args.bands, args.synthetic_frames, glass)}
     atomic.write_json(args.json, result)
     print(f"\nwrote {args.json}")
     return 0

@@ -145,6 +145,25 @@ ModelConfig = AISPOConfig | UNetConfig | SegmenterConfig
 
 
 @dataclass
+class GlassReturnsConfig:
+    """What a real stereo camera returns on glass that the engine's sensor does not (`data.glass_returns`), drawn
+    per transparent object of each training frame; the default changes nothing.
+
+    drop_wrong_p: chance that the object's returns more than `wrong_tolerance` (relative) off are removed (real
+    D435 bodies are holes where the engine reads the table through the glass). rim_p: chance that the top
+    `rim_height_m` of an upright vessel returns its true depth on a `rim_fraction` of its pixels, with relative
+    noise `rim_noise` (real D435 rims: 85-94 % present, within 1 cm).
+    """
+
+    drop_wrong_p: float = 0.0
+    wrong_tolerance: float = 0.03
+    rim_p: float = 0.0
+    rim_height_m: tuple[float, float] = (0.004, 0.015)
+    rim_fraction: tuple[float, float] = (0.5, 0.95)
+    rim_noise: float = 0.004
+
+
+@dataclass
 class TrainConfig:
     lr: float
     weight_decay: float
@@ -163,6 +182,7 @@ class TrainConfig:
     num_workers: int
     seed: int
     confidence_weight: float = 0.1  # of the confidence head's loss (binary cross-entropy), when it has one
+    glass_returns: GlassReturnsConfig = dataclasses.field(default_factory=GlassReturnsConfig)
 
 
 @dataclass

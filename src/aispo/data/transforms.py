@@ -13,6 +13,8 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
+from ..config import GlassReturnsConfig
+from .glass_returns import randomise_glass_returns
 from .intrinsics import crop_intrinsics, flip_intrinsics, scale_intrinsics
 from .record import Frame
 
@@ -143,10 +145,11 @@ def crop_to_aspect(frame: Frame, aspect: float, rng: np.random.Generator | None 
 
 @dataclass
 class FrameTransform:
-    """The training / evaluation pipeline: [crop to the aspect of `size`] -> [random crop] -> resize to
-    `size` (H, W) -> [flip] -> [colour jitter] -> depth clipping to `depth_range`. With train=False only the
+    """The training / evaluation pipeline: [glass returns] -> [crop to the aspect of `size`] -> [random crop] ->
+    resize to `size` (H, W) -> [flip] -> [colour jitter] -> depth clipping to `depth_range`. With train=False only the
     aspect crop (centred), the resize and the clipping run. `fit` is the model's `input.fit`: "aspect" never
-    changes a frame's aspect; "squeeze" resizes whatever the aspect (the first bundled models)."""
+    changes a frame's aspect; "squeeze" resizes whatever the aspect (the first bundled models). `glass_returns`
+    (training only) redraws the sensor's returns on glass first, at the frame's own resolution and pose."""
 
     size: Size | None = (256, 256)
     fit: str = "aspect"
@@ -158,10 +161,13 @@ class FrameTransform:
     saturation: float = 0.2
     hue: float = 0.02
     depth_range: tuple[float, float] | None = None
+    glass_returns: GlassReturnsConfig | None = None
 
     def __call__(self, frame: Frame, rng: np.random.Generator | None = None) -> Frame:
         if self.train and rng is None:
             raise ValueError("a training FrameTransform needs a numpy Generator (rng) for its random parts")
+        if self.train and self.glass_returns is not None:
+            frame = randomise_glass_returns(frame, rng, self.glass_returns)
         if self.size is not None and self.fit == "aspect":
             frame = crop_to_aspect(frame, self.size[1] / self.size[0], rng if self.train else None)
         if self.train and self.crop_min < 1.0:

@@ -242,8 +242,10 @@ class Trainer:
 
     def _loader(self, dataset, epoch: int, skip_batches: int) -> DataLoader:
         spec = self.config.model.input
-        tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=True),
-                                     self.config.train.seed, fill=stage_fill(self.opts.stage, self.config))
+        transform = FrameTransform(size=spec.size, fit=spec.fit, train=True,
+                                   glass_returns=self.config.train.glass_returns)
+        tensors = FrameTensorDataset(dataset, transform, self.config.train.seed,
+                                     fill=stage_fill(self.opts.stage, self.config))
         per_rank = self.batch_size // self.dist.world_size
         sampler = ShardSampler(len(dataset), self.config.train.seed, epoch, self.dist.rank, self.dist.world_size,
                                per_rank, skip_batches)
