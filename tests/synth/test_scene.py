@@ -102,3 +102,17 @@ def test_unknown_recipe_and_foreign_category_are_refused():
         scene.sample_scene(0, "train", (64, 64), recipe="shelf")
     with pytest.raises(ValueError, match="not in family metal"):
         objects.make_object(np.random.default_rng(0), "metal", "train", categories=("cup",))
+
+
+def test_upright_recipe_holds_more_standing_bottles_jars_cups_and_tumblers():
+    def share(recipe: str) -> float:
+        upright = glass = 0
+        for seed in range(60):
+            for inst in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances:
+                if inst.material == "transparent":
+                    glass += 1
+                    upright += inst.shape.category in ("bottle", "jar", "cup", "tumbler") and not inst.shape.lying
+        return upright / glass
+
+    varied, upright = share("varied"), share("varied-upright")
+    assert upright > 1.5 * varied and upright > 0.45  # measured: 0.55 against 0.26 over 60 scenes

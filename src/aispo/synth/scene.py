@@ -109,6 +109,12 @@ RECIPES: dict[str, Recipe] = {
                      touching_p=0.3, lying_p=0.35, wall_p=0.6, wall_distance_m=(0.15, 1.5),
                      min_clearance_m=0.2, log_distance=True, look=LOOK_V2),
 }
+# What real transparent-object frames hold most (ClearGrasp, TransCG): upright bottles, jars, cups and tumblers. The
+# `varied` scenes with those four drawn three times as often among the glassware (63 % of it instead of 36 %), and
+# fewer objects lying down.
+UPRIGHT_GLASSWARE = objects.CATEGORIES["glassware"] + ("bottle", "jar", "cup", "tumbler") * 2
+RECIPES["varied-upright"] = dataclasses.replace(
+    RECIPES["varied"], categories={**objects.CATEGORIES, "glassware": UPRIGHT_GLASSWARE}, lying_p=0.2)
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
