@@ -8,7 +8,9 @@ from pathlib import Path
 
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", required=True, help="preset name (paper, tiny, ablation-*) or YAML file")
-    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/synth or dreds:/data/DREDS")
+    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/synth or dreds:/data/DREDS; "
+                                                     "several separated by commas train together (validation "
+                                                     "on the first one's val split)")
     parser.add_argument("--out", required=True, type=Path, help="run folder (created)")
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     parser.add_argument("--init", type=Path, help="start from this model's weights (a run or checkpoint folder, e.g. "

@@ -35,7 +35,7 @@ from ..checkpoint import (
     save_model,
 )
 from ..config import Config, load_config
-from ..data import open_data_spec
+from ..data import data_sources, open_data_spec
 from ..data.loader import FrameTensorDataset, ShardSampler
 from ..data.transforms import FrameTransform
 from ..losses import completion_loss, confidence_loss, shape_prior_loss
@@ -207,7 +207,8 @@ class Trainer:
         val = None
         if self.opts.val_split:
             try:
-                val = open_data_spec(self.opts.data, self.opts.val_split)
+                # the first source's: validation numbers stay comparable when more data is added
+                val = open_data_spec(data_sources(self.opts.data)[0], self.opts.val_split)
             except (FileNotFoundError, ValueError):
                 val = None
             if val is not None and len(val) == 0:

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from bisect import bisect_right
+from collections.abc import Sequence
+from itertools import accumulate
 from pathlib import Path
 from typing import Any
 
+from ..record import Frame
 from .base import FrameDataset, FrameFiles
 from .cleargrasp import ClearGraspDataset
 from .clearpose import ClearPoseDataset
@@ -40,18 +44,49 @@ def open_dataset(path: str | Path, format: str, split: str | None = None, strict
     return FORMATS[key](path, split=split, strict=strict, **options)
 
 
-def open_data_spec(spec: str, split: str | None = None, **options: Any) -> FrameDataset:
-    """`open_dataset` from the command lines' "FORMAT:PATH" (e.g. "synthetic:data/synth")."""
-    fmt, sep, path = spec.partition(":")
-    if not sep or not fmt or not path:
-        raise ValueError(f"--data must be FORMAT:PATH (e.g. synthetic:data/synth), got {spec!r}")
-    return open_dataset(path, format=fmt, split=split, **options)
+class ConcatFrames(Sequence):
+    """Several datasets as one sequence of Frames, in order (training on the engine's data and DREDS together)."""
+
+    def __init__(self, parts: Sequence[Sequence[Frame]]) -> None:
+        self.parts = list(parts)
+        self.starts = list(accumulate((len(p) for p in self.parts), initial=0))
+
+    def __len__(self) -> int:
+        return self.starts[-1]
+
+    def __getitem__(self, index: int) -> Frame:  # type: ignore[override]
+        if not -len(self) <= index < len(self):
+            raise IndexError(f"frame {index} out of range: {len(self)} frames in {len(self.parts)} datasets")
+        index %= len(self)
+        part = bisect_right(self.starts, index) - 1
+        return self.parts[part][index - self.starts[part]]
+
+
+def data_sources(spec: str) -> list[str]:
+    """The "FORMAT:PATH" parts of a command line's --data ("synthetic:data/a,dreds:/data/DREDS" has two)."""
+    parts = [part.strip() for part in spec.split(",")]
+    for part in parts:
+        fmt, sep, path = part.partition(":")
+        if not sep or not fmt or not path:
+            raise ValueError(f"--data must be FORMAT:PATH[,FORMAT:PATH...] (e.g. synthetic:data/synth), got {spec!r}")
+    return parts
+
+
+def open_data_spec(spec: str, split: str | None = None, **options: Any) -> FrameDataset | ConcatFrames:
+    """`open_dataset` from the command lines' "FORMAT:PATH" (e.g. "synthetic:data/synth"); several, separated by
+    commas, are opened in order as one `ConcatFrames` (each must have `split`)."""
+    datasets = []
+    for part in data_sources(spec):
+        fmt, _, path = part.partition(":")
+        datasets.append(open_dataset(path, format=fmt, split=split, **options))
+    return datasets[0] if len(datasets) == 1 else ConcatFrames(datasets)
 
 
 __all__ = [
     "FORMATS",
     "ClearGraspDataset",
     "ClearPoseDataset",
+    "ConcatFrames",
     "DredsDataset",
     "FrameDataset",
     "FrameFiles",
@@ -59,6 +94,7 @@ __all__ = [
     "SyntheticDataset",
     "TransCGDataset",
     "TransparentObjectsDataset",
+    "data_sources",
     "open_data_spec",
     "open_dataset",
 ]
