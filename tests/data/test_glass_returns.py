@@ -107,7 +107,8 @@ def test_the_training_transform_applies_it_reproducibly_and_evaluation_never():
 
 
 def test_config_section():
-    assert load_config("tiny").train.glass_returns.rim_p > 0
-    assert load_config("paper").train.glass_returns == GlassReturnsConfig()
+    assert load_config("tiny").train.glass_returns == GlassReturnsConfig()  # off: it cost real accuracy
+    config = config_from_dict({"base": "tiny", "train": {"glass_returns": {"rim_p": 0.5}}})
+    assert config.train.glass_returns.rim_p == 0.5 and config.train.glass_returns.rim_height_m == (0.004, 0.015)
     with pytest.raises(ConfigError, match="train.glass_returns.rim_pp"):
         config_from_dict({"base": "tiny", "train": {"glass_returns": {"rim_pp": 0.5}}})

@@ -60,10 +60,3 @@ train:
   beta_masked: 0.8
   num_workers: 2
   seed: 0
-  glass_returns:            # half the glass objects lose their read-through returns, half the upright vessels
-    drop_wrong_p: 0.5       # return their rims (what a real D435 does on clear PET, docs/status.md)
-    wrong_tolerance: 0.03
-    rim_p: 0.5
-    rim_height_m: [0.004, 0.015]
-    rim_fraction: [0.5, 0.95]
-    rim_noise: 0.004
