@@ -15,6 +15,7 @@ benchmarks/results/real_error_bands.json and prints one table per object.
 from __future__ import annotations
 
 import argparse
+import warnings
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -31,6 +32,7 @@ from aispo.runtime import git_commit, machine_info
 REPO = Path(__file__).resolve().parents[1]
 FRAMES = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 MIN_PIXELS = 500
+UPRIGHT_VESSELS = ("bottle", "jar", "cup", "tumbler", "wine_glass")  # the kinds of the real frames' objects
 
 
 def _named_path(text: str) -> tuple[str, Path]:
@@ -58,10 +60,22 @@ def object_bands(gt: np.ndarray, mask: np.ndarray, bands: int) -> list[tuple[np.
     return objects
 
 
+RIGHT_RELATIVE = 0.03  # a return within 3 % of the truth is the object's own surface
+
+
+def raw_right(raw: np.ndarray, gt: np.ndarray) -> float:
+    """Fraction of returns (raw > 0 given) within RIGHT_RELATIVE of the ground truth."""
+    return float(np.mean(np.abs(raw - gt) <= RIGHT_RELATIVE * gt))
+
+
 def band_row(part: np.ndarray, gt: np.ndarray, raw: np.ndarray, depths: dict[str, np.ndarray]) -> dict:
     rows = np.nonzero(part)[0]
     row = {"rows": [int(rows.min()), int(rows.max())], "pixels": int(part.sum()),
            "raw_present": round(float((raw[part] > 0).mean()), 3), "gt_median_m": round(float(np.median(gt[part])), 3)}
+    present = part & (raw > 0)
+    if present.any():  # the returns: how many are the object's own surface, and how far off the rest are
+        row["raw_right"] = round(float(raw_right(raw[present], gt[present])), 3)
+        row["raw_signed_median_mm"] = round(float(np.median(raw[present] - gt[present]) * 1000), 1)
     for name, depth in depths.items():
         error = depth[part] - gt[part]
         row[name] = {"median_m": round(float(np.median(depth[part])), 3),
@@ -74,7 +88,8 @@ def synthetic_profile(root: Path, bands: int, max_frames: int, glass: GlassRetur
     """Mean over the engine's transparent / specular objects (val split, every third frame) of each band's raw
     presence and raw error where present (mm); with `glass`, after that training-time redraw of the returns."""
     frames = open_dataset(root, format="synthetic", split="val")
-    rows: dict[str, list[list[float]]] = {"transparent": [], "specular": [], "transparent upright bottles": []}
+    rows: dict[str, list[list[float]]] = {"transparent": [], "specular": [], "transparent upright bottles": [],
+                                          "transparent upright vessels": []}
     for index in range(0, min(len(frames), 3 * max_frames), 3):
         frame = frames[index]
         if glass is not None:
@@ -83,22 +98,30 @@ def synthetic_profile(root: Path, bands: int, max_frames: int, glass: GlassRetur
             if material not in rows:
                 continue
             params = frame.extra["params"].get(instance, {})
-            upright_bottle = material == "transparent" and "neck_radius" in params and not params.get("lying")
+            upright = material == "transparent" and not params.get("lying")
+            upright_bottle = upright and "neck_radius" in params
+            upright_vessel = upright and frame.category.get(instance) in UPRIGHT_VESSELS
             for _, parts in object_bands(frame.gt_depth, frame.instances == instance, bands):
                 present = [frame.raw_depth[part] > 0 for part in parts]
-                errors = [np.abs(frame.raw_depth[part][ok] - frame.gt_depth[part][ok]).mean() * 1000 if ok.any()
-                          else np.nan for part, ok in zip(parts, present, strict=True)]
-                rows[material].append([float(ok.mean()) for ok in present] + errors)
+                pairs = [(frame.raw_depth[part][ok], frame.gt_depth[part][ok]) for part, ok in zip(parts, present)]
+                errors = [np.abs(r - g).mean() * 1000 if len(r) else np.nan for r, g in pairs]
+                right = [raw_right(r, g) if len(r) else np.nan for r, g in pairs]
+                rows[material].append([float(ok.mean()) for ok in present] + errors + right)
                 if upright_bottle:
                     rows["transparent upright bottles"].append(rows[material][-1])
+                if upright_vessel:
+                    rows["transparent upright vessels"].append(rows[material][-1])
     profile = {}
     for material, values in rows.items():
-        table = np.asarray(values, np.float64).reshape(-1, 2 * bands)
-        profile[material] = {"objects": len(values),
-                             "raw_present": np.round(np.nanmean(table[:, :bands], axis=0), 3).tolist(),
-                             "raw_error_mm": np.round(np.nanmean(table[:, bands:], axis=0), 1).tolist()}
+        table = np.asarray(values, np.float64).reshape(-1, 3 * bands)
+        with warnings.catch_warnings():  # a band without any return in any object is NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            present, error, right = (np.nanmean(table[:, k * bands:(k + 1) * bands], axis=0) for k in range(3))
+        profile[material] = {"objects": len(values), "raw_present": np.round(present, 3).tolist(),
+                             "raw_error_mm": np.round(error, 1).tolist(), "raw_right": np.round(right, 3).tolist()}
         print(f"\nsynthetic {material} ({len(values)} objects), top to bottom: raw present "
-              f"{profile[material]['raw_present']}, raw error where present mm {profile[material]['raw_error_mm']}")
+              f"{profile[material]['raw_present']}, raw error where present mm {profile[material]['raw_error_mm']}, "
+              f"returns within 3 % {profile[material]['raw_right']}")
     return profile
 
 
@@ -127,12 +150,13 @@ def main(argv: list[str] | None = None) -> int:
         for number, (pixels, parts) in enumerate(object_bands(frame.gt_depth, frame.mask, args.bands), start=1):
             rows = [band_row(part, frame.gt_depth, frame.raw_depth, depths) for part in parts]
             objects.append({"object": number, "pixels": int(pixels.sum()), "bands": rows})
-            print(f"\n{name} object {number} ({int(pixels.sum())} px): band rows, raw present, GT m, "
-                  + ", ".join(f"{label} m / MAE mm" for label in depths))
+            print(f"\n{name} object {number} ({int(pixels.sum())} px): band rows, raw present, returns within 3 %, "
+                  "GT m, " + ", ".join(f"{label} m / MAE mm" for label in depths))
             for row in rows:
                 cells = "  ".join(f"{row[label]['median_m']:.3f} / {row[label]['mae_mm']:5.0f}" for label in depths)
-                print(f"  {row['rows'][0]:4d}-{row['rows'][1]:4d}  {row['raw_present']:.2f}  {row['gt_median_m']:.3f}"
-                      f"  {cells}")
+                right = f"{row['raw_right']:.2f}" if "raw_right" in row else "  - "
+                print(f"  {row['rows'][0]:4d}-{row['rows'][1]:4d}  {row['raw_present']:.2f} {right}  "
+                      f"{row['gt_median_m']:.3f}  {cells}")
         result["frames"][name] = objects
     if args.synthetic is not None:
         glass = load_config(args.glass_returns).train.glass_returns if args.glass_returns else None

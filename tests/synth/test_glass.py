@@ -36,14 +36,22 @@ def _big_glass_scene(size: tuple[int, int]) -> scene.Scene:
         ir={"projector_power": 1.0, "ambient": 0.05, "read_noise": 1.0, "gain": 1.0})
 
 
+SIZE = (128, 128)
+
+
 @pytest.fixture(scope="module")
-def glass_frame() -> frame.FrameData:
-    size = (128, 128)
-    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2)
-    renderer = Renderer(size, sensor.pattern_for(size[1], config, 0), config.projector_fov_deg, rgb_spp=4)
-    sc = _big_glass_scene(size)
+def glass_renderer() -> tuple[Renderer, scene.Scene]:
+    config = sensor.StereoConfig()
+    renderer = Renderer(SIZE, sensor.pattern_for(SIZE[1], config, 0), config.projector_fov_deg, rgb_spp=4)
+    sc = _big_glass_scene(SIZE)
     renderer.set_scene(sc)
-    return frame.render_frame(renderer, sc, 0, seed=11, config=config)
+    return renderer, sc
+
+
+@pytest.fixture(scope="module")
+def glass_frame(glass_renderer) -> frame.FrameData:
+    renderer, sc = glass_renderer
+    return frame.render_frame(renderer, sc, 0, seed=11, config=dataclasses.replace(sensor.StereoConfig(), ir_spp=2))
 
 
 def _bad_fraction(fd: frame.FrameData, pixels: np.ndarray) -> float:
@@ -71,3 +79,26 @@ def test_present_glass_depth_is_mostly_the_table_behind(glass_frame):
     glass = (fd.instances == 1) & (fd.raw_depth > 0)
     assert glass.sum() > 200
     assert np.mean(fd.raw_depth[glass] > fd.gt_depth[glass] + 0.01) > 0.5
+
+
+def test_scattering_glass_shows_the_dots_on_its_surface(glass_renderer, glass_frame):
+    """With `glass_scatter` the projector's dots also appear on the glass itself: the IR camera sees more light
+    on it, and more of its raw depth is the glass's own (within 1 cm), less the table behind."""
+    renderer, sc = glass_renderer
+    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2, glass_scatter=(0.5, 0.5))
+    scattering = frame.render_frame(renderer, sc, 0, seed=11, config=config)
+    assert scattering.glass_scatter == 0.5 and glass_frame.glass_scatter == 0.0
+    glass = glass_frame.instances == 1
+    right = [np.mean(np.abs(fd.raw_depth[glass] - fd.gt_depth[glass]) <= 0.01) for fd in (glass_frame, scattering)]
+    print(f"glass pixels within 1 cm: {right[0]:.3f} without scattering, {right[1]:.3f} with")
+    assert right[1] > right[0] + 0.1
+    table = (glass_frame.instances == 0) & (glass_frame.gt_depth > 0)
+    assert abs(_bad_fraction(scattering, table) - _bad_fraction(glass_frame, table)) < 0.05  # the table as before
+
+
+def test_scatter_range_is_drawn_per_frame_and_recorded():
+    config = dataclasses.replace(sensor.StereoConfig(), glass_scatter=(0.1, 0.4))
+    draws = {frame.glass_scatter(config, seed) for seed in range(20)}
+    assert len(draws) == 20 and all(0.1 <= d <= 0.4 for d in draws)
+    assert frame.glass_scatter(config, 3) == frame.glass_scatter(config, 3)
+    assert frame.glass_scatter(sensor.StereoConfig(), 3) == 0.0

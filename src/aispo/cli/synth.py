@@ -32,6 +32,16 @@ def _resolution(text: str) -> tuple[int, int]:
     return (values[0], values[0]) if len(values) == 1 else (values[0], values[1])
 
 
+def _albedo_range(text: str) -> tuple[float, float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2) or not 0 <= values[0] <= values[-1] <= 1:
+        raise argparse.ArgumentTypeError(f"expected LO or LO,HI with 0 <= LO <= HI <= 1, got {text!r}")
+    return values[0], values[-1]
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..synth.generate import RunSettings
     from ..synth.sensor import StereoConfig
@@ -63,6 +73,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sgbm", choices=("sgbm", "3way"), default=stereo.sgbm_mode,
                         help=f"OpenCV SGBM mode of the simulated sensor (default {stereo.sgbm_mode}; 3way is ~2.5x "
                              "faster than sgbm with the same failure statistics)")
+    parser.add_argument("--glass-scatter", type=_albedo_range, default=stereo.glass_scatter, metavar="LO[,HI]",
+                        help="Lambertian albedo of glass surfaces for the projector's dots, drawn per frame "
+                             "(default 0: glass only refracts and reflects them)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
     parser.add_argument("--scenes", choices=sorted(RECIPES), default=run.scenes,
                         help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
@@ -79,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
 
     settings = RunSettings(seed=args.seed, split=args.split, size=tuple(args.resolution), views=args.views,
                            rgb_spp=args.rgb_spp, save_ir=args.ir, scenes=args.scenes, denoise=args.denoise,
-                           stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp, sgbm_mode=args.sgbm))
+                           stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp, sgbm_mode=args.sgbm,
+                                                      glass_scatter=args.glass_scatter))
     try:
         if args.merge:
             path = merge(args.out, args.n, settings, args.merge)

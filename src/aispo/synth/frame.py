@@ -31,6 +31,7 @@ class FrameData:
     ir_right: np.ndarray
     rig: sensor.IRRig
     timings: dict[str, float] = field(default_factory=dict)
+    glass_scatter: float = 0.0  # the albedo drawn for the glass surfaces' scattering of the projector's dots
 
 
 def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
@@ -48,15 +49,24 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
     times["gt"] = time.perf_counter() - t
     t = time.perf_counter()
     rig = sensor.ir_rig(camera, config)
+    scatter = glass_scatter(config, seed)
     ir = [renderer.render_ir(pose, rig.K, rig.size, rig.projector_pose, scene.ir["projector_power"],
-                             scene.ir["ambient"], config.ir_spp, seed * 2 + k + 1, scene.ir.get("lamp_ir", 0.0))
+                             scene.ir["ambient"], config.ir_spp, seed * 2 + k + 1, scene.ir.get("lamp_ir", 0.0),
+                             scatter)
           for k, pose in enumerate((rig.left_pose, rig.right_pose))]
     times["ir"] = time.perf_counter() - t
     t = time.perf_counter()
     ir_left, ir_right = sensor.expose(ir[0], ir[1], rng, scene.ir["gain"], scene.ir["read_noise"], config)
     raw = sensor.stereo_depth(ir_left, ir_right, rig, config, camera.size)
     times["stereo"] = time.perf_counter() - t
-    return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times)
+    return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times, scatter)
+
+
+def glass_scatter(config: sensor.StereoConfig, seed: int) -> float:
+    """This frame's glass scattering albedo: uniform in `config.glass_scatter`, from its own generator so that a
+    zero range leaves every other draw of the frame as it was."""
+    lo, hi = config.glass_scatter
+    return float(np.random.default_rng([seed, 13]).uniform(lo, hi)) if hi > lo else float(lo)
 
 
 def render_rgb(renderer: Renderer, camera: Camera, seed: int, rng: np.random.Generator,

@@ -7,6 +7,12 @@ reflection does not appear) and stop at anything opaque: the pattern then lands 
 glass, which is why real sensors measure the background through glass. (Mitsuba's `path` integrator stops
 shadow rays at glass and turns glass into a hole.) Camera paths follow specular and glossy bounces only;
 a diffuse hit ends the path after the projector term and a dim ambient term (room IR).
+
+`glass_scatter` (0 = off) gives every glass surface a faint Lambertian reflectance for the projector's light
+(dust, scratches, mould lines: what makes the dots visible *on* a real bottle): a camera ray that meets glass
+adds `glass_scatter / pi * cos * E` of the projector's irradiance E there before it refracts on. Where the
+table is right behind the glass its brighter pattern seen through wins the match; against a far background the
+glass's own faint pattern can, as on a real D435.
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             self.eta = mi.Float(1.0)  # relative IOR per shape registry index
             self.ambient = mi.Float(0.0)
             self.lamp_ir = mi.Float(0.0)  # IR share of the room's lamps and windows (glints on glass/metal)
+            self.glass_scatter = mi.Float(0.0)  # Lambertian albedo of glass surfaces for the projector's light
 
         @dr.syntax
         def sample(self, scene, sampler, ray, medium=None, active=True):
@@ -46,6 +53,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             active = mi.Bool(active)
             depth = mi.UInt32(0)
             projector, eta_table, ambient, lamp_ir = self.projector, self.eta, self.ambient, self.lamp_ir
+            glass_scatter = self.glass_scatter
             environment = scene.environment()
             while dr.hint(active, label="active-stereo IR", include=[sampler]):
                 si = scene.ray_intersect(ray, active)
@@ -59,10 +67,12 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
                 active &= si.is_valid()
                 bsdf = si.bsdf(ray)
                 smooth = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-                ds, emitted = projector.sample_direction(si, sampler.next_2d(), smooth)
+                on_glass = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.DeltaTransmission) & (glass_scatter > 0)
+                lit = smooth | on_glass
+                ds, emitted = projector.sample_direction(si, sampler.next_2d(), lit)
                 transmittance = mi.Float(1.0)
                 shadow_ray = si.spawn_ray_to(ds.p)
-                shadow = mi.Bool(smooth)
+                shadow = mi.Bool(lit)
                 crossed = mi.UInt32(0)
                 while dr.hint(shadow, label="shadow through glass"):
                     hit = scene.ray_intersect(shadow_ray, shadow)
@@ -79,6 +89,9 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
                 f = bsdf.eval(ctx, si, si.to_local(ds.d), smooth)
                 direct = (f[0] * emitted[0] + f[1] * emitted[1] + f[2] * emitted[2]) / 3.0
                 radiance += dr.select(smooth, beta * direct * transmittance, 0.0)
+                scattered = glass_scatter * dr.inv_pi * dr.abs(dr.dot(si.n, ds.d)) * \
+                    (emitted[0] + emitted[1] + emitted[2]) / 3.0
+                radiance += dr.select(on_glass, beta * scattered * transmittance, 0.0)
                 albedo = bsdf.eval_diffuse_reflectance(si, active)
                 radiance += dr.select(active, beta * ambient * (albedo[0] + albedo[1] + albedo[2]) / 3.0, 0.0)
                 sample, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)

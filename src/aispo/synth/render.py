@@ -232,12 +232,14 @@ class Renderer:
         return depth, instances
 
     def render_ir(self, pose: np.ndarray, K: np.ndarray, size: tuple[int, int], projector_pose: np.ndarray,
-                  power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0) -> np.ndarray:
+                  power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0,
+                  glass_scatter: float = 0.0) -> np.ndarray:
         """Linear IR radiance seen by a pinhole camera at `pose` (OpenCV, camera-to-world), (H, W) float32.
 
         The projector sits at `projector_pose` (OpenCV axes, camera-to-world) and shines its pattern with
         `power`; `ambient` is a dim uniform IR illumination (room light); `lamp_ir` scales what the
-        scene's lamps and environment emit in IR.
+        scene's lamps and environment emit in IR; `glass_scatter` the projector light glass surfaces scatter
+        (`ir_integrator`).
         """
         mi, dr = self.mi, self.dr
         h, w = size
@@ -255,6 +257,7 @@ class Renderer:
         self.projector_params.update()
         self._ir_integrator.ambient = dr.opaque(mi.Float, ambient)
         self._ir_integrator.lamp_ir = dr.opaque(mi.Float, lamp_ir)
+        self._ir_integrator.glass_scatter = dr.opaque(mi.Float, glass_scatter)
         image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
                           seed=int(seed) & 0x7FFFFFFF)
         return np.array(image, np.float32)[..., 0]

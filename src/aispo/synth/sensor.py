@@ -41,6 +41,8 @@ class StereoConfig:
     edge_jump: float = 2.0  # disparity step (IR pixels) that counts as a depth edge
     edge_px: int = 0  # holes of this width around depth edges (0 = off)
     min_valid_in_block: int = 1  # of the ir_scale^2 IR pixels behind an output pixel (calibrated)
+    # Lambertian albedo of glass for the projector's light (ir_integrator), drawn per frame from this range
+    glass_scatter: tuple[float, float] = (0.0, 0.0)
     sgbm_mode: str = "3way"  # OpenCV's 3-direction SGBM (~2.5x faster than "sgbm", the same failure statistics)
 
 

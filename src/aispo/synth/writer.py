@@ -93,7 +93,7 @@ def frame_record(frame: FrameData, split: str, slot_params: dict[int, dict], sav
         "format": FORMAT, "version": VERSION, "K": camera.K.tolist(), "resolution": list(camera.size),
         "camera_pose": camera.pose.tolist(), "baseline_m": generator["stereo"]["baseline_m"],
         "seed": int(frame.seed), "split": split, "scene_seed": int(frame.scene.seed), "view": frame.view,
-        "instances": instances, "generator": generator,
+        "instances": instances, "generator": generator, "glass_scatter": round(frame.glass_scatter, 4),
     }
     if save_ir:
         record["ir"] = {"left": f"{prefix}_ir_l.png", "right": f"{prefix}_ir_r.png", "K": frame.rig.K.tolist(),
