@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-from bisect import bisect_right
-from collections.abc import Sequence
-from itertools import accumulate
 from pathlib import Path
 from typing import Any
 
-from ..record import Frame
-from .base import FrameDataset, FrameFiles
+from .base import ConcatFrames, FrameDataset, FrameFiles
 from .cleargrasp import ClearGraspDataset
 from .clearpose import ClearPoseDataset
 from .dreds import DredsDataset, StdDataset
@@ -42,24 +38,6 @@ def open_dataset(path: str | Path, format: str, split: str | None = None, strict
     if key not in FORMATS:
         raise ValueError(f"unknown dataset format {format!r}; known formats: {', '.join(FORMATS)}")
     return FORMATS[key](path, split=split, strict=strict, **options)
-
-
-class ConcatFrames(Sequence):
-    """Several datasets as one sequence of Frames, in order (training on the engine's data and DREDS together)."""
-
-    def __init__(self, parts: Sequence[Sequence[Frame]]) -> None:
-        self.parts = list(parts)
-        self.starts = list(accumulate((len(p) for p in self.parts), initial=0))
-
-    def __len__(self) -> int:
-        return self.starts[-1]
-
-    def __getitem__(self, index: int) -> Frame:  # type: ignore[override]
-        if not -len(self) <= index < len(self):
-            raise IndexError(f"frame {index} out of range: {len(self)} frames in {len(self.parts)} datasets")
-        index %= len(self)
-        part = bisect_right(self.starts, index) - 1
-        return self.parts[part][index - self.starts[part]]
 
 
 def data_sources(spec: str) -> list[str]:

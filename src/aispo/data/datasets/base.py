@@ -8,8 +8,10 @@ it sees (a frame whose files do not pair up, an unreadable metadata file). `stri
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+from itertools import accumulate
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -154,3 +156,21 @@ def check_same_size(frame: Frame, entry: FrameFiles) -> None:
 
 def list_dirs(folder: Path) -> list[Path]:
     return sorted(p for p in folder.iterdir() if p.is_dir())
+
+
+class ConcatFrames(Sequence):
+    """Several datasets as one sequence of Frames, in order (training on the engine's data and DREDS together)."""
+
+    def __init__(self, parts: Sequence[Sequence[Frame]]) -> None:
+        self.parts = list(parts)
+        self.starts = list(accumulate((len(p) for p in self.parts), initial=0))
+
+    def __len__(self) -> int:
+        return self.starts[-1]
+
+    def __getitem__(self, index: int) -> Frame:  # type: ignore[override]
+        if not -len(self) <= index < len(self):
+            raise IndexError(f"frame {index} out of range: {len(self)} frames in {len(self.parts)} datasets")
+        index %= len(self)
+        part = bisect_right(self.starts, index) - 1
+        return self.parts[part][index - self.starts[part]]
