@@ -8,11 +8,12 @@ glass, which is why real sensors measure the background through glass. (Mitsuba'
 shadow rays at glass and turns glass into a hole.) Camera paths follow specular and glossy bounces only;
 a diffuse hit ends the path after the projector term and a dim ambient term (room IR).
 
-`glass_scatter` (0 = off) gives every glass surface a faint Lambertian reflectance for the projector's light
-(dust, scratches, mould lines: what makes the dots visible *on* a real bottle): a camera ray that meets glass
-adds `glass_scatter / pi * cos * E` of the projector's irradiance E there before it refracts on. Where the
-table is right behind the glass its brighter pattern seen through wins the match; against a far background the
-glass's own faint pattern can, as on a real D435.
+`glass_scatter` (0 = off) gives every glass surface a Lambertian reflectance for the projector's light: a camera
+ray that meets glass adds `glass_scatter / pi * cos * E` of the projector's irradiance E there before it
+refracts on. It is an effective albedo for whatever makes the dots visible *on* a real bottle (dust, scratches,
+mould lines, the projector's glints that a delta light in a delta reflection cannot sample); the light is not
+taken from the transmitted part. Where the table is right behind the glass its brighter pattern seen through
+wins the match; against a far background the glass's own pattern can, as on a real D435.
 """
 
 from __future__ import annotations
