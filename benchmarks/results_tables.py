@@ -109,7 +109,8 @@ def render(tables: dict, stamp: dict) -> str:
         "",
     ]
     sections = [
-        ("synthetic_test", "Main comparison, synthetic test split (protocol `native`, 256×256)"),
+        ("synthetic_test", "Main comparison, synthetic test split (protocol `native`: each frame's own "
+                           "resolution)"),
         ("real_cleargrasp", "Main comparison, real ClearGrasp D435 frames, zero-shot (protocol `cleargrasp`, "
                             "256×144)"),
         ("ablation", "Ablation (paper Table \"ablation\"), synthetic test split, tiny preset, same data and "
