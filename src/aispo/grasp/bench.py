@@ -37,7 +37,7 @@ from .gripper import MAX_OPENING_M, hand_urdf
 from .planner import plan_grasps
 from .proposer import MIN_POINTS, PROPOSERS, Grasp, NoProposal, antipodal, top_down
 from .scene import decompose_meshes, narrowest_top_width, prepare_assets, world_mesh
-from .stats import mcnemar_exact, wilson_interval
+from .stats import mcnemar_exact, p_text, wilson_interval
 from .trial import PhysicsParams, TrialSpec, run_trial, settle_shifts, trial_seed
 
 KEY_FIELDS = ("method", "proposer", "frame", "object_id", "friction", "trial")
@@ -326,7 +326,7 @@ def format_summary(summary: dict) -> str:
                 cells.append("–")
         if summary["mcnemar"]:
             test = summary["mcnemar"].get(method)
-            cells.append(f"{test['p_value']:.3g} ({test['only_method']}/{test['only_reference']})" if test else "–")
+            cells.append(f"{p_text(test['p_value'])} ({test['only_method']}/{test['only_reference']})" if test else "–")
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     for why, count in sorted(summary["skipped"].items()):
         lines.append(f"\n{count} trial(s) skipped, {why.replace('_', ' ')} (not counted above).")

@@ -23,3 +23,8 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
     if only_a + only_b == 0:
         return 1.0
     return float(binomtest(only_a, only_a + only_b, 0.5).pvalue)
+
+
+def p_text(p: float) -> str:
+    """A p-value for a table: 3 significant digits, and "< 1e-300" where it underflows to 0 in floating point."""
+    return "< 1e-300" if p == 0 else f"{p:.3g}"
