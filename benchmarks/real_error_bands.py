@@ -3,13 +3,14 @@ bands (top of the object to bottom), with the ground truth, the models' and inpa
 raw depth the sensor returned in each band.
 
     python benchmarks/real_error_bands.py [--model v6=checkpoints/aispo-tiny-synth --model v7=runs/v7-aispo/model]
-                                          [--synthetic data/varied2 [--glass-returns tiny]]
+                                          [--synthetic data/varied2 [--glass-returns CONFIG]]
 
 Objects are the connected parts of the frame's mask (at least 500 pixels with ground truth). With --synthetic,
 the same band profile of the raw depth (how much the simulated sensor returns, and how far off) for the
 transparent and specular objects of that engine data's val split, to compare with the real sensor's; with
---glass-returns PRESET, as that preset's training sees it (`aispo.data.glass_returns`). Writes
-benchmarks/results/real_error_bands.json and prints one table per object.
+--glass-returns CONFIG (a preset or YAML file such as benchmarks/configs/tiny-glass-returns.yaml), as that
+config's training sees it (`aispo.data.glass_returns`). Writes benchmarks/results/real_error_bands.json and
+prints one table per object.
 """
 
 from __future__ import annotations
@@ -132,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bands", type=int, default=8)
     parser.add_argument("--synthetic", type=Path, help="engine data folder whose val split to profile too")
     parser.add_argument("--synthetic-frames", type=int, default=80)
-    parser.add_argument("--glass-returns", metavar="PRESET",
+    parser.add_argument("--glass-returns", metavar="CONFIG",
                         help="profile the engine data as this config's training sees it (train.glass_returns)")
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "real_error_bands.json")
     args = parser.parse_args(argv)
