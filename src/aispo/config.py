@@ -149,10 +149,10 @@ class GlassReturnsConfig:
     """What a real stereo camera returns on glass that the engine's sensor does not (`data.glass_returns`), drawn
     per transparent object of each training frame; the default changes nothing.
 
-    drop_wrong_p: chance that the object's returns more than `wrong_tolerance` (relative) off are removed (real
-    D435 bodies are holes where the engine reads the table through the glass). rim_p: chance that the top
-    `rim_height_m` of an upright vessel returns its true depth on a `rim_fraction` of its pixels, with relative
-    noise `rim_noise` (real D435 rims: 85-94 % present, within 1 cm).
+    drop_wrong_p: chance that the object's returns more than `wrong_tolerance` (relative) off are removed. rim_p:
+    chance that the top `rim_height_m` of an upright vessel returns its true depth on a `rim_fraction` of its
+    pixels, with relative noise `rim_noise` (real D435 rims: 85-94 % present, within 1 cm). Off in the presets:
+    both at 0.5 cost real-frame accuracy (docs/data-engine.md).
     """
 
     drop_wrong_p: float = 0.0

@@ -1,12 +1,12 @@
 """Training-time randomisation of what a stereo camera returns on glass, beyond what the engine's sensor does.
 
 The engine's simulated D435 reads the table through a thin glass wall about half of the time, evenly over an
-object's height (`benchmarks/real_error_bands.py --synthetic`). A real D435 on clear PET bottles returns the
-rims (85-94 % of the top band, within 1 cm) and the bottoms and leaves the bodies as holes. A model trained only
-on the engine's pattern learns that depth on glass is the table behind it and pulls every return on glass
-nearer, the true rims included. Drawing, per transparent object and per training frame, whether its wrong
-returns are removed and whether its rim returns true depth, shows the network both regimes, so it can neither
-trust nor ignore a return on glass blindly.
+object's height (`benchmarks/real_error_bands.py --synthetic`). Drawing, per transparent object and per training
+frame, whether its wrong (read-through) returns are removed and whether an upright vessel's rim returns its true
+depth shows the network more than the engine's regime. Measured (session 10, docs/data-engine.md): the real D435
+returns the glass itself on the upper half of upright objects and the table read through on the lower half, so
+removing read-through returns teaches the wrong lesson; fine-tuning with both at 0.5 cost real-frame accuracy.
+Off in every preset; kept for experiments such as rims alone.
 """
 
 from __future__ import annotations
