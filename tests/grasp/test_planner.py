@@ -5,6 +5,7 @@ import pytest
 
 from aispo.grasp.gripper import MAX_OPENING_M
 from aispo.grasp.planner import (
+    FALLBACK_CLEARANCE_M,
     PANDA,
     TABLE_CLEARANCE_M,
     _contact_quality,
@@ -15,7 +16,7 @@ from aispo.grasp.planner import (
     grasp_score,
     plan_grasps,
 )
-from aispo.grasp.proposer import NoProposal
+from aispo.grasp.proposer import NoProposal, top_down
 
 from .clouds import visible_cylinder
 
@@ -100,6 +101,16 @@ def test_fallback_is_the_top_down_heuristic_last():
     assert planned[-1].kind == "fallback" and all(g.kind != "fallback" for g in planned[:-1])
     only = plan_grasps(visible_cylinder(0.06, 0.05), np.empty((0, 3)), CAMERA, fallback=True)
     assert [g.kind for g in only] == ["fallback"] and only[0].too_wide  # nothing antipodal: tried fully open
+
+
+def test_fallback_opens_wider_than_the_heuristic():
+    """The seen span of a target the planner could not grasp is short of its width: the fallback opens 3 cm past
+    it, the heuristic alone 1.5 cm."""
+    target = visible_cylinder(0.02, 0.12)
+    fallback = plan_grasps(target, np.empty((0, 3)), CAMERA, fallback=True)[-1]
+    assert fallback.opening_m == pytest.approx(fallback.width_m + FALLBACK_CLEARANCE_M)
+    heuristic = top_down(target)
+    assert heuristic.opening_m == pytest.approx(heuristic.width_m + 0.015)
 
 
 def _two_contacts(lean_deg: float) -> tuple[_Frame, np.ndarray]:

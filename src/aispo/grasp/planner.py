@@ -30,7 +30,7 @@ the height (m) of the grasp above that middle (held by its neck, a bottle turns 
 slips out); - 0.15 x the approach's tilt from vertical (radians: straight down is what a bin-picking robot
 reaches most easily); how they were chosen: docs/grasp-benchmark.md. Candidates are returned best first, one
 per approach direction and closing axis; with `fallback`, the top-down heuristic's grasp comes last (the
-benchmark's `6dof` proposer uses it).
+benchmark's `6dof` proposer uses it), opened to the span + `FALLBACK_CLEARANCE_M`.
 
 Hand geometry, in the pad frame (t along the approach from the point between the pads, u along the closing
 axis, v = u x t), from the collision meshes of pybullet_data's franka_panda (hand.obj, finger.obj; the pad
@@ -67,6 +67,11 @@ COLLISION_MARGIN_M = 0.003
 # Opening = span + 2 cm where it fits (the top-down heuristic's 1.5 cm put a fingertip on the rim of lying cans:
 # the seen span is a few mm short of the true one, and execution noise adds up to 6 mm).
 PLANNER_CLEARANCE_M = 0.02
+# The fallback is planned without any check, on targets whose sides the planner could not see (upright cans
+# from above): a single view's span is up to 2 cm short of the true width there. With true depth on the 160
+# grasp frames, opening it to the span + 3 cm instead of the heuristic's 1.5 cm cut its collisions on
+# approach from 87 to 34 trials and took GT success from 0.916 to 0.942 (docs/grasp-benchmark.md).
+FALLBACK_CLEARANCE_M = 0.03
 TABLE_CLEARANCE_M = 0.004
 TABLE_POINTS_BELOW_M = 0.005  # cloud points this close to the table plane are the table
 SIDE_MIN_HEIGHT_M = 0.08
@@ -241,7 +246,7 @@ def plan_grasps(target: np.ndarray, others: np.ndarray, viewpoint: np.ndarray, h
     if fallback:
         # The top-down heuristic, last: thin glass often shows too little of its sides for the checks.
         with contextlib.suppress(NoProposal):
-            grasps.append(replace(top_down(target), kind="fallback"))
+            grasps.append(replace(top_down(target, clearance=FALLBACK_CLEARANCE_M), kind="fallback"))
     if not grasps:
         raise NoProposal("no collision-free antipodal grasp fits the hand (all approaches and closing axes tried)")
     return grasps

@@ -88,15 +88,17 @@ def span(points: np.ndarray, center_xy: np.ndarray, z: float, axis: np.ndarray) 
     return float(2 * np.abs((above - center_xy) @ axis).max()) if len(above) else 0.0
 
 
-def _grasp(center_xy: np.ndarray, z: float, axis: np.ndarray, width: float) -> Grasp:
+def _grasp(center_xy: np.ndarray, z: float, axis: np.ndarray, width: float,
+           clearance: float = CLEARANCE_M) -> Grasp:
     yaw = float(np.arctan2(axis[1], axis[0]) % np.pi)
-    wanted = width + CLEARANCE_M
+    wanted = width + clearance
     return Grasp((float(center_xy[0]), float(center_xy[1]), float(z)), yaw, float(min(wanted, MAX_OPENING_M)),
                  float(width), bool(width >= MAX_OPENING_M))
 
 
-def top_down(points: np.ndarray) -> Grasp:
-    """points: (N, 3) float world metres of the target (z up, table at 0)."""
+def top_down(points: np.ndarray, clearance: float = CLEARANCE_M) -> Grasp:
+    """points: (N, 3) float world metres of the target (z up, table at 0). The hand opens to the span at the
+    pad height + `clearance`, at most `MAX_OPENING_M`."""
     points = _check(points)
     top = float(np.percentile(points[:, 2], TOP_PERCENTILE))
     band = points[points[:, 2] >= top - TOP_BAND_M, :2]
@@ -109,7 +111,7 @@ def top_down(points: np.ndarray) -> Grasp:
     center = mean + minor * (along_minor.max() + along_minor.min()) / 2 \
         + major * (along_major.max() + along_major.min()) / 2
     z = max(top - BELOW_TOP_M, MIN_PAD_HEIGHT_M)
-    return _grasp(center, z, minor, span(points, center, z, minor))
+    return _grasp(center, z, minor, span(points, center, z, minor), clearance)
 
 
 def point_normals(points: np.ndarray, viewpoint: np.ndarray, neighbours: int = 12) -> np.ndarray:
