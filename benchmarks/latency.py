@@ -32,6 +32,7 @@ from doc_sections import publish, record  # noqa: E402
 
 from aispo.checkpoint import save_model  # noqa: E402
 from aispo.config import load_config  # noqa: E402
+from aispo.model.precision import cast_for_bf16  # noqa: E402
 from aispo.registry import create_model  # noqa: E402
 
 RESULTS = REPO / "benchmarks" / "results"
@@ -68,9 +69,11 @@ def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
     rows = []
     takes = inspect.signature(model.inference).parameters
-    for size in sizes:
-        named = {k: v for k, v in inputs(size, device, with_fill).items() if k in takes}
-        for dtype in ("fp32", "bf16"):
+    for dtype in ("fp32", "bf16"):
+        if dtype == "bf16":
+            cast_for_bf16(model)  # as DepthCompleter runs it: bf16 weights stored once, autocast around
+        for size in sizes:
+            named = {k: v for k, v in inputs(size, device, with_fill).items() if k in takes}
             autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
             with torch.inference_mode(), autocast:
                 med, best = median_ms(partial(model.inference, **named), runs, warmup, sync)

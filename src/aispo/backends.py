@@ -19,11 +19,13 @@ ONNX_NAME = "model.onnx"
 
 
 class TorchNetwork:
-    """An `nn.Module` (the AISPO network or a baseline) on `device`, under bf16 autocast when `bf16`."""
+    """An `nn.Module` (the AISPO network or a baseline) on `device`, under bf16 autocast when `bf16` (then its
+    linear and convolution weights are stored in bf16, in place: `aispo.model.precision.cast_for_bf16`)."""
 
     def __init__(self, model, device: str = "cpu", bf16: bool | None = None):
         import inspect
 
+        from .model.precision import cast_for_bf16
         from .runtime import cpu_has_amx
 
         self.model = model.eval().to(device)
@@ -32,6 +34,8 @@ class TorchNetwork:
         self.output_names = model.output_names
         # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
         self.bf16 = (device.startswith("cuda") or cpu_has_amx()) if bf16 is None else bf16
+        if self.bf16:
+            cast_for_bf16(self.model)  # in place: the weights autocast would otherwise cast on every call
 
     def __call__(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         import torch

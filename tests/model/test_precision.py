@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import inspect
+
 import pytest
 import torch
 
 from aispo.config import load_config
+from aispo.model.precision import cast_for_bf16
 from aispo.registry import create_model, create_shape_prior
 
 
@@ -35,3 +38,30 @@ def test_shape_prior_output_is_float32_under_bf16_autocast():
     with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
         shape = prior(rgb, mask)
     assert shape.dtype == torch.float32 and _not_bf16_representable(shape)
+
+
+@pytest.mark.parametrize("preset", ["tiny", "baseline-unet", "segmenter"])
+def test_weights_cast_once_give_the_outputs_of_autocast(preset):
+    """`cast_for_bf16` stores the weights autocast would round on every call: the same outputs, bit for bit,
+    and the float32 output layers keep float32 weights."""
+    cfg = load_config(preset)
+    torch.manual_seed(0)
+    net = create_model(cfg.model).eval()
+    size = cfg.model.input.size
+    inputs = {"rgb": torch.rand(1, 3, *size), "raw_depth": 0.5 + torch.rand(1, 1, *size),
+              "mask": (torch.rand(1, 1, *size) > 0.7).float()}
+    inputs["fill"] = inputs["raw_depth"]
+    takes = inspect.signature(net.inference).parameters
+    inputs = {k: v for k, v in inputs.items() if k in takes}
+    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
+        before = net.inference(**inputs)
+        cast_for_bf16(net)
+        after = net.inference(**inputs)
+    for a, b in zip(before, after):
+        assert a.dtype == b.dtype and torch.equal(a, b)
+    dtypes = {False: set(), True: set()}
+    for layer in net.modules():
+        if isinstance(layer, (torch.nn.Linear, torch.nn.Conv2d)):
+            dtypes[getattr(layer, "keeps_float32", False)] |= {p.dtype for p in layer.parameters()}
+    assert dtypes[False] == {torch.bfloat16}
+    assert dtypes[True] == (set() if preset == "segmenter" else {torch.float32})

@@ -13,7 +13,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ..model.hole_fill import base_of_correction, corrected, start_near_zero
-from ..model.precision import run_in_float32
+from ..model.precision import keep_float32, run_in_float32
 from ..validation import check_image, check_metric_depth
 
 
@@ -37,7 +37,7 @@ class DepthUNet(nn.Module):
             self.down.append(_block(cin if i == 0 else channels[i - 1] + 1, c))  # +1: depth re-injected
         self.up = nn.ModuleList(_block(channels[i + 1] + channels[i], channels[i])
                                 for i in reversed(range(len(channels) - 1)))
-        self.head = nn.Conv2d(channels[0], 1, 1)
+        self.head = keep_float32(nn.Conv2d(channels[0], 1, 1))
         if output == "fill_residual":  # as AISPO's decoder: start at the hole fill
             start_near_zero(self.head)
         self.to(memory_format=torch.channels_last)  # as the DPT head: oneDNN's convolutions are faster so

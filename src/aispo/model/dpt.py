@@ -15,7 +15,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from .hole_fill import corrected, start_near_zero
-from .precision import run_in_float32
+from .precision import keep_float32, run_in_float32
 
 
 class ResidualConvUnit(nn.Module):
@@ -74,10 +74,12 @@ class DPTHead(nn.Module):
             nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(32, 1, 1)
         )
         if output == "fill_residual":
-            start_near_zero(self.head[-1])
+            start_near_zero(keep_float32(self.head[-1]))
+        else:
+            keep_float32(self.head)
         self.confidence_head = nn.Sequential(
             nn.Conv2d(features // 2, 16, 3, padding=1), nn.ReLU(inplace=True),
-            nn.Conv2d(16, 16, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(16, 1, 1),
+            nn.Conv2d(16, 16, 3, padding=1), nn.ReLU(inplace=True), keep_float32(nn.Conv2d(16, 1, 1)),
         ) if confidence else None
         # Channels-last weights keep every conv output channels-last (PyTorch follows the weight's format):
         # oneDNN's convolutions run 3-4x faster so on CPU, and use tensor cores on GPU; the values are the same.

@@ -15,7 +15,7 @@ from torch import nn
 from ..config import ViTConfig
 from ..validation import as_float_mask, check_image
 from .encoders import normalize_rgb
-from .precision import run_in_float32
+from .precision import keep_float32, run_in_float32
 
 
 class ShapePriorEncoder(nn.Module):
@@ -75,7 +75,7 @@ class ShapePriorDecoder(nn.Module):
         nn.init.trunc_normal_(self.pos_embed, std=0.02)
         self.blocks = nn.Sequential(*[Block(embed_dim, num_heads) for _ in range(depth)])
         self.norm = nn.LayerNorm(embed_dim)
-        self.unembed = nn.Linear(embed_dim, patch_size * patch_size)
+        self.unembed = keep_float32(nn.Linear(embed_dim, patch_size * patch_size))
 
     def forward(self, tokens: torch.Tensor, grid: tuple[int, int]) -> torch.Tensor:
         """`(B, gh*gw, C)` tokens of a (gh, gw) grid -> `(B, 1, gh*patch, gw*patch)` affine-invariant depth."""
