@@ -11,6 +11,7 @@ from aispo.grasp.planner import (
     _contact_quality,
     _Frame,
     _hand_corners,
+    _lowest_height,
     approach_directions,
     closing_axes,
     grasp_score,
@@ -111,6 +112,18 @@ def test_fallback_opens_wider_than_the_heuristic():
     assert fallback.opening_m == pytest.approx(fallback.width_m + FALLBACK_CLEARANCE_M)
     heuristic = top_down(target)
     assert heuristic.opening_m == pytest.approx(heuristic.width_m + 0.015)
+
+
+def test_lowest_height_is_the_lowest_hand_corner():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        approach = rng.normal(size=3)
+        approach /= np.linalg.norm(approach)
+        closing = np.cross(approach, rng.normal(size=3))
+        closing /= np.linalg.norm(closing)
+        center, opening = rng.normal(size=3), rng.uniform(0.01, 0.08)
+        lowest = _hand_corners(center, approach, closing, opening, PANDA)[:, 2].min()
+        assert _lowest_height(center, approach, closing, opening, PANDA) == pytest.approx(lowest, abs=1e-12)
 
 
 def _two_contacts(lean_deg: float) -> tuple[_Frame, np.ndarray]:

@@ -144,14 +144,29 @@ def _hand_corners(center: np.ndarray, approach: np.ndarray, closing: np.ndarray,
                   hand: HandBoxes) -> np.ndarray:
     """(24, 3) world corners of the two finger boxes and the palm box at the grasp pose."""
     binormal = np.cross(closing, approach)
-    boxes = []
-    for side in (-1.0, 1.0):
-        u = sorted((side * opening / 2, side * (opening / 2 + hand.finger_thickness)))
-        boxes.append((u, (-hand.finger_half_v, hand.finger_half_v), hand.finger_t))
-    boxes.append(((-hand.palm_half_u, hand.palm_half_u), (-hand.palm_half_v, hand.palm_half_v), hand.palm_t))
-    corners = [center + u * closing + v * binormal + t * approach
-               for us, vs, ts in boxes for u in us for v in vs for t in ts]
-    return np.array(corners)
+    return center + _box_corners(opening, hand) @ np.stack([closing, binormal, approach])
+
+
+def _boxes(opening: float, hand: HandBoxes) -> tuple[tuple[tuple[float, float], ...], ...]:
+    """The (low, high) ranges along u, v and t of the left finger, the right finger and the palm."""
+    outer = opening / 2 + hand.finger_thickness
+    finger_v = (-hand.finger_half_v, hand.finger_half_v)
+    return (((-outer, -opening / 2), finger_v, hand.finger_t), ((opening / 2, outer), finger_v, hand.finger_t),
+            ((-hand.palm_half_u, hand.palm_half_u), (-hand.palm_half_v, hand.palm_half_v), hand.palm_t))
+
+
+def _box_corners(opening: float, hand: HandBoxes) -> np.ndarray:
+    """(24, 3) pad-frame corners, box by box, each in the order u, then v, then t."""
+    return np.array([(u, v, t) for box in _boxes(opening, hand) for u in box[0] for v in box[1] for t in box[2]])
+
+
+def _lowest_height(center: np.ndarray, approach: np.ndarray, closing: np.ndarray, opening: float,
+                   hand: HandBoxes) -> float:
+    """The lowest world z of the hand's boxes at the grasp pose: `_hand_corners(...)[:, 2].min()` without
+    building the corners (the planner asks it of every candidate)."""
+    axes_z = (float(closing[2]), float(closing[0] * approach[1] - closing[1] * approach[0]), float(approach[2]))
+    return float(center[2]) + min(sum(min(lo * z, hi * z) for (lo, hi), z in zip(box, axes_z))
+                                  for box in _boxes(opening, hand))
 
 
 def _collides(f: _Frame, u0: float, v0: float, t0: float, opening: float, hand: HandBoxes) -> bool:
@@ -282,7 +297,7 @@ def _best_on_axes(target, others, normals, centroid, approach, closing, tilt, ki
             if intruders.any() or _collides(f, u0, v0, t0, opening, hand):
                 continue
             center = u0 * closing + v0 * binormal + t0 * approach
-            if _hand_corners(center, approach, closing, opening, hand)[:, 2].min() < TABLE_CLEARANCE_M:
+            if _lowest_height(center, approach, closing, opening, hand) < TABLE_CLEARANCE_M:
                 continue
             quality = _contact_quality(f, between, normals, approach, closing)
             if quality < MIN_QUALITY:
