@@ -184,6 +184,23 @@ def limitations(prior_run: Path, data: Path, config) -> list[str]:
     return notes
 
 
+def source_lines(data: str) -> list[str]:
+    """One line per distinct `synthetic:DIR` training source: its frames and how the engine made them."""
+    lines = []
+    for spec in dict.fromkeys(data.split(",")):
+        folder = REPO / spec.removeprefix("synthetic:") / "train"
+        run_file = folder / "synth_run.json"
+        if not run_file.is_file():
+            lines.append(f"  - `{spec}`")
+            continue
+        run = json.loads(run_file.read_text())
+        frames = sum(1 for _ in folder.glob("*/*_frame.json"))
+        scatter = run["stereo"].get("glass_scatter") or [0.0, 0.0]
+        lines.append(f"  - `{spec}`: {frames} frames, recipe `{run.get('scenes')}`, seed {run['seed']}, glass "
+                     f"scatter {scatter[0]:g}-{scatter[-1]:g} (`aispo synth --glass-scatter`)")
+    return lines
+
+
 def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
     hours = (info.get("wall_time_s", 0) + prior_info.get("wall_time_s", 0)) / 3600
     m = record["machine"]
@@ -203,11 +220,13 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "",
         "## Data",
         f"- `aispo synth`: {info.get('train_frames')} training frames at {config.model.input.size[0]}x"
-        f"{config.model.input.size[1]} (split `train`, seed 1), validation on split `val`, metrics on split `test` "
+        f"{config.model.input.size[1]}, validation on split `val` of the first source, metrics on split `test` "
         "(object shapes never in train). The engine's `varied` recipe: 1-12 glass, metal and diffuse objects "
         "(flat and lying ones included), cameras at 0.25-1.5 m and 25-90 degrees with the fields of view of six "
-        "RGB-D cameras, a simulated active-stereo sensor (see docs/data-engine.md).",
-        f"- Data source: `{info.get('data')}`.",
+        "RGB-D cameras, a simulated active-stereo sensor (see docs/data-engine.md); `varied-upright`: the same with "
+        "upright bottles, jars, cups and tumblers three times as frequent.",
+        f"- Data source: `{info.get('data')}` (a source named twice is drawn twice as often):",
+        *source_lines(info.get("data", "")),
         "",
         "## Training",
         f"- Stage 1 (shape prior): {prior_info.get('steps')} steps ({prior_info.get('epochs', 0):.1f} epochs), "
