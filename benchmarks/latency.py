@@ -1,12 +1,13 @@
 """Batch-1 forward latency of every network preset, per backend and dtype, in one run: one table.
 
     python benchmarks/latency.py [--presets tiny,segmenter,baseline-unet,paper] [--backends torch,onnxruntime]
-                                 [--size 256] [--runs 20] [--device cpu|cuda]
+                                 [--size 256] [--runs 20] [--device cpu|cuda] [--compile tiny]
 
 Each row: preset x backend x dtype at `--size` squared (the size the issue's targets name) and, for the
 torch backend, at the preset's own training size. Weights are the presets' initial ones (latency does not
 depend on their values). ONNX Runtime rows export the preset first (`aispo.export`, float32, CPU provider);
 the paper preset is skipped there unless named in --onnx-presets (its export takes minutes and ~1.3 GB).
+`--compile` adds bf16 rows through `torch.compile` for the presets it names, with the first call's compile time.
 Records the machine, the load average before and after, torch/onnxruntime versions and the commit, and
 writes benchmarks/results/latency.json and the `latency` section of docs/status.md.
 """
@@ -62,7 +63,27 @@ def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
     return 1000 * statistics.median(times), 1000 * min(times)
 
 
-def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int, warmup: int) -> list[dict]:
+def compiled_row(model, preset: str, size: tuple[int, int], device: str, runs: int, warmup: int,
+                 with_fill: bool) -> dict:
+    """bf16 through `torch.compile` (inductor, static shapes): the first call's compile time, then latency."""
+    takes = inspect.signature(model.inference).parameters
+    named = {k: v for k, v in inputs(size, device, with_fill).items() if k in takes}
+    compiled = torch.compile(model.inference, dynamic=False)
+    sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
+    with torch.inference_mode(), torch.autocast(device_type=device, dtype=torch.bfloat16):
+        start = time.perf_counter()
+        compiled(**named)
+        sync()
+        compile_s = time.perf_counter() - start
+        med, best = median_ms(partial(compiled, **named), runs, warmup, sync)
+    print(f"{preset:>14} torch       bf16+compile {size[0]}x{size[1]}: {med:7.1f} ms (compile {compile_s:.0f} s)",
+          flush=True)
+    return {"preset": preset, "backend": "torch", "device": device, "dtype": "bf16+compile", "size": list(size),
+            "median_ms": round(med, 2), "min_ms": round(best, 2), "compile_s": round(compile_s, 1)}
+
+
+def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int, warmup: int,
+               compile_: bool = False) -> list[dict]:
     torch.manual_seed(0)
     model = create_model(preset).eval().to(device)
     with_fill = load_config(preset).model.input.fill == "inpaint"
@@ -80,6 +101,8 @@ def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int
             rows.append({"preset": preset, "backend": "torch", "device": device, "dtype": dtype,
                          "size": list(size), "median_ms": round(med, 2), "min_ms": round(best, 2)})
             print(f"{preset:>14} torch       {dtype} {size[0]}x{size[1]}: {med:7.1f} ms", flush=True)
+    if compile_:
+        rows += [compiled_row(model, preset, size, device, runs, warmup, with_fill) for size in sizes]
     return rows
 
 
@@ -124,6 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=3)
+    parser.add_argument("--compile", default="", metavar="PRESETS",
+                        help="also time these presets in bf16 through torch.compile (comma-separated; the "
+                             "compile time is reported)")
     parser.add_argument("--json", type=Path, default=RESULTS / "latency.json")
     parser.add_argument("--no-doc", action="store_true", help="do not update docs/status.md")
     args = parser.parse_args(argv)
@@ -138,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         own = tuple(load_config(preset).model.input.size)
         sizes = [(args.size, args.size)] + ([own] if own != (args.size, args.size) else [])
         if "torch" in backends:
-            rows += torch_rows(preset, sizes, args.device, args.runs, args.warmup)
+            rows += torch_rows(preset, sizes, args.device, args.runs, args.warmup,
+                               compile_=preset in args.compile.split(","))
         if "onnxruntime" in backends and preset in args.onnx_presets.split(","):
             rows += onnx_rows(preset, (args.size, args.size), args.runs, args.warmup)
     import importlib.metadata as md
