@@ -20,7 +20,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from export_bundled import compare, copy_model  # noqa: E402
+from export_bundled import compare, copy_model, source_lines  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.checkpoint import read_checkpoint_config  # noqa: E402
@@ -40,12 +40,16 @@ def card(info: dict, run: dict, results: dict, machine: dict) -> str:
         "aspect, the inpainting hole fill it corrects), loss, loop and data.",
         "",
         "## Training",
-        f"- Data: `{run.get('data')}`, {info.get('train_frames')} training frames.",
+        f"- Data: `{run.get('data')}`, {info.get('train_frames')} training frames (a source named twice is drawn "
+        "twice as often):",
+        *source_lines(run.get("data") or ""),
         f"- {info.get('steps')} steps ({info.get('epochs', 0):.1f} epochs), global batch {info.get('global_batch')}, "
-        f"AdamW lr {run.get('lr'):g}, from scratch, wall time {info.get('wall_time_s', 0) / 60:.0f} min on "
+        f"AdamW lr {run.get('lr'):g}, "
+        + (f"fine-tuned from `{info['init']}`" if info.get("init") else "from scratch")
+        + f", wall time {info.get('wall_time_s', 0) / 60:.0f} min on "
         f"{machine['cpu']} ({machine['cores']} cores), commit {info.get('commit')}.",
         "- Budget: the tiny AISPO it is compared with was fine-tuned over several sessions (its model card); this "
-        "baseline had one run, so the comparison favours AISPO by its longer training.",
+        "baseline had fewer steps, so the comparison favours AISPO by its longer training.",
         "",
         "## Results (measured by `benchmarks/export_baseline.py`), object pixels, native resolution",
         "",
