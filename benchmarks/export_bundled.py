@@ -185,7 +185,8 @@ def limitations(prior_run: Path, data: Path, config) -> list[str]:
 
 
 def source_lines(data: str) -> list[str]:
-    """One line per distinct `synthetic:DIR` training source: its frames and how the engine made them."""
+    """One line per distinct `synthetic:DIR` training source: how the engine made it and how many frames it holds
+    now (the run records only the total it trained on; a source still being generated has grown since)."""
     lines = []
     for spec in dict.fromkeys(data.split(",")):
         folder = REPO / spec.removeprefix("synthetic:") / "train"
@@ -196,7 +197,7 @@ def source_lines(data: str) -> list[str]:
         run = json.loads(run_file.read_text())
         frames = sum(1 for _ in folder.glob("*/*_frame.json"))
         scatter = run["stereo"].get("glass_scatter") or [0.0, 0.0]
-        lines.append(f"  - `{spec}`: {frames} frames, recipe `{run.get('scenes')}`, seed {run['seed']}, glass "
+        lines.append(f"  - `{spec}`: {frames} frames on disk at export, recipe `{run.get('scenes')}`, seed {run['seed']}, glass "
                      f"scatter {scatter[0]:g}-{scatter[-1]:g} (`aispo synth --glass-scatter`)")
     return lines
 

@@ -51,6 +51,12 @@ def inputs(size: tuple[int, int], device: str, with_fill: bool) -> dict[str, tor
     return {name: t.to(device) for name, t in named.items()}
 
 
+def inputs_for(model, size: tuple[int, int], device: str, with_fill: bool) -> dict[str, torch.Tensor]:
+    """`inputs`, only those `model.inference` reads."""
+    takes = inspect.signature(model.inference).parameters
+    return {name: t for name, t in inputs(size, device, with_fill).items() if name in takes}
+
+
 def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
     times = []
     for i in range(warmup + runs):
@@ -66,8 +72,7 @@ def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
 def compiled_row(model, preset: str, size: tuple[int, int], device: str, runs: int, warmup: int,
                  with_fill: bool) -> dict:
     """bf16 through `torch.compile` (inductor, static shapes): the first call's compile time, then latency."""
-    takes = inspect.signature(model.inference).parameters
-    named = {k: v for k, v in inputs(size, device, with_fill).items() if k in takes}
+    named = inputs_for(model, size, device, with_fill)
     compiled = torch.compile(model.inference, dynamic=False)
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
     with torch.inference_mode(), torch.autocast(device_type=device, dtype=torch.bfloat16):
@@ -89,12 +94,11 @@ def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int
     with_fill = load_config(preset).model.input.fill == "inpaint"
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
     rows = []
-    takes = inspect.signature(model.inference).parameters
     for dtype in ("fp32", "bf16"):
         if dtype == "bf16":
             cast_for_bf16(model)  # as DepthCompleter runs it: bf16 weights stored once, autocast around
         for size in sizes:
-            named = {k: v for k, v in inputs(size, device, with_fill).items() if k in takes}
+            named = inputs_for(model, size, device, with_fill)
             autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
             with torch.inference_mode(), autocast:
                 med, best = median_ms(partial(model.inference, **named), runs, warmup, sync)

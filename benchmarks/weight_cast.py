@@ -4,7 +4,7 @@
 
 `aispo.model.precision.cast_for_bf16` stores the linear and convolution weights in bf16 (as `DepthCompleter`
 runs a network on a CPU with AMX); plain autocast casts the float32 weights again on every call. Both run the
-same preset with the same weights, alternately, so load on the machine moves both alike. Writes
+same preset with the same weights on `latency.py`'s inputs, alternately, so load on the machine moves both alike. Writes
 benchmarks/results/weight_cast.json.
 """
 
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import inspect
 import os
 import statistics
 import sys
@@ -26,7 +25,9 @@ sys.path.insert(0, str(REPO / "src"))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
+from latency import inputs_for  # noqa: E402
 
+from aispo.config import load_config  # noqa: E402
 from aispo.model.precision import cast_for_bf16  # noqa: E402
 from aispo.registry import create_model  # noqa: E402
 
@@ -37,10 +38,7 @@ def interleaved_ms(preset: str, size: tuple[int, int], runs: int) -> dict[str, f
     torch.manual_seed(0)
     autocast_only = create_model(preset).eval()
     cast_once = cast_for_bf16(copy.deepcopy(autocast_only))
-    h, w = size
-    named = {"rgb": torch.rand(1, 3, h, w), "raw_depth": 0.5 + torch.rand(1, 1, h, w), "mask": torch.zeros(1, 1, h, w)}
-    named["fill"] = named["raw_depth"]
-    named = {k: v for k, v in named.items() if k in inspect.signature(autocast_only.inference).parameters}
+    named = inputs_for(autocast_only, size, "cpu", load_config(preset).model.input.fill == "inpaint")
     times: dict[str, list[float]] = {"autocast": [], "cast_once": []}
     with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
         for model in (autocast_only, cast_once):
