@@ -5,8 +5,8 @@ errors this project measures, and the shape prior's small within-object variatio
 The last layer of every depth head therefore runs in float32 (a small conv; the rest stays in bf16).
 
 For inference, `cast_for_bf16` stores the other layers' weights in bf16 once: autocast otherwise casts every
-float32 weight to bf16 again on every call (on this CPU 27 % of the paper preset's forward, 5 % of the tiny
-one's: `benchmarks/weight_cast.py`). The numbers are the same, since autocast would run those layers on the
+float32 weight to bf16 again on every call (on this CPU 16-27 % of the paper preset's forward, 4-6 % of the
+tiny one's: `benchmarks/weight_cast.py`). The numbers are the same, since autocast would run those layers on the
 same rounded weights.
 """
 
