@@ -4,7 +4,9 @@
 
 Main table: raw depth, OpenCV inpainting, the learned U-Net baseline and AISPO (tiny), on the engine's
 `test` split (object shapes never seen in training) and zero-shot on the real ClearGrasp D435 frames.
-Ablation table: the tiny AISPO and its three ablations, trained on the same data and budget.
+Ablation tables (synthetic test split and the real frames): the tiny AISPO and its three ablations, each
+trained from scratch on the same data for the same steps (their own runs, not the bundled model); each row's
+data, steps and wall time are read from its run folder.
 A learned row whose run has not finished is listed as missing, never filled in. The grasp table in the same
 file belongs to benchmarks/grasp_table.py and is left as it is.
 """
@@ -31,7 +33,7 @@ from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 ABLATIONS = {
-    "full (tiny)": "tiny-aispo",
+    "full (tiny)": "ablation-full",
     "w/o RGB encoder": "ablation-no-rgb",
     "w/o shape-prior encoder": "ablation-no-shape-prior",
     "raw-depth encoder only": "ablation-depth-only",
@@ -44,6 +46,18 @@ def learned(runs: Path, name: str, bundled: Path | None = None) -> Path | None:
         if folder is not None and (folder / "config.json").is_file():
             return folder
     return None
+
+
+def training_budget(model_folder: Path) -> str:
+    """"N steps x batch B on DATA (M min)" from a run folder's run.json and log.jsonl (the model's parent)."""
+    run = model_folder.parent
+    try:
+        info = json.loads((run / "run.json").read_text())
+        last = json.loads((run / "log.jsonl").read_text().splitlines()[-1])
+    except (OSError, ValueError, IndexError) as err:
+        return f"budget unknown ({run}: {err})"
+    return (f"{last['step']} steps x batch {info['global_batch']} on `{info['data']}` "
+            f"({last['wall_time_s'] / 60:.0f} min, init {info.get('init') or 'none'})")
 
 
 def score(frames, name: str, method: str, checkpoint: Path | None, protocol: str, limit: int | None) -> dict:
@@ -71,7 +85,8 @@ def main(argv: list[str] | None = None) -> int:
                                                          REPO / "checkpoints" / "baseline-unet-synth")),
         "AISPO (tiny)": ("aispo", learned(args.runs, "tiny-aispo", REPO / "checkpoints" / "aispo-tiny-synth")),
     }
-    tables, missing = {"synthetic_test": [], "real_cleargrasp": [], "ablation": []}, []
+    tables = {"synthetic_test": [], "real_cleargrasp": [], "ablation": [], "ablation_real": []}
+    missing, budgets = [], {}
     for name, (method, ckpt) in rows.items():
         if method in ("unet", "aispo") and ckpt is None:
             missing.append(name)
@@ -84,10 +99,13 @@ def main(argv: list[str] | None = None) -> int:
             missing.append(f"ablation: {name}")
             continue
         tables["ablation"].append(score(test, name, "aispo", ckpt, "native", args.limit))
+        tables["ablation_real"].append(score(real, name, "aispo", ckpt, "cleargrasp", None))
+        budgets[name] = training_budget(ckpt)
 
     stamp = {"machine": machine_info(), "commit": git_commit(),
              "date": datetime.now(UTC).isoformat(timespec="seconds"),
-             "data": str(args.data), "n_test_frames": len(test), "missing": missing}
+             "data": str(args.data), "n_test_frames": len(test), "missing": missing,
+             "ablation_budgets": budgets}
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({**stamp, "tables": tables}, indent=2) + "\n")
     replace_section(args.out, "depth-tables", render(tables, stamp), header=HEADER)
@@ -115,6 +133,7 @@ def render(tables: dict, stamp: dict) -> str:
                             "256×144)"),
         ("ablation", "Ablation (paper Table \"ablation\"), synthetic test split, tiny preset, same data and "
                      "budget"),
+        ("ablation_real", "Ablation, real ClearGrasp D435 frames, zero-shot (protocol `cleargrasp`)"),
     ]
     for key, title in sections:
         results = tables[key]
@@ -123,6 +142,9 @@ def render(tables: dict, stamp: dict) -> str:
             lines += ["No finished runs yet.", ""]
             continue
         n = results[0]["n_images_with_objects"]
+        if key == "ablation":
+            lines += ["Each row trained from scratch (stage 2 on the frozen prior where it has one):", "",
+                      *[f"- {name}: {budget}" for name, budget in stamp["ablation_budgets"].items()], ""]
         lines += [f"Object pixels ({n} images):", "", markdown_table(results, "object"), "",
                   "Whole image:", "", markdown_table(results, "all"), ""]
     if stamp["missing"]:
