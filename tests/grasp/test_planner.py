@@ -13,6 +13,7 @@ from aispo.grasp.planner import (
     _hand_corners,
     _lowest_height,
     approach_directions,
+    clear_fallback,
     closing_axes,
     grasp_score,
     plan_grasps,
@@ -157,3 +158,23 @@ def test_grasp_score_costs_height_above_the_middle_but_not_below():
     assert grasp_score(1.0, 0.03, middle - (0, 0, 0.05), middle, 0.0) == pytest.approx(at)
     assert grasp_score(1.0, 0.03, middle + (0.05, 0, 0), middle, 0.0) == pytest.approx(at - 0.15)
     assert grasp_score(1.0, 0.02, middle, middle, np.pi / 2) == pytest.approx(at - 0.02 - 0.15 * np.pi / 2)
+
+
+def test_fallback_turns_clear_of_a_neighbour():
+    """A neighbour right where the heuristic's finger would come down: the fallback turns its closing axis
+    until the hand's way down is clear, and keeps the heuristic's yaw when nothing is in the way."""
+    target = visible_cylinder(0.03, 0.05)
+    heuristic = top_down(target, clearance=FALLBACK_CLEARANCE_M)
+    alone = clear_fallback(target, np.empty((0, 3)))
+    assert alone.kind == "fallback" and alone.yaw == heuristic.yaw and alone.opening_m == heuristic.opening_m
+    closing = np.array([np.cos(heuristic.yaw), np.sin(heuristic.yaw), 0.0])
+    finger_at = np.array(heuristic.center) + closing * (heuristic.opening_m / 2 + 0.01)
+    neighbour = finger_at + np.random.default_rng(0).uniform(-0.005, 0.005, size=(200, 3))
+    turned = clear_fallback(target, neighbour)
+    turn = abs((turned.yaw - heuristic.yaw + np.pi / 2) % np.pi - np.pi / 2)
+    assert np.deg2rad(10) < turn <= np.pi / 2
+    assert turned.opening_m <= MAX_OPENING_M and turned.center == heuristic.center
+    angles = np.linspace(0, 2 * np.pi, 400)
+    ring = np.array(heuristic.center) + 0.05 * np.stack([np.cos(angles), np.sin(angles), 0 * angles], axis=1)
+    boxed_in = clear_fallback(target, ring)  # a wall all round, inside the fingers' reach: nothing is clear
+    assert boxed_in.yaw == heuristic.yaw

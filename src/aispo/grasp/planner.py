@@ -30,7 +30,8 @@ the height (m) of the grasp above that middle (held by its neck, a bottle turns 
 slips out); - 0.15 x the approach's tilt from vertical (radians: straight down is what a bin-picking robot
 reaches most easily); how they were chosen: docs/grasp-benchmark.md. Candidates are returned best first, one
 per approach direction and closing axis; with `fallback`, the top-down heuristic's grasp comes last (the
-benchmark's `6dof` proposer uses it), opened to the span + `FALLBACK_CLEARANCE_M`.
+benchmark's `6dof` proposer uses it), opened to the span + `FALLBACK_CLEARANCE_M` and turned to the nearest
+closing yaw at which the hand meets no point of the cloud on its way down (`clear_fallback`).
 
 Hand geometry, in the pad frame (t along the approach from the point between the pads, u along the closing
 axis, v = u x t), from the collision meshes of pybullet_data's franka_panda (hand.obj, finger.obj; the pad
@@ -46,7 +47,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .gripper import MAX_OPENING_M
-from .proposer import MIN_MARGIN_M, MIN_POINTS, Grasp, NoProposal, point_normals, top_down
+from .proposer import DOWN, MIN_MARGIN_M, MIN_POINTS, Grasp, NoProposal, point_normals, span, top_down
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,8 @@ COLLISION_MARGIN_M = 0.003
 # Opening = span + 2 cm where it fits (the top-down heuristic's 1.5 cm put a fingertip on the rim of lying cans:
 # the seen span is a few mm short of the true one, and execution noise adds up to 6 mm).
 PLANNER_CLEARANCE_M = 0.02
-# The fallback is planned without any check, on targets whose sides the planner could not see (upright cans
-# from above): a single view's span is up to 2 cm short of the true width there. With true depth on the 160
+# The fallback is planned without the antipodal checks, on targets whose sides the planner could not see
+# (upright cans from above): a single view's span is up to 2 cm short of the true width there. With true depth on the 160
 # grasp frames, opening it to the span + 3 cm instead of the heuristic's 1.5 cm cut its collisions on
 # approach from 87 to 34 trials and took GT success from 0.916 to 0.942 (docs/grasp-benchmark.md).
 FALLBACK_CLEARANCE_M = 0.03
@@ -216,6 +217,35 @@ def grasp_score(quality: float, pad_depth_m: float, center: np.ndarray, centroid
     return quality + 2 * min(pad_depth_m, 0.03) - 3 * offset - ABOVE_MIDDLE_WEIGHT * above - 0.15 * tilt_rad
 
 
+def clear_fallback(target: np.ndarray, others: np.ndarray, hand: HandBoxes = PANDA) -> Grasp:
+    """The top-down heuristic's grasp (kind "fallback", opened to the span + `FALLBACK_CLEARANCE_M`), its
+    closing axis turned by the fewest `CLOSING_STEP_DEG` steps (up to 90 degrees, either way) at which the
+    hand swept down over the pre-grasp distance holds no point of the cloud; the heuristic's own yaw when
+    none is clear. The heuristic never looks at the neighbours: with true depth, 13 of its 34 collisions on
+    the grasp frames were a finger landing on another object. Each turned axis has its span remeasured, and
+    one whose span does not fit the opening is skipped.
+
+    target: (N, 3) world metres (z up); others: (M, 3) the rest of the cloud.
+    """
+    base = replace(top_down(target, clearance=FALLBACK_CLEARANCE_M), kind="fallback")
+    center, approach = np.asarray(base.center), np.asarray(DOWN)
+    steps = int(round(90 / CLOSING_STEP_DEG))
+    for turn in (0, *[sign * k for k in range(1, steps + 1) for sign in (1, -1)]):
+        yaw = base.yaw + np.deg2rad(turn * CLOSING_STEP_DEG)
+        closing = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+        width = span(target, center[:2], center[2], closing[:2])
+        if turn and width > MAX_OPENING_M - 2 * MIN_MARGIN_M:
+            continue
+        opening = min(width + FALLBACK_CLEARANCE_M, MAX_OPENING_M) if turn else base.opening_m
+        binormal = np.cross(closing, approach)
+        f = _Frame(target @ approach, target @ closing, target @ binormal,
+                   others @ approach, others @ closing, others @ binormal)
+        if not _collides(f, center @ closing, center @ binormal, center @ approach, opening, hand):
+            return base if not turn else replace(base, yaw=float(yaw % np.pi), opening_m=float(opening),
+                                                  width_m=float(width))
+    return base
+
+
 def _outward(normals: np.ndarray, points: np.ndarray, centroid: np.ndarray) -> np.ndarray:
     """Normals flipped to point away from the target's centroid. Orienting towards the camera is ambiguous on
     the silhouette, where the contacts of a well-placed grasp are."""
@@ -228,7 +258,7 @@ def _outward(normals: np.ndarray, points: np.ndarray, centroid: np.ndarray) -> n
 def plan_grasps(target: np.ndarray, others: np.ndarray, viewpoint: np.ndarray, hand: HandBoxes = PANDA,
                 max_candidates: int = 5, fallback: bool = False) -> list[Grasp]:
     """Collision-free antipodal grasps on `target`, best first (see the module docstring). `fallback`: append
-    `aispo.grasp.proposer.top_down`'s grasp (kind "fallback") as the last candidate.
+    `clear_fallback`'s grasp (the top-down heuristic's, turned clear of the cloud) as the last candidate.
 
     target: (N, 3) float world metres (z up, table at z = 0); others: (M, 3); viewpoint: (3,) camera centre.
     Raises NoProposal with the reason when no candidate passes.
@@ -261,7 +291,7 @@ def plan_grasps(target: np.ndarray, others: np.ndarray, viewpoint: np.ndarray, h
     if fallback:
         # The top-down heuristic, last: thin glass often shows too little of its sides for the checks.
         with contextlib.suppress(NoProposal):
-            grasps.append(replace(top_down(target, clearance=FALLBACK_CLEARANCE_M), kind="fallback"))
+            grasps.append(clear_fallback(target, others, hand))
     if not grasps:
         raise NoProposal("no collision-free antipodal grasp fits the hand (all approaches and closing axes tried)")
     return grasps
