@@ -12,7 +12,7 @@ from aispo.baselines import inpaint_depth
 from aispo.config import load_config
 
 SIZE = 256
-VARIANTS = ["tiny", "ablation-no-rgb", "ablation-no-shape-prior", "ablation-depth-only"]
+VARIANTS = ["tiny", "small", "ablation-no-rgb", "ablation-no-shape-prior", "ablation-depth-only"]
 
 
 def _inputs(batch: int = 2, seed: int = 0):
@@ -71,6 +71,14 @@ def test_paper_intermediate_shapes(paper_model):
     assert [tuple(f.shape) for f in feats["depth"]] == [
         (1, 128, 64, 64), (1, 256, 32, 32), (1, 512, 16, 16), (1, 1024, 8, 8)]
     assert [tuple(f.shape) for f in feats["fused"]] == [(1, 1024, 16, 16)] * 4
+
+
+def test_small_preset_is_in_its_size_class_and_serves_a_tiny_prior():
+    """`small`: 15-40 M parameters, with tiny's shape encoder, so a tiny stage-1 run can be its --prior."""
+    counts = aispo.create_model("small").count_parameters()
+    assert 15e6 <= counts["total"] <= 40e6
+    assert counts["shape_encoder"] == aispo.create_model("tiny").count_parameters()["shape_encoder"]
+    assert load_config("small").model.shape_encoder == load_config("tiny").model.shape_encoder
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -145,7 +153,7 @@ def test_output_depends_on_each_input():
         assert not torch.equal(base, model(rgb, raw, mask, fill=fill * 0.9))
 
 
-@pytest.mark.parametrize("preset", ["tiny", "baseline-unet"])
+@pytest.mark.parametrize("preset", ["tiny", "small", "baseline-unet"])
 def test_an_untrained_fill_residual_model_starts_at_its_fill(preset):
     torch.manual_seed(0)
     model = aispo.create_model(preset).eval()
