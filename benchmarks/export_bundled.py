@@ -197,8 +197,9 @@ def source_lines(data: str) -> list[str]:
         run = json.loads(run_file.read_text())
         frames = sum(1 for _ in folder.glob("*/*_frame.json"))
         scatter = run["stereo"].get("glass_scatter") or [0.0, 0.0]
-        lines.append(f"  - `{spec}`: {frames} frames on disk at export, recipe `{run.get('scenes')}`, seed {run['seed']}, glass "
-                     f"scatter {scatter[0]:g}-{scatter[-1]:g} (`aispo synth --glass-scatter`)")
+        lines.append(f"  - `{spec}`: {frames} frames on disk at export, recipe `{run.get('scenes')}`, "
+                     f"seed {run['seed']}, glass scatter {scatter[0]:g}-{scatter[-1]:g} "
+                     "(`aispo synth --glass-scatter`)")
     return lines
 
 

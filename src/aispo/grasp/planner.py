@@ -69,9 +69,9 @@ COLLISION_MARGIN_M = 0.003
 # the seen span is a few mm short of the true one, and execution noise adds up to 6 mm).
 PLANNER_CLEARANCE_M = 0.02
 # The fallback is planned without the antipodal checks, on targets whose sides the planner could not see
-# (upright cans from above): a single view's span is up to 2 cm short of the true width there. With true depth on the 160
-# grasp frames, opening it to the span + 3 cm instead of the heuristic's 1.5 cm cut its collisions on
-# approach from 87 to 34 trials and took GT success from 0.916 to 0.942 (docs/grasp-benchmark.md).
+# (upright cans from above): a single view's span is up to 2 cm short of the true width there. With true depth
+# on the 160 grasp frames, opening it to the span + 3 cm instead of the heuristic's 1.5 cm cut its collisions
+# on approach from 87 to 34 trials and took GT success from 0.916 to 0.942 (docs/grasp-benchmark.md).
 FALLBACK_CLEARANCE_M = 0.03
 TABLE_CLEARANCE_M = 0.004
 TABLE_POINTS_BELOW_M = 0.005  # cloud points this close to the table plane are the table
