@@ -86,7 +86,7 @@ class PandaHand:
     `approach` (unit (3,), hand z) and closing along `closing` (unit (3,), hand y)."""
 
     def __init__(self, client: int, urdf: Path, pad_position: np.ndarray, approach: np.ndarray,
-                 closing: np.ndarray, opening_m: float):
+                 closing: np.ndarray, opening_m: float, contact: tuple[float, float] | None = None):
         self.client = client
         self.approach = np.asarray(approach, dtype=np.float64)
         self.orientation = hand_orientation(self.approach, closing)
@@ -95,6 +95,9 @@ class PandaHand:
         for joint in FINGER_JOINTS:
             p.resetJointState(self.body, joint, opening_m / 2, physicsClientId=client)
             p.changeDynamics(self.body, joint, lateralFriction=FINGER_FRICTION, physicsClientId=client)
+            if contact is not None:  # (stiffness N/m, damping) of the finger contacts, instead of the URDF's
+                p.changeDynamics(self.body, joint, contactStiffness=contact[0], contactDamping=contact[1],
+                                 physicsClientId=client)
             p.setJointMotorControl2(self.body, joint, p.POSITION_CONTROL, targetPosition=opening_m / 2,
                                     force=40.0, maxVelocity=FINGER_SPEED_M_S, physicsClientId=client)
         self.constraint = p.createConstraint(self.body, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0), (0, 0, 0), origin,

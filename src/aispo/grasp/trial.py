@@ -57,6 +57,14 @@ class PhysicsParams:
     # The Franka Hand squeezes with up to 70 N (continuous); in simulation 70 N pushes the fingers through the
     # 2 mm walls of the glassware's convex parts (measured: a cup held at 30 N slips out at 70 N), so 30 N.
     finger_force_n: float = 30.0
+    # pybullet_data's Panda fingers are soft contacts (30,000 N/m, damping 1,000: 1 mm of give at 30 N), and in
+    # them a held glass creeps: with true depth, 35 of the 46 GT failures on transparent targets were tumblers,
+    # cups and bottles turning steadily in the closed hand during the lift (traced: 7 -> 50 degrees) until they
+    # fell out; spinning and rolling friction changed nothing. At 300,000 / 3,000 (0.1 mm at 30 N, nearer the
+    # hand's hard fingertips) GT transparent went from 0.943 to 0.978 on the 160 grasp frames, specular stayed
+    # 0.952, diffuse 0.972 -> 0.966 (docs/grasp-benchmark.md).
+    finger_contact_stiffness_n_m: float = 3.0e5
+    finger_contact_damping: float = 3.0e3
     close_s: float = 0.9  # 4 cm of finger travel at 5 cm/s, then settling
     lift_m: float = 0.15
     lift_m_s: float = 0.15
@@ -230,7 +238,7 @@ class _World:
         attempt["executed"] = {"center": [float(c) for c in center], "approach": [float(a) for a in approach],
                                "closing": [float(c) for c in closing]}
         hand = PandaHand(self.client, spec.hand_urdf, center - phys.pregrasp_m * approach, approach, closing,
-                         grasp.opening_m)
+                         grasp.opening_m, contact=(phys.finger_contact_stiffness_n_m, phys.finger_contact_damping))
         return hand, center
 
     def _attempt(self, attempt: dict, hand: PandaHand, goal: np.ndarray, spec: TrialSpec,
