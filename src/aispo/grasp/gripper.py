@@ -26,6 +26,9 @@ FINGER_FRICTION = 1.0
 HAND_MAX_FORCE_N = 200.0
 FINGER_SPEED_M_S = 0.05  # per finger: the hand's 0.1 m/s opening-width speed (frankx Gripper.max_speed)
 
+# The fingers' <contact> block is pybullet_data's (soft: 30,000 N/m, damping 1,000). The grasp trial replaces
+# its stiffness and damping with `trial.PhysicsParams`' (`PandaHand(contact=...)`), so the value a trial ran
+# with is in its record; the URDF keeps pybullet_data's for a hand loaded on its own.
 _URDF = """<?xml version="1.0"?>
 <robot name="panda_hand">
   <link name="panda_hand">
