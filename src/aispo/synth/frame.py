@@ -50,10 +50,8 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
     t = time.perf_counter()
     rig = sensor.ir_rig(camera, config)
     scatter = glass_scatter(config, seed)
-    ir = [renderer.render_ir(pose, rig.K, rig.size, rig.projector_pose, scene.ir["projector_power"],
-                             scene.ir["ambient"], config.ir_spp, seed * 2 + k + 1, scene.ir.get("lamp_ir", 0.0),
-                             scatter)
-          for k, pose in enumerate((rig.left_pose, rig.right_pose))]
+    ir = renderer.render_ir_pair(rig, scene.ir["projector_power"], scene.ir["ambient"], config.ir_spp, seed * 2 + 1,
+                                 scene.ir.get("lamp_ir", 0.0), scatter)
     times["ir"] = time.perf_counter() - t
     t = time.perf_counter()
     ir_left, ir_right = sensor.expose(ir[0], ir[1], rng, scene.ir["gain"], scene.ir["read_noise"], config)

@@ -4,7 +4,7 @@ One scene with fixed object slots is built once per process; `set_scene` only re
 textures, poses), so Dr.Jit's kernels are compiled once and reused (rebuilding a scene costs ~2 s of
 compilation per sample). Unused slots hold a tiny triangle far below the table.
 
-IR images use our own wavefront integrator (`render_ir`): next-event estimation towards the dot projector
+IR images use our own wavefront integrator (`render_ir_pair`): next-event estimation towards the dot projector
 with shadow rays that *pass through* dielectrics weighted by the Fresnel transmittance (1 - F), so the
 projector pattern lands on the table behind glass as it does for a real camera (Mitsuba's `path` integrator
 blocks projector light at glass, which turns glass into a hole). Camera paths follow only specular and
@@ -64,7 +64,8 @@ class Renderer:
         self._ir_integrator = ir_integrator_class(mi, dr)()
         self._ir_integrator.projector = self.projector
         self._ir_integrator.eta = mi.Float(eta)
-        self._ir = None  # (IR sensor, its (H, W)), built on first use
+        self._guides = mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
+        self._ir = None  # (IR sensor pair, its (H, W)), built on first use
         self._instance_of_shape = np.zeros(table_size, np.int32)
         self.slot_of_instance: dict[int, str] = {}
 
@@ -92,8 +93,9 @@ class Renderer:
                            "film": {"type": "hdrfilm", "width": w, "height": h, "rfilter": {"type": "box"},
                                     "pixel_format": "rgb"},
                            "sampler": {"type": "independent"}}
-        scene["integrator"] = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal",
-                               "img": {"type": "path", "max_depth": self.max_depth}}
+        # Colour and the denoiser's guides are two renders: Mitsuba's `aov` integrator wrapped around `path`
+        # runs the path tracer's kernel twice (measured: 0.40 s against 0.19 + 0.02 s for the two apart).
+        scene["integrator"] = {"type": "path", "max_depth": self.max_depth}
         return scene
 
     def _bsdf(self, spec: dict):
@@ -198,8 +200,12 @@ class Renderer:
         p["sensor.principal_point_offset_y"] = float(-(cy - h / 2) / h)
         p["sensor.to_world"] = mi.Transform4f(camera.pose @ OPENCV_TO_MITSUBA)
         p.update()
-        image = np.array(mi.render(self.scene, spp=self.rgb_spp, seed=int(seed) & 0x7FFFFFFF), np.float32)
-        return {"color": image[..., :3], "albedo": image[..., 3:6], "normal": image[..., 6:9]}
+        seed = int(seed) & 0x7FFFFFFF
+        color = np.array(mi.render(self.scene, spp=self.rgb_spp, seed=seed), np.float32)
+        # Guides with as many samples as the colour: OIDN wants them anti-aliased the same way.
+        guides = np.array(mi.render(self.scene, integrator=self._guides, spp=self.rgb_spp, seed=seed ^ 0x5A5A5A5),
+                          np.float32)
+        return {"color": color[..., :3], "albedo": guides[..., 0:3], "normal": guides[..., 3:6]}
 
     def _pixel_rays(self, pose: np.ndarray, K: np.ndarray, size: tuple[int, int]):
         """Rays from the camera centre through pixel centres: (ray, z of each unit direction)."""
@@ -231,28 +237,29 @@ class Renderer:
         instances[depth <= 0] = 0
         return depth, instances
 
-    def render_ir(self, pose: np.ndarray, K: np.ndarray, size: tuple[int, int], projector_pose: np.ndarray,
-                  power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0,
-                  glass_scatter: float = 0.0) -> np.ndarray:
-        """Linear IR radiance seen by a pinhole camera at `pose` (OpenCV, camera-to-world), (H, W) float32.
+    def render_ir_pair(self, rig, power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0,
+                       glass_scatter: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Linear IR radiance of the left and right cameras of `rig` (`sensor.IRRig`), each (H, W) float32.
 
-        The projector sits at `projector_pose` (OpenCV axes, camera-to-world) and shines its pattern with
-        `power`; `ambient` is a dim uniform IR illumination (room light); `lamp_ir` scales what the
-        scene's lamps and environment emit in IR; `glass_scatter` the projector light glass surfaces scatter
-        (`ir_integrator`).
+        Both cameras render in one launch (Mitsuba's `batch` sensor: one kernel, ~30 % less than two). The
+        projector sits at `rig.projector_pose` and shines its pattern with `power`; `ambient` is a dim
+        uniform IR illumination (room light); `lamp_ir` scales what the scene's lamps and environment emit
+        in IR; `glass_scatter` the projector light glass surfaces scatter (`ir_integrator`).
         """
         mi, dr = self.mi, self.dr
-        h, w = size
+        h, w = rig.size
         if self._ir is None or self._ir[1] != (h, w):
-            self._ir = (self._ir_sensor(w, h), (h, w))
+            self._ir = (self._ir_sensors(w, h), (h, w))
         sensor = self._ir[0]
         params = mi.traverse(sensor)
-        params["x_fov"] = float(np.degrees(2 * np.arctan(w / (2 * K[0, 0]))))
-        params["principal_point_offset_x"] = float(-(K[0, 2] - w / 2) / w)
-        params["principal_point_offset_y"] = float(-(K[1, 2] - h / 2) / h)
-        params["to_world"] = mi.Transform4f(pose @ OPENCV_TO_MITSUBA)
+        K = rig.K
+        for name, pose in (("left", rig.left_pose), ("right", rig.right_pose)):
+            params[f"{name}.x_fov"] = float(np.degrees(2 * np.arctan(w / (2 * K[0, 0]))))
+            params[f"{name}.principal_point_offset_x"] = float(-(K[0, 2] - w / 2) / w)
+            params[f"{name}.principal_point_offset_y"] = float(-(K[1, 2] - h / 2) / h)
+            params[f"{name}.to_world"] = mi.Transform4f(pose @ OPENCV_TO_MITSUBA)
         params.update()
-        self.projector_params["to_world"] = mi.Transform4f(projector_pose @ OPENCV_TO_MITSUBA)
+        self.projector_params["to_world"] = mi.Transform4f(rig.projector_pose @ OPENCV_TO_MITSUBA)
         self.projector_params["scale"] = dr.opaque(mi.Float, power)
         self.projector_params.update()
         self._ir_integrator.ambient = dr.opaque(mi.Float, ambient)
@@ -260,12 +267,20 @@ class Renderer:
         self._ir_integrator.glass_scatter = dr.opaque(mi.Float, glass_scatter)
         image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
                           seed=int(seed) & 0x7FFFFFFF)
-        return np.array(image, np.float32)[..., 0]
+        image = np.array(image, np.float32)[..., 0]
+        return np.ascontiguousarray(image[:, :w]), np.ascontiguousarray(image[:, w:])
 
-    def _ir_sensor(self, w: int, h: int):
-        return self.mi.load_dict({
-            "type": "perspective", "fov": 60.0, "fov_axis": "x", "near_clip": 0.01, "far_clip": 100.0,
-            "film": {"type": "hdrfilm", "width": w, "height": h, "rfilter": {"type": "box"},
+    def _ir_sensors(self, w: int, h: int):
+        """The two IR cameras as one `batch` sensor: their images side by side in one (h, 2w) film."""
+        mi = self.mi
+
+        def camera():
+            return mi.load_dict({"type": "perspective", "fov": 60.0, "fov_axis": "x", "near_clip": 0.01,
+                                 "far_clip": 100.0})
+
+        return mi.load_dict({
+            "type": "batch", "left": camera(), "right": camera(),
+            "film": {"type": "hdrfilm", "width": 2 * w, "height": h, "rfilter": {"type": "box"},
                      "pixel_format": "luminance"},
             "sampler": {"type": "independent"}})
 

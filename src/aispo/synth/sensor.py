@@ -46,6 +46,8 @@ class StereoConfig:
     sgbm_mode: str = "3way"  # OpenCV's 3-direction SGBM (~2.5x faster than "sgbm", the same failure statistics)
 
 
+PAD_STEP = 32  # the IR images' left band (columns SGBM cannot match) is a multiple of this
+
 SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY}
 
 
@@ -95,7 +97,9 @@ def ir_rig(camera: Camera, config: StereoConfig) -> IRRig:
     K[:2] *= s
     # Pixel centres: output pixel u covers IR pixels s*u .. s*u+s-1, so c_ir = s * c.
     lo, count = disparity_range(K[0, 0], config)
-    pad = lo + count + config.block_size  # SGBM's invalid band, plus its half window and a margin
+    # SGBM's invalid band, plus its half window and a margin, rounded up to 32 columns: the IR film's size
+    # is compiled into the renderer's kernel, and a few sizes compile once where every camera's own would not.
+    pad = -(-(lo + count + config.block_size) // PAD_STEP) * PAD_STEP
     K[0, 2] += pad
     right = camera.pose.copy()
     right[:3, 3] += camera.pose[:3, 0] * config.baseline_m
@@ -112,10 +116,12 @@ def expose(left: np.ndarray, right: np.ndarray, rng: np.random.Generator, gain: 
     scale = 230.0 * gain / max(level, 1e-9)
     out = []
     for image in (left, right):
-        dn = image * scale
-        electrons = dn * (config.full_well / 255.0)
-        noisy = electrons + rng.normal(size=dn.shape) * np.sqrt(np.maximum(electrons, 0))
-        dn = noisy * (255.0 / config.full_well) + rng.normal(scale=read_noise, size=dn.shape)
+        # float32 throughout: the noise of two padded 2x images costs 30 ms a frame in float64
+        electrons = image.astype(np.float32) * np.float32(scale * config.full_well / 255.0)
+        noisy = electrons + rng.standard_normal(dn_shape := image.shape, dtype=np.float32) * \
+            np.sqrt(np.maximum(electrons, 0))
+        dn = noisy * np.float32(255.0 / config.full_well) + \
+            np.float32(read_noise) * rng.standard_normal(dn_shape, dtype=np.float32)
         out.append(np.clip(np.round(dn), 0, 255).astype(np.uint8))
     return out[0], out[1]
 
