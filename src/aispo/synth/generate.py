@@ -42,7 +42,9 @@ class RunSettings:
     split: str
     size: tuple[int, int]  # (H, W)
     views: int = 4
-    rgb_spp: int = 4
+    # 2 spp + OIDN: 2.4 DN mean error against a 128-spp reference where 4 spp gives 2.0, under the camera
+    # pipeline's own noise (1-5 DN) and JPEG; 0.08 s a frame less (docs/data-engine.md, Throughput)
+    rgb_spp: int = 2
     save_ir: bool = False
     stereo: StereoConfig = field(default_factory=StereoConfig)
     scenes: str = "varied"  # scene recipe, see scene.RECIPES
