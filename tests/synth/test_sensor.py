@@ -24,6 +24,9 @@ def test_rig_geometry():
     fx = rig.K[0, 0]
     assert lo <= fx * 0.05 / config.max_depth_m and lo + count >= fx * 0.05 / config.min_depth_m
     assert count % 16 == 0
+    # the band SGBM cannot match, widened to a multiple of PAD_STEP so that few IR film sizes occur
+    band = lo + count + config.block_size
+    assert rig.pad % sensor.PAD_STEP == 0 and band <= rig.pad < band + sensor.PAD_STEP
 
 
 def test_fronto_parallel_plane_gives_its_depth():
