@@ -26,14 +26,14 @@ class TorchNetwork:
         import inspect
 
         from .model.precision import cast_for_bf16
-        from .runtime import cpu_has_amx
 
         self.model = model.eval().to(device)
         self.device = device
         self.takes = list(inspect.signature(model.inference).parameters)  # the inputs this network reads
         self.output_names = model.output_names
-        # bf16 autocast is ~2-3x faster on CPUs with AMX and on recent GPUs; off elsewhere.
-        self.bf16 = (device.startswith("cuda") or cpu_has_amx()) if bf16 is None else bf16
+        # bf16 by default on GPUs only: on a CPU, float32 is the function ONNX Runtime and every other CPU runs
+        # (bf16 on an AMX CPU is ~2x faster and opt-in, bf16=True; models are validated in float32).
+        self.bf16 = device.startswith("cuda") if bf16 is None else bf16
         if self.bf16:
             cast_for_bf16(self.model)  # in place: the weights autocast would otherwise cast on every call
 

@@ -22,7 +22,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int, help="data-loader workers per process")
     parser.add_argument("--device", default="auto", help="auto, cpu or cuda")
     parser.add_argument("--amp", default="auto", choices=["auto", "bf16", "off"],
-                        help="bf16 autocast (auto: on GPU and on CPUs with AMX)")
+                        help="bf16 autocast (auto: on GPU only; on an AMX CPU bf16 is ~3x faster but trained "
+                             "transformer weights that were wrong in float32; validation always runs in float32)")
     parser.add_argument("--checkpoint-every", type=int, default=200, help="steps between checkpoints")
     parser.add_argument("--val-split", default="val", help="split validated each epoch ('' for none)")
     parser.add_argument("--max-val-frames", type=int, default=64)

@@ -41,7 +41,7 @@ from ..data.transforms import FrameTransform
 from ..losses import completion_loss, confidence_loss, shape_prior_loss
 from ..metrics import frame_metrics, mask_iou, mean_over_images
 from ..registry import create_model, create_shape_prior
-from ..runtime import cpu_has_amx, git_commit
+from ..runtime import git_commit
 from ..segmenter import material_targets, segmentation_loss
 from .distributed import Distributed, init_distributed
 from .state import latest_checkpoint, load_training_state, save_training_state
@@ -319,8 +319,7 @@ class Trainer:
             if end_of_epoch and self.dist.is_main:
                 record = {"step": step, "epoch": epoch, "train_loss": last_loss, "wall_time_s": wall_time()}
                 if val_set is not None:
-                    record["val"] = validate(opts.stage, model, val_set, cfg, self.device, self.amp,
-                                             opts.max_val_frames)
+                    record["val"] = validate(opts.stage, model, val_set, cfg, self.device, opts.max_val_frames)
                 history.append(record)
                 _append_jsonl(self.run / "log.jsonl", record)
                 if writer is not None and "val" in record:
@@ -343,10 +342,14 @@ class Trainer:
 
 
 @torch.no_grad()
-def validate(stage: str, model: nn.Module, dataset, config: Config, device: torch.device, amp: bool,
+def validate(stage: str, model: nn.Module, dataset, config: Config, device: torch.device,
              max_frames: int | None = None) -> dict[str, Any]:
     """Stage 1: the stage-1 loss. Stage 2: depth metrics on the object pixels and the whole image.
-    Segmentation: the IoU of the predicted mask (transparent or specular) with the true one, per frame."""
+    Segmentation: the IoU of the predicted mask (transparent or specular) with the true one, per frame.
+
+    Always in float32, whatever the training precision: that is the function every backend runs (ONNX Runtime,
+    PyTorch on any CPU). A model trained under bf16 autocast on an AMX CPU came out fitted to that machine's
+    bf16 kernels (real D435 33.7 mm there, 67 mm in float32 anywhere; docs/status.md): validation must see it."""
     model.eval()
     spec = config.model.input
     tensors = FrameTensorDataset(dataset, FrameTransform(size=spec.size, fit=spec.fit, train=False), config.train.seed,
@@ -355,8 +358,7 @@ def validate(stage: str, model: nn.Module, dataset, config: Config, device: torc
     losses, objects, alls = [], [], []
     for i in range(n):
         batch = {k: v[None].to(device) for k, v in tensors[i].items()}
-        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=amp):
-            out = stage_loss(stage, model, batch, config)
+        out = stage_loss(stage, model, batch, config)
         losses.append(float(out["loss"]))
         if stage == "completion":
             scores = frame_metrics(out["pred"].float()[0, 0], batch["gt_depth"][0, 0], batch["mask"][0, 0] > 0)
@@ -379,8 +381,9 @@ def _amp_enabled(amp: str, device: torch.device) -> bool:
     if amp not in ("auto", "bf16", "off"):
         raise TrainingError(f"--amp must be auto, bf16 or off, got {amp!r}")
     if amp == "auto":
-        # bf16 pays on GPUs and on CPUs with AMX (about 3x on this project's 2-core machines).
-        return device.type == "cuda" or (device.type == "cpu" and cpu_has_amx())
+        # bf16 on GPUs only. On CPUs with AMX it is ~3x faster, but the transformer parts of a model trained so
+        # came out fitted to those kernels and wrong in float32 (validate's docstring): --amp bf16 opts in.
+        return device.type == "cuda"
     return amp == "bf16"
 
 
