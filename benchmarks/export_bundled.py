@@ -31,6 +31,7 @@ from aispo.methods import get_method  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
+BUNDLED_RECORD = REPO / "benchmarks" / "results" / "bundled_model.json"
 TARGET = {"mae": 0.015, "delta_105": 80.0}  # synthetic novel-shape test split, object pixels
 REAL_TARGET = {"mae": 0.025, "delta_105": 60.0}  # mean over the real D435 frames, object pixels
 
@@ -75,7 +76,9 @@ def compare(data: Path, models: dict[str, Path], info: dict, prior_info: dict, m
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--run", type=Path, default=REPO / "runs" / "v1-aispo")
-    parser.add_argument("--prior", type=Path, default=REPO / "runs" / "v1-prior")
+    parser.add_argument("--prior", type=Path, default=None,
+                        help="the stage-1 run whose shape encoder the model carries; omitted: it kept the bundled "
+                             "model's (fine-tuned with --init and no --prior), described by bundled_model.json")
     parser.add_argument("--data", type=Path, default=REPO / "data" / "varied")
     parser.add_argument("--out", type=Path, default=REPO / "checkpoints" / "aispo-tiny-synth")
     parser.add_argument("--force", action="store_true", help="replace the bundled model even if not better")
@@ -86,7 +89,13 @@ def main(argv: list[str] | None = None) -> int:
     run_record = args.run / "run.json"  # the learning rate the run used (`aispo train --lr` overrides the config's)
     if run_record.is_file() and "lr" not in info:
         info = {**info, "lr": json.loads(run_record.read_text()).get("lr")}
-    _, _, prior_info = read_checkpoint_config(args.prior / "model")
+    if args.prior is not None:
+        _, _, prior_info = read_checkpoint_config(args.prior / "model")
+        prior_notes = None
+    else:  # a fresh machine has no stage-1 run: the inherited encoder's record travels with the bundled model
+        previous = json.loads(BUNDLED_RECORD.read_text())
+        prior_info = previous["prior_info"]
+        prior_notes = [note for note in previous["limitations"] if note.startswith("The stage-1")]
     candidate = real_scores(model_dir)
     if (args.out / "config.json").is_file():
         current = real_scores(args.out)
@@ -125,8 +134,8 @@ def main(argv: list[str] | None = None) -> int:
               "better_than_inpainting_on_every_metric": beats_inpaint,
               "beats_inpainting_on_each_real_frame": beats_inpaint_real, "machine": machine_info(),
               "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
-    record["limitations"] = limitations(args.prior, args.data, config)
-    atomic.write_json(REPO / "benchmarks" / "results" / "bundled_model.json", record, indent=2)
+    record["limitations"] = limitations(args.prior, args.data, config, prior_notes)
+    atomic.write_json(BUNDLED_RECORD, record, indent=2)
     atomic.write_text(args.out / "MODEL_CARD.md", card(config, info, prior_info, results, met, beats_inpaint, record))
     print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}, "
           f"on each real frame: {beats_inpaint_real}")
@@ -160,8 +169,16 @@ def prior_reference_losses(data: Path, config) -> dict[str, float]:
     return {name: sum(v) / len(v) for name, v in losses.items()}
 
 
-def limitations(prior_run: Path, data: Path, config) -> list[str]:
-    """Facts about this run that a user of the model should know, read from the run and the data."""
+def limitations(prior_run: Path | None, data: Path, config, prior_notes: list[str] | None = None) -> list[str]:
+    """Facts about this run that a user of the model should know, read from the run and the data (`prior_notes`:
+    what was said of an inherited shape encoder, used when its stage-1 run is not on this machine)."""
+    notes = list(prior_notes or [])
+    if prior_run is not None:
+        notes += _prior_notes(prior_run, data, config)
+    return notes + _calibration_notes(data)
+
+
+def _prior_notes(prior_run: Path, data: Path, config) -> list[str]:
     notes = []
     log = [json.loads(line) for line in (prior_run / "log.jsonl").read_text().splitlines()]
     first, last = log[0]["val"]["loss"], log[-1]["val"]["loss"]
@@ -171,6 +188,11 @@ def limitations(prior_run: Path, data: Path, config) -> list[str]:
                      f"{last:.3f} over {log[-1]['step']} steps, where a constant output scores "
                      f"{reference['constant']:.3f} and a vertical ramp inside each object {reference['ramp']:.3f}. "
                      "Train it longer (it runs at ~1 step/s at batch 16 on this CPU).")
+    return notes
+
+
+def _calibration_notes(data: Path) -> list[str]:
+    notes = []
     settings = {split: json.loads((data / split / "synth_run.json").read_text())["stereo"]
                 for split in ("train", "test") if (data / split / "synth_run.json").is_file()}
     if len(settings) == 2:
