@@ -110,6 +110,22 @@ def test_init_fine_tunes_a_model_and_starts_a_new_head_fresh(dataset, prior_run,
         Trainer(_opts("completion", dataset, tmp_path / "third", init=prior_run, max_steps=1)).fit()
 
 
+def test_a_fine_tune_without_prior_resumes_from_its_checkpoint(dataset, prior_run, tmp_path):
+    """A run seeded by --init alone (the shape encoder came with it) continues with --resume: the weights,
+    the shape encoder included, come from its own checkpoint, so it needs no --prior then either."""
+    first = tmp_path / "first"
+    Trainer(_opts("completion", dataset, first, prior=prior_run, epochs=1, lr=2e-3)).fit()
+    second = tmp_path / "second"
+    Trainer(_opts("completion", dataset, second, init=first, max_steps=2, lr=1e-3, checkpoint_every=1)).fit()
+    (second / "model" / "config.json").unlink()  # as if stopped after the step-2 checkpoint
+    result = Trainer(_opts("completion", dataset, second, init=first, max_steps=3, lr=1e-3, resume=True)).fit()
+    assert result["steps"] == 3
+    before = load_tensors(first / "model" / "model.safetensors")
+    after = load_tensors(second / "model" / "model.safetensors")
+    for key in (k for k in before if k.startswith("shape_encoder.")):
+        assert torch.equal(after[key], before[key]), key
+
+
 def test_an_explicit_prior_replaces_the_shape_encoder_of_init(dataset, prior_run, tmp_path):
     first = tmp_path / "first"
     Trainer(_opts("completion", dataset, first, prior=prior_run, epochs=1, lr=2e-3)).fit()

@@ -101,7 +101,10 @@ def initialise_from(model: nn.Module, init: Path, stage: str) -> list[str]:
     return load_state(model, load_tensors(folder / WEIGHTS_NAME), f"--init {folder}", allow_missing=True)
 
 
-def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path | None = None) -> nn.Module:
+def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path | None = None,
+                      resuming: bool = False) -> nn.Module:
+    """The model a stage trains: fresh, from `init`'s weights, with `prior`'s shape encoder. `resuming`: the run's
+    own checkpoint will replace every weight, its shape encoder included, so no --prior is needed."""
     if stage == "prior":
         model = create_shape_prior(config.model)
         if init is not None:
@@ -119,7 +122,7 @@ def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path
         return model
     came_with_init = init is not None and not any(k.startswith("shape_encoder.") for k in fresh)
     if prior is None:
-        if came_with_init:
+        if came_with_init or resuming:
             return model  # the shape encoder came with the initial weights (frozen, as they were trained)
         raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
     if came_with_init:  # a new stage-1 model under a fine-tuned network: the rest of it adapts to the new features
@@ -263,8 +266,9 @@ class Trainer:
         self._check_or_write_run_files()
         self.dist.barrier()
         # A resumed run loads its own checkpoint below; --init only seeds a new run.
-        init = opts.init if not (opts.resume and latest_checkpoint(self.run) is not None) else None
-        model = build_stage_model(opts.stage, cfg, opts.prior, init).to(self.device)
+        resuming = opts.resume and latest_checkpoint(self.run) is not None
+        init = None if resuming else opts.init
+        model = build_stage_model(opts.stage, cfg, None if resuming else opts.prior, init, resuming).to(self.device)
         params = [p for p in model.parameters() if p.requires_grad]
         optimizer = torch.optim.AdamW(params, lr=self.lr, weight_decay=cfg.train.weight_decay)
         steps_per_epoch = len(train_set) // self.batch_size
