@@ -87,8 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     model_dir = args.run / "model"
     _, config, info = read_checkpoint_config(model_dir)
     run_record = args.run / "run.json"  # the learning rate the run used (`aispo train --lr` overrides the config's)
-    if run_record.is_file() and "lr" not in info:
-        info = {**info, "lr": json.loads(run_record.read_text()).get("lr")}
+    if run_record.is_file():  # the learning rate and precision the run used, where the model's info lacks them
+        run = json.loads(run_record.read_text())
+        info = {"lr": run.get("lr"), "amp_bf16": run.get("amp_bf16"), **info}
     if args.prior is not None:
         _, _, prior_info = read_checkpoint_config(args.prior / "model")
         prior_notes = None
@@ -260,7 +261,8 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         f"- Stage 2 (full network, shape encoder frozen): {info.get('steps')} steps ({info.get('epochs', 0):.1f} "
         f"epochs), global batch {info.get('global_batch')}, AdamW lr {info.get('lr') or config.train.lr:g}, wall time "
         f"{info.get('wall_time_s', 0) / 60:.0f} min"
-        + (f", fine-tuned from `{info['init']}` (`aispo train --init`)." if info.get("init") else "."),
+        + (f", fine-tuned from `{info['init']}` (`aispo train --init`)" if info.get("init") else "")
+        + {True: ", under bf16 autocast.", False: ", in float32."}.get(info.get("amp_bf16"), "."),
         f"- Total {hours:.1f} h on {m['cpu']} ({m['cores']} cores), device {info.get('device')}, commit "
         f"{info.get('commit')}.",
         "",
