@@ -244,3 +244,14 @@ def test_confidence_map_is_written_and_can_thin_the_cloud(checkpoint, frame_file
     with pytest.raises(SystemExit):
         cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
              "--min-confidence", "1.5", "--checkpoint", str(checkpoint), "--out", str(tmp_path / "p")])
+
+
+def test_a_cpu_completer_runs_the_float32_network_onnx_runtime_runs(checkpoint, frame_files):
+    """On a CPU the default is float32 (bf16 only when asked): a model must give the same depth on every CPU, and
+    bf16 kernels differ between CPUs (docs/status.md, session 13). Explicit bf16 still runs, and differs a little."""
+    default = DepthCompleter.from_pretrained(checkpoint)
+    bf16 = DepthCompleter.from_pretrained(checkpoint, bf16=True)
+    assert default.network.bf16 is False and bf16.network.bf16 is True
+    rgb, raw = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"])
+    a, b = default.complete(rgb, raw).depth, bf16.complete(rgb, raw).depth
+    assert 0 < np.abs(a - b).max() < 0.05  # bf16 rounding, not another function
