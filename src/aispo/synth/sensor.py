@@ -118,10 +118,9 @@ def expose(left: np.ndarray, right: np.ndarray, rng: np.random.Generator, gain: 
     for image in (left, right):
         # float32 throughout: the noise of two padded 2x images costs 30 ms a frame in float64
         electrons = image.astype(np.float32) * np.float32(scale * config.full_well / 255.0)
-        noisy = electrons + rng.standard_normal(dn_shape := image.shape, dtype=np.float32) * \
-            np.sqrt(np.maximum(electrons, 0))
-        dn = noisy * np.float32(255.0 / config.full_well) + \
-            np.float32(read_noise) * rng.standard_normal(dn_shape, dtype=np.float32)
+        shot = rng.standard_normal(image.shape, dtype=np.float32) * np.sqrt(np.maximum(electrons, 0))
+        read = np.float32(read_noise) * rng.standard_normal(image.shape, dtype=np.float32)
+        dn = (electrons + shot) * np.float32(255.0 / config.full_well) + read
         out.append(np.clip(np.round(dn), 0, 255).astype(np.uint8))
     return out[0], out[1]
 
