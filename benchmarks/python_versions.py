@@ -1,8 +1,8 @@
-"""Does AISPO install and complete a frame on each Python it supports (3.11 to 3.13) that this machine has?
+"""Does AISPO install and complete a frame on each Python it supports (3.10 to 3.13) that this machine has?
 
     python benchmarks/python_versions.py [--python python3.12 ...]
 
-For every interpreter (default: python3.11 ... python3.13 from PATH or pyenv): a fresh venv, a non-editable
+For every interpreter (default: python3.10 ... python3.13 from PATH or pyenv): a fresh venv, a non-editable
 `pip install --no-deps .` plus the package's own dependencies except PyTorch, torchvision and timm, and the
 ONNX Runtime pin of the `onnx` extra; then `aispo complete --backend onnxruntime` on the bundled real example
 (ClearGrasp D435 frame 080) from another folder. That path imports neither PyTorch nor timm, so it runs where
@@ -10,8 +10,7 @@ this machine has no PyTorch wheel (it has one for 3.11 only; elsewhere pip would
 GB). The completed depth is compared with this interpreter's own run of the same command. The full test suite
 runs on 3.11 (`make test`). Writes benchmarks/results/python_versions.json.
 
-Python 3.10 is not supported: the `onnx` extra's onnxruntime 1.32 needs 3.11 or newer (measured with this
-script, `--python python3.10`: pip finds no onnxruntime 1.32 for 3.10).
+On 3.10 the `onnx` extra pins onnxruntime 1.23.2, the last release built for it (1.32 needs 3.11 or newer).
 """
 
 from __future__ import annotations
@@ -25,16 +24,16 @@ import subprocess
 import sys
 import tempfile
 import time
-import tomllib
 from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
+import tomllib
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLE = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 WITHOUT = ("torch", "torchvision", "timm")  # what the ONNX Runtime path does not import
-DEFAULT = ("3.11", "3.12", "3.13")
+DEFAULT = ("3.10", "3.11", "3.12", "3.13")
 
 
 def find_python(version: str) -> str | None:
@@ -98,7 +97,7 @@ def try_python(python: str, work: Path, reference: np.ndarray | None) -> dict:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--python", nargs="*", help="interpreters (default: python3.11 ... 3.13 found here)")
+    parser.add_argument("--python", nargs="*", help="interpreters (default: python3.10 ... 3.13 found here)")
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "python_versions.json")
     args = parser.parse_args()
     pythons = args.python or [p for p in map(find_python, DEFAULT) if p]
