@@ -119,11 +119,11 @@ def test_the_segmenter_exports_and_predicts_the_same_mask_on_onnx_runtime(tmp_pa
     assert (by_onnx.mask != by_torch.mask).mean() < 0.005
 
 
-def test_backend_auto_takes_onnx_runtime_for_one_frame_of_an_exported_model(exported):
+def test_backend_auto_takes_onnx_runtime_on_the_cpu_for_an_exported_model(exported):
     from aispo.cli.options import resolve_backend
 
     checkpoint, out = exported
-    assert resolve_backend("auto", out, batch=False) == "onnxruntime"
-    assert resolve_backend("auto", out, batch=True) == "torch"  # PyTorch bf16 is faster per frame once loaded
-    assert resolve_backend("auto", checkpoint, batch=False) == "torch"  # no model.onnx there
-    assert resolve_backend("torch", out, batch=False) == "torch"
+    assert resolve_backend("auto", out) == "onnxruntime"
+    assert resolve_backend("auto", out, "cuda") == "torch"  # ONNX Runtime runs on the CPU here
+    assert resolve_backend("auto", checkpoint) == "torch"  # no model.onnx there
+    assert resolve_backend("torch", out) == "torch"

@@ -53,8 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--backend", choices=("auto", "torch", "onnxruntime"), default="auto",
                         help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32; auto "
-                             "(default): onnxruntime for one frame when the folder has a model.onnx (start-up ~1 s "
-                             "instead of ~4 s: no PyTorch import), torch for batches (faster per frame once loaded)")
+                             "(default): onnxruntime on the CPU when the folder has a model.onnx (faster per frame "
+                             "than PyTorch's float32, and a start-up of ~1 s instead of ~4 s), else torch")
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
 
@@ -171,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_folder(args.out)
     rgb, raw, mask, K = read_frame(args.rgb, args.depth, args.mask, args, notes)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    backend = resolve_backend(args.backend, checkpoint, batch=False) if args.device == "cpu" else "torch"
+    backend = resolve_backend(args.backend, checkpoint, args.device)
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=backend,
                                                segmenter=_segmenter(args))
     if args.mask is None:
@@ -199,7 +199,7 @@ def run_batch(args: argparse.Namespace) -> int:
     out = check_output_folder(args.out, marker=BATCH)
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device,
-                                               backend=resolve_backend(args.backend, checkpoint, batch=True),
+                                               backend=resolve_backend(args.backend, checkpoint, args.device),
                                                segmenter=_segmenter(args))
     if args.mask is None:
         print(_no_mask_note(completer), file=sys.stderr)

@@ -30,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--every", type=int, default=1, help="save every K-th completed frame (default 1)")
     # the model and output options of `aispo complete`
     parser.add_argument("--checkpoint", default=None, help="checkpoint folder (default: the bundled model)")
-    parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch")
+    parser.add_argument("--backend", choices=("auto", "torch", "onnxruntime"), default="auto",
+                        help="as for aispo complete: auto is onnxruntime on the CPU when the folder has model.onnx")
     parser.add_argument("--segmenter", default="bundled", help="bundled, a segmenter folder, or none")
     add_output_arguments(parser)
     parser.add_argument("--device", default="cpu")
@@ -52,7 +53,7 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1, name: str 
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
     segmenter = None if args.segmenter == "none" else args.segmenter
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device,
-                                               backend=resolve_backend(args.backend, checkpoint, batch=True),
+                                               backend=resolve_backend(args.backend, checkpoint, args.device),
                                                segmenter=segmenter)
     out.mkdir(parents=True, exist_ok=True)
     saved = []

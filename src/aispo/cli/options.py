@@ -34,8 +34,10 @@ def output_options(args: argparse.Namespace) -> dict:
     return {"max_depth": args.max_depth, "min_confidence": args.min_confidence, "with_preview": not args.no_preview}
 
 
-def resolve_backend(requested: str, checkpoint: str | Path, batch: bool) -> str:
-    """The backend `--backend auto` stands for: see its help."""
+def resolve_backend(requested: str, checkpoint: str | Path, device: str = "cpu") -> str:
+    """The backend `--backend auto` stands for: ONNX Runtime on the CPU when the checkpoint folder has a
+    model.onnx and onnxruntime is installed (both run float32 on a CPU, and ONNX Runtime is the faster of the two
+    there: `benchmarks/batch_fps.py`; a single frame also skips PyTorch's ~4 s import), else PyTorch."""
     import importlib.util
 
     from ..backends import ONNX_NAME
@@ -43,7 +45,7 @@ def resolve_backend(requested: str, checkpoint: str | Path, batch: bool) -> str:
     if requested != "auto":
         return requested
     exported = (Path(checkpoint) / ONNX_NAME).is_file() and importlib.util.find_spec("onnxruntime") is not None
-    return "onnxruntime" if exported and not batch else "torch"
+    return "onnxruntime" if exported and device == "cpu" else "torch"
 
 
 def add_sam2_arguments(parser: argparse.ArgumentParser) -> None:
