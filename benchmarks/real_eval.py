@@ -50,7 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     methods = {"raw depth": get_method("raw"), "OpenCV inpainting": get_method("inpaint"),
-               "U-Net baseline": get_method("unet", args.unet), "AISPO": get_method("aispo", args.aispo)}
+               "U-Net baseline": get_method("unet", args.unet), "AISPO": get_method("aispo", args.aispo),
+               "AISPO, flip-averaged": get_method("aispo-flip", args.aispo)}
     results = {}
     for name, (fmt, folder, options) in SETS.items():
         frames = open_dataset(folder, format=fmt, **options)
@@ -59,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     figure_rows = []
     for frame in [open_dataset(TESTDATA / "cleargrasp-real-d435", format="cleargrasp")[0],
                   open_dataset(TESTDATA / "kinect-glasses", format="transparent_objects")[0]]:
-        panels = {label: method(frame) for label, method in methods.items() if label != "raw depth"}
+        panels = {label: method(frame) for label, method in methods.items()
+                  if label not in ("raw depth", "AISPO, flip-averaged")}
         panels = {"raw": frame.raw_depth, **panels}
         row = preview(frame.rgb, panels, frame.mask if frame.mask.any() else None, gt=frame.gt_depth, height=200)
         figure_rows.append(row)

@@ -13,7 +13,7 @@ import aispo
 from aispo.checkpoint import CheckpointError, save_model
 from aispo.cli import main as cli
 from aispo.config import load_config
-from aispo.data.io import read_depth, read_rgb
+from aispo.data.io import read_depth, read_mask, read_rgb
 from aispo.geometry import read_ply
 from aispo.infer import DepthCompleter
 
@@ -255,3 +255,18 @@ def test_a_cpu_completer_runs_the_float32_network_onnx_runtime_runs(checkpoint, 
     rgb, raw = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"])
     a, b = default.complete(rgb, raw).depth, bf16.complete(rgb, raw).depth
     assert 0 < np.abs(a - b).max() < 0.05  # bf16 rounding, not another function
+
+
+def test_flip_average_is_the_mean_of_the_frame_and_its_mirror_and_mirror_equivariant(checkpoint, frame_files):
+    plain = DepthCompleter.from_pretrained(checkpoint)
+    averaged = DepthCompleter.from_pretrained(checkpoint, flip_average=True)
+    rgb, raw = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"])
+    mask = read_mask(frame_files["mask"])
+    mirror = [np.ascontiguousarray(a[:, ::-1]) for a in (rgb, raw, mask)]
+    a, b = plain.predict(rgb, raw, mask), plain.predict(*mirror)
+    out = averaged.predict(rgb, raw, mask)
+    assert set(out) == set(a)  # depth, and confidence when the model has the head
+    for name in out:
+        assert np.allclose(out[name], (a[name] + b[name][:, ::-1]) / 2, atol=1e-6)
+        assert np.abs(a[name] - b[name][:, ::-1]).max() > 1e-4  # the untrained network is not mirror-symmetric
+    assert np.allclose(averaged.predict(*mirror)["depth"][:, ::-1], out["depth"], atol=1e-5)

@@ -84,21 +84,25 @@ class DepthCompleter:
     with. `model` is the PyTorch module when the backend is torch, else None."""
 
     def __init__(self, model, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None,
-                 segmenter=None):
+                 segmenter=None, flip_average: bool = False):
         self.network = model if isinstance(model, OnnxNetwork) else TorchNetwork(model, device, bf16)
         self.model = getattr(self.network, "model", None)
         self.device = device
         self.input_spec = input_spec
         self.segmenter = segmenter  # an `aispo.segment.MaskPredictor`: the mask when the caller has none
+        # Test-time augmentation: also run the mirrored frame and average (twice the time; a left-right mirrored
+        # scene is as likely as the scene, so the two errors are partly independent).
+        self.flip_average = flip_average
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
-                        backend: str = "torch", segmenter="bundled") -> DepthCompleter:
+                        backend: str = "torch", segmenter="bundled", flip_average: bool = False) -> DepthCompleter:
         """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
         ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported.
         segmenter: the mask predictor for frames without a mask: "bundled" (the bundled one, if this install
         has it), a segmenter checkpoint folder, a predictor object (`aispo.sam2_adapter.Sam2MaskRefiner`), or
-        None (no mask: only the sensor's holes are filled)."""
+        None (no mask: only the sensor's holes are filled). flip_average: average with the mirrored frame's
+        prediction (see `__init__`)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
@@ -109,14 +113,23 @@ class DepthCompleter:
                 raise CheckpointError(f"{folder}: a '{kind}' checkpoint, not a depth-completion model")
             if device != "cpu":
                 raise ValueError(f"backend 'onnxruntime' runs on the CPU here, got device {device!r}")
-            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", segmenter=masks)
+            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", segmenter=masks,
+                       flip_average=flip_average)
         model, config = load_model(folder, kind="aispo")
-        return cls(model, config.model.input, device, bf16, segmenter=masks)
+        return cls(model, config.model.input, device, bf16, segmenter=masks, flip_average=flip_average)
 
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
         """The network's outputs at the input resolution, each (H, W) float32: "depth" in metres and, for a
         model with a confidence head, "confidence" in [0, 1]."""
-        inputs = preprocess.to_network(rgb, raw_depth, mask, self.input_spec)
+        outputs = self._predict_once(rgb, raw_depth, mask)
+        if self.flip_average:
+            mirrored = self._predict_once(rgb[:, ::-1], raw_depth[:, ::-1], mask[:, ::-1])
+            outputs = {name: (out + mirrored[name][:, ::-1]) / 2 for name, out in outputs.items()}
+        return outputs
+
+    def _predict_once(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
+        arrays = (np.ascontiguousarray(a) for a in (rgb, raw_depth, mask))
+        inputs = preprocess.to_network(*arrays, self.input_spec)
         return {name: preprocess.from_network(out, inputs.layout)
                 for name, out in self.network(inputs.arrays()).items()}
 

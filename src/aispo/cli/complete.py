@@ -16,7 +16,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from .options import add_output_arguments, add_sam2_arguments, output_options, resolve_backend
+from .options import (
+    add_flip_average_argument,
+    add_output_arguments,
+    add_sam2_arguments,
+    output_options,
+    resolve_backend,
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,6 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32; auto "
                              "(default): onnxruntime on the CPU when the folder has a model.onnx (faster per frame "
                              "than PyTorch's float32, and a start-up of ~1 s instead of ~4 s), else torch")
+    add_flip_average_argument(parser)
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
 
@@ -173,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
     backend = resolve_backend(args.backend, checkpoint, args.device)
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=backend,
-                                               segmenter=_segmenter(args))
+                                               segmenter=_segmenter(args), flip_average=args.flip_average)
     if args.mask is None:
         notes.add(_no_mask_note(completer))
     for line in notes.lines:
@@ -200,7 +207,7 @@ def run_batch(args: argparse.Namespace) -> int:
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device,
                                                backend=resolve_backend(args.backend, checkpoint, args.device),
-                                               segmenter=_segmenter(args))
+                                               segmenter=_segmenter(args), flip_average=args.flip_average)
     if args.mask is None:
         print(_no_mask_note(completer), file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)

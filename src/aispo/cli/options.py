@@ -20,6 +20,12 @@ def add_output_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
 
 
+def add_flip_average_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--flip-average", action="store_true",
+                        help="also complete the mirrored frame and average the two (twice the network time; "
+                             "a few %% lower error, docs/results.md)")
+
+
 def probability(text: str) -> float:
     try:
         value = float(text)
