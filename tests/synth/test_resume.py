@@ -94,3 +94,21 @@ def test_workers_stop_when_the_parent_is_killed(tmp_path):
     at_kill = len(_complete(out))
     time.sleep(6)  # an orphan would render many 48 px frames in this time
     assert len(_complete(out)) <= at_kill + 2  # at most the frame each worker was on
+
+
+def test_ctrl_c_to_the_parent_alone_stops_its_workers(tmp_path):
+    """SIGINT to the `aispo synth --workers 2` process only (as `kill -INT PID` sends it): it exits promptly and
+    its workers stop with it, instead of the interpreter's exit waiting for them to render the rest."""
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "aispo.cli", *COMMAND[:2], "200", *COMMAND[3:], "--workers", "2",
+               "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(_complete(out)) < 4 and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 130 and "interrupted" in err
+    at_exit = len(_complete(out))
+    time.sleep(4)
+    assert len(_complete(out)) == at_exit  # no worker renders on

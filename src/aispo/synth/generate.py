@@ -270,9 +270,27 @@ def _run_workers(out: Path, settings: RunSettings, todo: list[int], workers: int
                                  name=f"aispo-synth-{k}") for k, part in enumerate(parts) if part]
     for p in processes:
         p.start()
-    remaining = len(todo)
-    failed: list[str] = []
-    while remaining and not failed:
+    # Until _collect returns, an exception (a Ctrl-C sent to this process alone, not its group) stops the workers
+    # too: the interpreter's exit would otherwise wait for them to render the rest. Frames are written atomically.
+    failed = ["interrupted"]
+    try:
+        failed = _collect(done, processes, len(todo), bar)
+    finally:
+        for p in processes:
+            if failed:
+                p.terminate()
+            p.join()
+    bad = [p for p in processes if p.exitcode != 0]
+    if failed or bad:
+        detail = failed[0] if failed else f"worker {bad[0].name} exited with code {bad[0].exitcode}"
+        raise RuntimeError(f"synthetic generation failed: {detail}; rerun the same command to resume")
+
+
+def _collect(done: mp.Queue, processes: list, count: int, bar: Any) -> list[str]:
+    """Count the workers' finished frames into `bar` until all `count` are done, a worker reports a failure
+    (returned), or every worker has exited."""
+    remaining = count
+    while remaining:
         try:
             message = done.get(timeout=1.0)
         except queue.Empty:
@@ -280,18 +298,10 @@ def _run_workers(out: Path, settings: RunSettings, todo: list[int], workers: int
                 break
             continue
         if isinstance(message, str):
-            failed.append(message)
-        else:
-            remaining -= 1
-            bar.update(1)
-    for p in processes:
-        if failed:
-            p.terminate()
-        p.join()
-    bad = [p for p in processes if p.exitcode != 0]
-    if failed or bad:
-        detail = failed[0] if failed else f"worker {bad[0].name} exited with code {bad[0].exitcode}"
-        raise RuntimeError(f"synthetic generation failed: {detail}; rerun the same command to resume")
+            return [message]
+        remaining -= 1
+        bar.update(1)
+    return []
 
 
 def _worker(out: str, settings: RunSettings, indices: list[int], threads: int, done: mp.Queue,
