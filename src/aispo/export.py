@@ -83,7 +83,7 @@ def export_onnx(checkpoint: str | Path, out: str | Path, opset: int = 18) -> Pat
     out.mkdir(parents=True, exist_ok=True)
     path = out / ONNX_NAME
     with _unfused_window_attention(model), atomic.writing(path) as tmp:
-        program = torch.onnx.export(_Inference(model), (), kwargs=example, dynamo=True, dynamic_shapes=dynamic,
+        program = torch.onnx.export(_Inference(model).eval(), (), kwargs=example, dynamo=True, dynamic_shapes=dynamic,
                                     input_names=list(names), output_names=list(model.output_names),
                                     opset_version=opset,
                                     verbose=False)
