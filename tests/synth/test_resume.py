@@ -102,10 +102,14 @@ def test_ctrl_c_to_the_parent_alone_stops_its_workers(tmp_path):
     out = tmp_path / "run"
     command = [sys.executable, "-m", "aispo.cli", *COMMAND[:2], "200", *COMMAND[3:], "--workers", "2",
                "--out", str(out)]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # A shell without job control starts background jobs with SIGINT ignored, and children inherit that (CI, nohup
+    # ... &): give the child the default disposition, so that Python turns SIGINT into KeyboardInterrupt there too.
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while len(_complete(out)) < 4 and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.2)
+    assert process.poll() is None, "the run ended before it could be interrupted"
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=30)
     assert process.returncode == 130 and "interrupted" in err
