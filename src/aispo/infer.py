@@ -123,13 +123,12 @@ class DepthCompleter:
         model with a confidence head, "confidence" in [0, 1]."""
         outputs = self._predict_once(rgb, raw_depth, mask)
         if self.flip_average:
-            mirrored = self._predict_once(rgb[:, ::-1], raw_depth[:, ::-1], mask[:, ::-1])
+            mirrored = self._predict_once(*(np.ascontiguousarray(a[:, ::-1]) for a in (rgb, raw_depth, mask)))
             outputs = {name: (out + mirrored[name][:, ::-1]) / 2 for name, out in outputs.items()}
         return outputs
 
     def _predict_once(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
-        arrays = (np.ascontiguousarray(a) for a in (rgb, raw_depth, mask))
-        inputs = preprocess.to_network(*arrays, self.input_spec)
+        inputs = preprocess.to_network(rgb, raw_depth, mask, self.input_spec)
         return {name: preprocess.from_network(out, inputs.layout)
                 for name, out in self.network(inputs.arrays()).items()}
 

@@ -23,6 +23,11 @@ def _complete(out):
     return sorted((out / "train").glob("*/0000_frame.json"))
 
 
+def _two_worker_command(out) -> list[str]:
+    """A 200-frame run on two workers: long enough to be stopped in the middle."""
+    return [sys.executable, "-m", "aispo.cli", *COMMAND[:2], "200", *COMMAND[3:], "--workers", "2", "--out", str(out)]
+
+
 def _kill_after(command: list[str], out, frames: int) -> None:
     """Start `command`, SIGKILL it once `frames` frames of `out` are complete (or after 2 minutes)."""
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -88,8 +93,7 @@ def test_workers_stop_when_the_parent_is_killed(tmp_path):
     """kill -9 of `aispo synth --workers 2`: its worker processes notice and stop after their current frame
     instead of rendering on as orphans."""
     out = tmp_path / "run"
-    command = [sys.executable, "-m", "aispo.cli", *COMMAND[:2], "200", *COMMAND[3:], "--workers", "2",
-               "--out", str(out)]
+    command = _two_worker_command(out)
     _kill_after(command, out, 4)
     at_kill = len(_complete(out))
     time.sleep(6)  # an orphan would render many 48 px frames in this time
@@ -100,8 +104,7 @@ def test_ctrl_c_to_the_parent_alone_stops_its_workers(tmp_path):
     """SIGINT to the `aispo synth --workers 2` process only (as `kill -INT PID` sends it): it exits promptly and
     its workers stop with it, instead of the interpreter's exit waiting for them to render the rest."""
     out = tmp_path / "run"
-    command = [sys.executable, "-m", "aispo.cli", *COMMAND[:2], "200", *COMMAND[3:], "--workers", "2",
-               "--out", str(out)]
+    command = _two_worker_command(out)
     # A shell without job control starts background jobs with SIGINT ignored, and children inherit that (CI, nohup
     # ... &): give the child the default disposition, so that Python turns SIGINT into KeyboardInterrupt there too.
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
