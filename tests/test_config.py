@@ -48,6 +48,7 @@ def test_ablation_presets_inherit_from_tiny():
         ("model:\n  input:\n    size: [250, 320]\n", r"'model.input.size': 250x320 must be multiples of"),
         ("model:\n  input:\n    fit: letterbox\n", r"'model.input.fit': expected one of"),
         ("model:\n  decoder:\n    output: log\n", r"'model.decoder.output': expected one of"),
+        ("model:\n  decoder:\n    confidence_resolution: quarter\n", r"'model.decoder.confidence_resolution'"),
         ("model:\n  use_rgb: 1\n", r"'model.use_rgb': expected bool"),
         ("train:\n  lr: fast\n", r"'train.lr': expected a number"),
         ("model:\n  depth_encoder:\n    depths: [2, 2]\n    num_heads: 4\n", r"'model.depth_encoder.num_heads'"),

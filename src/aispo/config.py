@@ -52,6 +52,7 @@ class FusionConfig:
 
 
 DECODER_OUTPUTS = ("metric", "fill_residual")
+CONFIDENCE_RESOLUTIONS = ("full", "half")
 
 
 @dataclass
@@ -67,6 +68,10 @@ class DPTConfig:
     # held-out split after training (benchmarks/confidence_calibration.py).
     confidence: bool = False
     confidence_temperature: float = 1.0
+    # Where the confidence head runs: "full" (the input resolution, as models before v13 were trained) or
+    # "half" (the decoder's last feature map, its logits upsampled): a quarter of the pixels for its two 3x3
+    # convolutions, a fifth of the tiny network's multiply-adds, and a per-pixel probability needs no finer grid.
+    confidence_resolution: str = "full"
 
 
 # No tabletop RGB-D camera reports more than this; a larger value is almost always millimetres.
@@ -359,6 +364,9 @@ def _check_choices(config: Config) -> None:
         (getattr(model, "output", "metric"), "output")
     if output not in DECODER_OUTPUTS:
         raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")
+    if model.arch == "aispo" and model.decoder.confidence_resolution not in CONFIDENCE_RESOLUTIONS:
+        raise ConfigError(f"config key 'model.decoder.confidence_resolution': expected one of "
+                          f"{CONFIDENCE_RESOLUTIONS}, got {model.decoder.confidence_resolution!r}")
     h, w = model.input.size
     if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":
         raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "

@@ -27,5 +27,6 @@ model:
     features: 64
     output: fill_residual
     confidence: true
+    confidence_resolution: half
 train:
   lr: 5.0e-4

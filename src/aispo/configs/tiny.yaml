@@ -44,6 +44,7 @@ model:
     features: 48
     output: fill_residual   # a correction of the raw depth's hole fill: starts at inpainting, not at a constant
     confidence: true        # and a per-pixel P(depth within 5 %) head on detached features
+    confidence_resolution: half  # at half resolution, its logits upsampled
 train:
   lr: 1.0e-3
   weight_decay: 0.01

@@ -46,7 +46,8 @@ class AISPO(nn.Module):
             stride=cfg.fusion.stride,
         )
         self.decoder = DPTHead(cfg.fusion.dim, cfg.decoder.branch_channels, cfg.decoder.features,
-                               cfg.max_depth, cfg.decoder.output, cfg.decoder.confidence)
+                               cfg.max_depth, cfg.decoder.output, cfg.decoder.confidence,
+                               cfg.decoder.confidence_resolution)
         # What `inference` returns, by name: the backends and the ONNX export name the outputs so.
         self.output_names = ("depth", "confidence") if cfg.decoder.confidence else ("depth",)
         self._freeze()

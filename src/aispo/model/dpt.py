@@ -4,8 +4,8 @@ Four fused token maps on one grid g are reassembled to g*4, g*2, g, g/2 (1/4 ...
 g = 16), refined coarse-to-fine by RefineNet fusion blocks, and a small conv head predicts at the input resolution
 either `sigmoid(x) * max_depth` (output "metric", the paper's), or a correction added to a hole fill of the raw
 depth (output "fill_residual", zero at initialisation), clamped to [0, max_depth] either way. With `confidence`, a
-second small head on the same (detached) full-resolution features gives each pixel the logit of "this depth is
-within 5 % of the truth".
+second small head on the same (detached) features gives each pixel the logit of "this depth is within 5 % of the
+truth", at the input resolution or (`confidence_resolution="half"`) on the half-resolution map, upsampled.
 """
 
 from __future__ import annotations
@@ -59,8 +59,10 @@ def _reassemble(channels: int, level: int) -> nn.Module:
 
 class DPTHead(nn.Module):
     def __init__(self, in_dim: int, branch_channels: tuple[int, ...] = (256, 512, 1024, 1024),
-                 features: int = 192, max_depth: float = 3.0, output: str = "metric", confidence: bool = False):
+                 features: int = 192, max_depth: float = 3.0, output: str = "metric", confidence: bool = False,
+                 confidence_resolution: str = "full"):
         super().__init__()
+        self.confidence_resolution = confidence_resolution
         self.max_depth = max_depth
         self.output = output
         self.project = nn.ModuleList(nn.Conv2d(in_dim, c, 1) for c in branch_channels)
@@ -97,7 +99,8 @@ class DPTHead(nn.Module):
         x = self.fusion[2](x, feats[2], feats[1].shape[-2:])
         x = self.fusion[1](x, feats[1], feats[0].shape[-2:])
         x = self.fusion[0](x, feats[0], tuple(2 * s for s in feats[0].shape[-2:]))
-        x = F.interpolate(self.head_conv(x), size=out_size, mode="bilinear", align_corners=True)
+        half = self.head_conv(x)
+        x = F.interpolate(half, size=out_size, mode="bilinear", align_corners=True)
         if self.output == "fill_residual":
             # A correction of a few centimetres needs no float32 before its last layer; the full-resolution
             # 3x3 conv is the decoder's largest, ~4x faster in bf16 on AMX. Its output adds to the fill in float32.
@@ -110,5 +113,8 @@ class DPTHead(nn.Module):
             raise ValueError("with_confidence: this decoder was built without a confidence head "
                              "(model.decoder.confidence: false)")
         # Detached: the confidence learns to judge the depth, never to bend it.
-        logits = run_in_float32(self.confidence_head[-1], self.confidence_head[:-1](x.detach()))
+        at = half if self.confidence_resolution == "half" else x
+        logits = run_in_float32(self.confidence_head[-1], self.confidence_head[:-1](at.detach()))
+        if logits.shape[-2:] != depth.shape[-2:]:
+            logits = F.interpolate(logits, size=out_size, mode="bilinear", align_corners=True)
         return depth, logits.contiguous()
