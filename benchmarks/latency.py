@@ -1,7 +1,7 @@
 """Batch-1 forward latency of every network preset, per backend and dtype, in one run: one table.
 
     python benchmarks/latency.py [--presets tiny,segmenter,baseline-unet,paper] [--backends torch,onnxruntime]
-                                 [--size 256] [--runs 20] [--device cpu|cuda] [--compile tiny]
+                                 [--size 256] [--runs 20] [--device cpu|cuda] [--compile tiny] [--dtypes fp32]
 
 Each row: preset x backend x dtype at `--size` squared (the size the issue's targets name) and, for the
 torch backend, at the preset's own training size. Weights are the presets' initial ones (latency does not
@@ -88,13 +88,13 @@ def compiled_row(model, preset: str, size: tuple[int, int], device: str, runs: i
 
 
 def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int, warmup: int,
-               compile_: bool = False) -> list[dict]:
+               compile_: bool = False, dtypes: tuple[str, ...] = ("fp32", "bf16")) -> list[dict]:
     torch.manual_seed(0)
     model = create_model(preset).eval().to(device)
     with_fill = load_config(preset).model.input.fill == "inpaint"
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
     rows = []
-    for dtype in ("fp32", "bf16"):
+    for dtype in dtypes:
         if dtype == "bf16":
             cast_for_bf16(model)  # as DepthCompleter runs it: bf16 weights stored once, autocast around
         for size in sizes:
@@ -151,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=3)
+    parser.add_argument("--dtypes", default="fp32,bf16",
+                        help="torch rows' dtypes (a CPU without AMX emulates bf16 ~10x slower: fp32 there)")
     parser.add_argument("--compile", default="", metavar="PRESETS",
                         help="also time these presets in bf16 through torch.compile (comma-separated; the "
                              "compile time is reported)")
@@ -162,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.device == "cuda" and not torch.cuda.is_available():
         parser.error("--device cuda: no CUDA device is available here")
     presets, backends = args.presets.split(","), args.backends.split(",")
+    dtypes = tuple(args.dtypes.split(","))
+    if not set(dtypes) <= {"fp32", "bf16"}:
+        parser.error(f"--dtypes {args.dtypes}: expected fp32 and/or bf16")
     load_before = os.getloadavg()
     rows = []
     for preset in presets:
@@ -169,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         sizes = [(args.size, args.size)] + ([own] if own != (args.size, args.size) else [])
         if "torch" in backends:
             rows += torch_rows(preset, sizes, args.device, args.runs, args.warmup,
-                               compile_=preset in args.compile.split(","))
+                               compile_=preset in args.compile.split(","), dtypes=dtypes)
         if "onnxruntime" in backends and preset in args.onnx_presets.split(","):
             rows += onnx_rows(preset, (args.size, args.size), args.runs, args.warmup)
     import importlib.metadata as md
