@@ -263,6 +263,7 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         f"{info.get('wall_time_s', 0) / 60:.0f} min"
         + (f", fine-tuned from `{info['init']}` (`aispo train --init`)" if info.get("init") else "")
         + {True: ", under bf16 autocast.", False: ", in float32."}.get(info.get("amp_bf16"), "."),
+        *([f"- Weights: {info['weight_average']}."] if info.get("weight_average") else []),
         f"- Total {hours:.1f} h on {m['cpu']} ({m['cores']} cores), device {info.get('device')}, commit "
         f"{info.get('commit')}.",
         "",
