@@ -27,11 +27,7 @@ from safetensors.torch import load_file, save_file  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.checkpoint import CONFIG_NAME, WEIGHTS_NAME  # noqa: E402
-
-
-def model_folder(path: Path) -> Path:
-    """A checkpoint folder, or a run folder's `model/`."""
-    return path / "model" if (path / "model" / CONFIG_NAME).is_file() else path
+from aispo.train.engine import _model_folder  # noqa: E402  (a run's model/ or a checkpoint folder, or a clear error)
 
 
 def average(folders: list[Path], own_prefixes: tuple[str, ...]) -> dict:
@@ -54,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if len(args.models) < 2:
         parser.error("--models: give at least two")
-    folders = [model_folder(m) for m in args.models]
+    folders = [_model_folder(m, "--models", "model", "give run or checkpoint folders") for m in args.models]
     state = average(folders, tuple(args.own_prefix))
     config = json.loads((folders[-1] / CONFIG_NAME).read_text())
     names = ", ".join(str(m) for m in args.models)

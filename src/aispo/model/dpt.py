@@ -115,6 +115,6 @@ class DPTHead(nn.Module):
         # Detached: the confidence learns to judge the depth, never to bend it.
         at = half if self.confidence_resolution == "half" else x
         logits = run_in_float32(self.confidence_head[-1], self.confidence_head[:-1](at.detach()))
-        if logits.shape[-2:] != depth.shape[-2:]:
+        if self.confidence_resolution == "half":
             logits = F.interpolate(logits, size=out_size, mode="bilinear", align_corners=True)
         return depth, logits.contiguous()
