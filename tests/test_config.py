@@ -54,6 +54,8 @@ def test_ablation_presets_inherit_from_tiny():
         ("model:\n  depth_encoder:\n    depths: [2, 2]\n    num_heads: 4\n", r"'model.depth_encoder.num_heads'"),
         ("model:\n  decoder:\n    branch_channels: [1, 2, 3]\n", r"expected 4 values"),
         ("colour: red\n", r"unknown config key 'colour'"),
+        ("train:\n  colour_jitter:\n    hue: 0.7\n", r"'train.colour_jitter.hue': expected turns in \[0, 0.5\]"),
+        ("train:\n  colour_jitter:\n    brightness: 1.0\n", r"'train.colour_jitter.brightness'"),
     ],
 )
 def test_bad_config_files_name_the_key(tmp_path, text, message):

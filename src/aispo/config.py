@@ -169,6 +169,18 @@ class GlassReturnsConfig:
 
 
 @dataclass
+class ColourJitterConfig:
+    """Training-time colour augmentation (`data.transforms.jitter_colour`): brightness, contrast and saturation
+    factors drawn in [1 - s, 1 + s], a hue shift of up to `hue` turns (0.5: any hue). The segmenter preset turns
+    the hue all the way round so that no object colour can stand for a material."""
+
+    brightness: float = 0.2
+    contrast: float = 0.2
+    saturation: float = 0.2
+    hue: float = 0.02
+
+
+@dataclass
 class TrainConfig:
     lr: float
     weight_decay: float
@@ -188,6 +200,7 @@ class TrainConfig:
     seed: int
     confidence_weight: float = 0.1  # of the confidence head's loss (binary cross-entropy), when it has one
     glass_returns: GlassReturnsConfig = dataclasses.field(default_factory=GlassReturnsConfig)
+    colour_jitter: ColourJitterConfig = dataclasses.field(default_factory=ColourJitterConfig)
 
 
 @dataclass
@@ -367,10 +380,20 @@ def _check_choices(config: Config) -> None:
     if model.arch == "aispo" and model.decoder.confidence_resolution not in CONFIDENCE_RESOLUTIONS:
         raise ConfigError(f"config key 'model.decoder.confidence_resolution': expected one of "
                           f"{CONFIDENCE_RESOLUTIONS}, got {model.decoder.confidence_resolution!r}")
+    _check_colour_jitter(config.train.colour_jitter)
     h, w = model.input.size
     if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":
         raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
                           f"model.input.multiple ({model.input.multiple})")
+
+
+def _check_colour_jitter(jitter: ColourJitterConfig) -> None:
+    for name in ("brightness", "contrast", "saturation"):
+        value = getattr(jitter, name)
+        if not 0.0 <= value < 1.0:  # a factor of 1 - s must stay positive
+            raise ConfigError(f"config key 'train.colour_jitter.{name}': expected a value in [0, 1), got {value}")
+    if not 0.0 <= jitter.hue <= 0.5:
+        raise ConfigError(f"config key 'train.colour_jitter.hue': expected turns in [0, 0.5], got {jitter.hue}")
 
 
 def load_config(preset_or_path: str | Path | Config) -> Config:

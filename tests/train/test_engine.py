@@ -9,17 +9,22 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 import torch
 
 from aispo.checkpoint import load_model, load_tensors
+from aispo.config import load_config
 from aispo.data.io import read_depth, write_depth
 from aispo.train import Trainer, TrainingError, TrainOptions
+from aispo.train.engine import train_transform
 from aispo.train.state import latest_checkpoint
 from tests.data.layouts import write_synthetic_frame
+from tests.data.test_transforms import tilted_plane_frame
 
 MICRO = str(Path(__file__).with_name("micro.yaml"))
 REPO = Path(__file__).resolve().parents[2]
@@ -211,6 +216,24 @@ def test_the_segmenter_learns_the_transparent_and_specular_boxes(dataset, tmp_pa
     assert records[-1]["val"]["iou"] > max(0.5, records[0]["val"]["iou"])
     model, config = load_model(out / "model", kind="segmenter")
     assert config.model.arch == "segmenter"
+
+
+def test_training_frames_are_jittered_as_the_config_says(tmp_path):
+    segmenter, depth = train_transform(load_config("segmenter")), train_transform(load_config("tiny"))
+    assert (segmenter.hue, segmenter.saturation) == (0.5, 0.5) and (depth.hue, depth.saturation) == (0.02, 0.2)
+    frame = tilted_plane_frame(48, 64)
+    frame = replace(frame, rgb=np.broadcast_to(np.array([200, 30, 30], np.uint8), frame.rgb.shape).copy())
+
+    def hues(transform) -> np.ndarray:  # the red frame's hue after each of 40 draws, OpenCV degrees / 2
+        rgbs = [transform(frame, np.random.default_rng(i)).rgb for i in range(40)]
+        return np.array([cv2.cvtColor(rgb[:1, :1], cv2.COLOR_RGB2HSV)[0, 0, 0] for rgb in rgbs])
+
+    red = np.minimum(hues(depth), 180 - hues(depth))  # distance from red on the hue circle
+    assert red.max() <= 5  # 0.02 turns: red stays red
+    assert np.unique(hues(segmenter) // 30).size >= 5  # any hue: the red frame visits most sixths of the circle
+    cfg = tmp_path / "still.yaml"
+    cfg.write_text(f"base: {MICRO}\ntrain:\n  colour_jitter: {{brightness: 0, contrast: 0, saturation: 0, hue: 0}}\n")
+    assert (hues(train_transform(load_config(cfg))) == hues(replace(depth, hue=0.0))[0]).all()
 
 
 def test_a_stage_and_an_architecture_that_do_not_match_are_refused(dataset, tmp_path):

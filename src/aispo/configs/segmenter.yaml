@@ -14,3 +14,6 @@ train:
   lr: 2.0e-3
   batch_size: 16
   epochs: 10
+  colour_jitter:            # the engine's distractors and tinted glass come in every colour, real objects too:
+    saturation: 0.5         # a hue turned all the way round leaves the segmenter no colour to call glass
+    hue: 0.5

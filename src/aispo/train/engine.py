@@ -245,10 +245,7 @@ class Trainer:
         atomic.write_text(self.run / "run.json", json.dumps(info, indent=2) + "\n")
 
     def _loader(self, dataset, epoch: int, skip_batches: int) -> DataLoader:
-        spec = self.config.model.input
-        transform = FrameTransform(size=spec.size, fit=spec.fit, train=True,
-                                   glass_returns=self.config.train.glass_returns)
-        tensors = FrameTensorDataset(dataset, transform, self.config.train.seed,
+        tensors = FrameTensorDataset(dataset, train_transform(self.config), self.config.train.seed,
                                      fill=stage_fill(self.opts.stage, self.config))
         per_rank = self.batch_size // self.dist.world_size
         sampler = ShardSampler(len(dataset), self.config.train.seed, epoch, self.dist.rank, self.dist.world_size,
@@ -381,6 +378,14 @@ def validate(stage: str, model: nn.Module, dataset, config: Config, device: torc
 
 
 # -- helpers ---------------------------------------------------------------------------------------------
+def train_transform(config: Config) -> FrameTransform:
+    """The augmenting pipeline a training frame goes through, as the config's model input and train section say."""
+    spec, jitter = config.model.input, config.train.colour_jitter
+    return FrameTransform(size=spec.size, fit=spec.fit, train=True, brightness=jitter.brightness,
+                          contrast=jitter.contrast, saturation=jitter.saturation, hue=jitter.hue,
+                          glass_returns=config.train.glass_returns)
+
+
 def _amp_enabled(amp: str, device: torch.device) -> bool:
     if amp not in ("auto", "bf16", "off"):
         raise TrainingError(f"--amp must be auto, bf16 or off, got {amp!r}")
