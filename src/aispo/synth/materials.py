@@ -2,7 +2,9 @@
 
 The renderer keeps one persistent Mitsuba scene with a fixed number of object slots per material class, so
 kernels compile once. Values that Mitsuba bakes into kernels (a dielectric's IOR, a conductor's metal) are
-fixed per slot; everything else (tint, roughness, textures) is drawn per scene.
+fixed per slot; everything else (tint, roughness, textures) is drawn per scene. A diffuse object may have a
+glossy finish (plastic, lacquer: `roughplastic`), drawn from slots of its own so that the matte slots, and every
+recipe without glossy objects, render as before.
 """
 
 from __future__ import annotations
@@ -20,16 +22,32 @@ SLOT_COUNT = {"transparent": 6, "specular": 3, "diffuse": 5}
 GLASS_IOR = (1.45, 1.5, 1.55)
 METALS = ("Al", "Cr", "Ag")
 TEXTURE_SIZE = {"object": 64, "table": 256, "wall": 128}
+# Glossy diffuse objects: as many slots as matte ones (any diffuse object may be glossy), after all the others.
+GLOSSY_SLOT = "plastic"
+PLASTIC_IOR = 1.49  # acrylic; polystyrene and polycarbonate are 1.55-1.59
+DIFFUSE_BRIGHTNESS = (0.1, 0.85)  # per channel, of a diffuse object's two texture colours
+DARK_BRIGHTNESS = (0.01, 0.06)  # black plastic, rubber, dark cases: what an IR projector's dots vanish on
 
 
 def slot_names() -> list[tuple[str, str]]:
-    """[(slot name, material class)] in a fixed order, e.g. ('transparent_0', 'transparent')."""
-    return [(f"{m}_{i}", m) for m in MATERIAL_CLASSES for i in range(SLOT_COUNT[m])]
+    """[(slot name, material class)] in a fixed order, e.g. ('transparent_0', 'transparent'); the glossy slots
+    ('plastic_0', 'diffuse') last."""
+    matte = [(f"{m}_{i}", m) for m in MATERIAL_CLASSES for i in range(SLOT_COUNT[m])]
+    return matte + [(f"{GLOSSY_SLOT}_{i}", "diffuse") for i in range(SLOT_COUNT["diffuse"])]
+
+
+def slot_kind(material: str, appearance: dict[str, Any]) -> str:
+    """Which slots an object of `material` with `appearance` is drawn from: its class, or the glossy slots."""
+    return GLOSSY_SLOT if material == "diffuse" and appearance.get("finish") == "glossy" else material
 
 
 def slot_bsdf(name: str, material: str) -> dict[str, Any]:
     """The Mitsuba BSDF dict of one slot (its baked values depend only on the slot's index)."""
-    index = int(name.rsplit("_", 1)[1])
+    kind, index = name.rsplit("_", 1)[0], int(name.rsplit("_", 1)[1])
+    if kind == GLOSSY_SLOT:
+        return {"type": "roughplastic", "alpha": 0.1, "int_ior": PLASTIC_IOR,
+                "diffuse_reflectance": {"type": "bitmap", "raw": False,
+                                        "data": np.full((TEXTURE_SIZE["object"],) * 2 + (3,), 0.5, np.float32)}}
     if material == "transparent":
         return {"type": "dielectric", "int_ior": GLASS_IOR[index % len(GLASS_IOR)], "ext_ior": 1.000277,
                 "specular_transmittance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
@@ -53,8 +71,11 @@ def slot_parameters(name: str, material: str) -> dict[str, Any]:
     return {}
 
 
-def sample_appearance(rng: np.random.Generator, material: str) -> dict[str, Any]:
-    """Per-scene values of one object's material: tint, roughness or texture."""
+def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0.0,
+                      glossy_p: float = 0.0) -> dict[str, Any]:
+    """Per-scene values of one object's material: tint, roughness or texture. A diffuse object is dark with
+    chance `dark_p` and glossy with chance `glossy_p` (then `finish` and a roughness `alpha`); at 0 neither
+    draws a number, so recipes without them sample exactly as before."""
     if material == "transparent":
         tint = 1.0 - rng.uniform(0.0, 0.12) * rng.dirichlet(np.ones(3)) * 3
         return {"tint": np.clip(tint, 0.6, 1.0).round(4).tolist()}
@@ -62,7 +83,14 @@ def sample_appearance(rng: np.random.Generator, material: str) -> dict[str, Any]
         tint = rng.uniform(0.75, 1.0) * (1 - rng.uniform(0, 0.1, size=3))
         return {"alpha": round(float(rng.uniform(0.02, 0.15)), 4), "tint": tint.round(4).tolist()}
     if material == "diffuse":
-        return {"texture": procedural_texture(rng, TEXTURE_SIZE["object"], brightness=(0.1, 0.85))}
+        dark = dark_p > 0 and rng.uniform() < dark_p
+        texture = procedural_texture(rng, TEXTURE_SIZE["object"], DARK_BRIGHTNESS if dark else DIFFUSE_BRIGHTNESS)
+        appearance: dict[str, Any] = {"texture": texture}
+        if dark:
+            appearance["dark"] = True
+        if glossy_p > 0 and rng.uniform() < glossy_p:
+            appearance.update(finish="glossy", alpha=round(float(rng.uniform(0.02, 0.3)), 4))
+        return appearance
     raise ValueError(f"unknown material class {material!r}")
 
 

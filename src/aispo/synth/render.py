@@ -124,14 +124,17 @@ class Renderer:
     def set_scene(self, scene: Scene) -> None:
         """Put `scene`'s objects, textures and lights into the persistent Mitsuba scene."""
         mi, dr, p = self.mi, self.dr, self.params
-        free = {m: [n for n, mm in self.slots if mm == m] for m in materials.MATERIAL_CLASSES}
+        free: dict[str, list[str]] = {}
+        for name, _ in self.slots:
+            free.setdefault(name.rsplit("_", 1)[0], []).append(name)
         self.slot_of_instance = {}
         filled = set()
         for inst in scene.instances:
-            if not free[inst.material]:
-                raise ValueError(f"scene {scene.seed}: more {inst.material} objects than the renderer's "
+            kind = materials.slot_kind(inst.material, inst.appearance)
+            if not free[kind]:
+                raise ValueError(f"scene {scene.seed}: more {kind} objects than the renderer's "
                                  f"{materials.SLOT_COUNT[inst.material]} slots")
-            name = free[inst.material].pop(0)
+            name = free[kind].pop(0)
             self.slot_of_instance[inst.id] = name
             filled.add(name)
             world = world_vertices(inst.shape.vertices, inst.pose)
@@ -181,6 +184,9 @@ class Renderer:
         elif material == "specular":
             p[f"{name}.bsdf.alpha.value"] = dr.opaque(mi.Float, appearance["alpha"])
             p[f"{name}.bsdf.specular_reflectance.value"] = _opaque_color(mi, dr, appearance["tint"])
+        elif name.startswith(materials.GLOSSY_SLOT):
+            p[f"{name}.bsdf.diffuse_reflectance.data"] = mi.TensorXf(appearance["texture"])
+            p[f"{name}.bsdf.alpha"] = dr.opaque(mi.Float, appearance["alpha"])
         else:
             p[f"{name}.bsdf.reflectance.data"] = mi.TensorXf(appearance["texture"])
 

@@ -69,6 +69,8 @@ class Recipe:
     min_clearance_m: float = 0.25  # nearest object point along the optical axis (sensor minimum range)
     log_distance: bool = False  # camera distance log-uniform (as many close views as far ones)
     look: CameraLook | None = None  # a sampled colour-camera pipeline; None: plain auto-exposure and sRGB
+    dark_diffuse_p: float = 0.0  # chance that a diffuse object is near-black (IR-absorbing: holes, not glass)
+    glossy_diffuse_p: float = 0.0  # chance that a diffuse object has a glossy plastic finish
 
     def as_json(self) -> dict[str, Any]:
         return json_ready(dataclasses.asdict(self))
@@ -115,6 +117,11 @@ RECIPES: dict[str, Recipe] = {
 UPRIGHT_GLASSWARE = objects.CATEGORIES["glassware"] + ("bottle", "jar", "cup", "tumbler") * 2
 RECIPES["varied-upright"] = dataclasses.replace(
     RECIPES["varied"], categories={**objects.CATEGORIES, "glassware": UPRIGHT_GLASSWARE}, lying_p=0.2)
+# `varied` with the opaque objects real frames hold and the engine lacked: black and glossy plastics (cases, lids,
+# wallets), whose IR dots vanish or glint so the raw depth has holes where nothing is transparent. Without them
+# the segmenter took every dark object with holes for glass (real D435 frames, docs/results.md).
+RECIPES["varied-plastics"] = dataclasses.replace(
+    RECIPES["varied"], family_p=(0.45, 0.2, 0.35), dark_diffuse_p=0.3, glossy_diffuse_p=0.5)
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
@@ -240,7 +247,8 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
         placed.append((xy, footprint))
         used[material] += 1
         instances.append(Instance(len(instances) + 1, shape, material,
-                                  materials.sample_appearance(rng, material), pose))
+                                  materials.sample_appearance(rng, material, spec.dark_diffuse_p,
+                                                              spec.glossy_diffuse_p), pose))
     return instances
 
 
