@@ -8,13 +8,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from aispo.synth import frame, materials, meshes, objects, scene, sensor
+from aispo.synth import frame, meshes, objects, scene, sensor
 from aispo.synth.render import Renderer
+from tests.synth.scenes import one_object_scene
 
 
 def _big_glass_scene(size: tuple[int, int]) -> scene.Scene:
     """One 12 cm wide tumbler in the middle of a textured table, seen from 0.35 m at 55 degrees."""
-    rng = np.random.default_rng(3)
     z = np.linspace(0, 0.12, 12)
     profile = meshes.thin_wall(np.stack([np.full_like(z, 0.06), z], 1), wall=0.002, base=0.006)
     vertices, faces = meshes.revolve(profile, 64)
@@ -22,18 +22,7 @@ def _big_glass_scene(size: tuple[int, int]) -> scene.Scene:
     pose = np.eye(4)
     pose[2, 3] = scene.LIFT_M
     glass = scene.Instance(1, shape, "transparent", {"tint": [1.0, 1.0, 1.0]}, pose)
-    elevation = np.radians(55)
-    eye = np.array([0.35 * np.cos(elevation), 0.0, 0.35 * np.sin(elevation)])
-    h, w = size
-    fx = w / 2 / np.tan(np.radians(68) / 2)
-    K = np.array([[fx, 0, w / 2], [0, fx, h / 2], [0, 0, 1]])
-    camera = scene.Camera(scene.look_at(eye, np.array([0, 0, 0.05])), K, size)
-    return scene.Scene(
-        seed=3, split="train", instances=[glass], cameras=[camera],
-        table_texture=materials.procedural_texture(rng, materials.TEXTURE_SIZE["table"], (0.3, 0.8)),
-        table_tile_m=0.4, wall=None, environment=materials.environment(rng), environment_scale=1.0,
-        light={"center": [0.3, 0.3, 1.5], "size": 0.5, "radiance": [10.0, 10.0, 10.0]},
-        ir={"projector_power": 1.0, "ambient": 0.05, "read_noise": 1.0, "gain": 1.0})
+    return one_object_scene(glass, size, 0.35, 55, 0.05, (0.3, 0.8), seed=3)
 
 
 SIZE = (128, 128)

@@ -10,29 +10,19 @@ import pytest
 
 from aispo.synth import frame, materials, meshes, objects, scene, sensor
 from aispo.synth.render import Renderer
+from tests.synth.scenes import one_object_scene
 
 SIZE = (96, 128)
 
 
 def _box_scene(appearance: dict) -> scene.Scene:
     """One 10 cm box in the middle of a bright table, seen from 0.4 m at 60 degrees."""
-    rng = np.random.default_rng(5)
     vertices, faces = meshes.box((0.1, 0.1, 0.08))
     shape = objects.ObjectShape("box", "diffuse", vertices, faces, {"height": 0.08})
     pose = np.eye(4)
     pose[2, 3] = scene.LIFT_M - vertices[:, 2].min()
     box = scene.Instance(1, shape, "diffuse", appearance, pose)
-    elevation = np.radians(60)
-    eye = np.array([0.4 * np.cos(elevation), 0.0, 0.4 * np.sin(elevation)])
-    fx = SIZE[1] / 2 / np.tan(np.radians(68) / 2)
-    K = np.array([[fx, 0, SIZE[1] / 2], [0, fx, SIZE[0] / 2], [0, 0, 1]])
-    camera = scene.Camera(scene.look_at(eye, np.array([0, 0, 0.04])), K, SIZE)
-    return scene.Scene(
-        seed=5, split="train", instances=[box], cameras=[camera],
-        table_texture=materials.procedural_texture(rng, materials.TEXTURE_SIZE["table"], (0.4, 0.8)),
-        table_tile_m=0.4, wall=None, environment=materials.environment(rng), environment_scale=1.0,
-        light={"center": [0.3, 0.3, 1.5], "size": 0.5, "radiance": [10.0, 10.0, 10.0]},
-        ir={"projector_power": 1.0, "ambient": 0.05, "read_noise": 1.0, "gain": 1.0})
+    return one_object_scene(box, SIZE, 0.4, 60, 0.04, (0.4, 0.8), seed=5)
 
 
 @pytest.fixture(scope="module")
