@@ -23,7 +23,7 @@ import numpy as np
 from aispo import atomic
 from aispo.data import io, open_dataset
 from aispo.runtime import git_commit, machine_info
-from aispo.visualize import colourise, depth_range
+from aispo.visualize import colour_depth, depth_range
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared" / "realdata"
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         engine_colour.append(colour_stats(frame.rgb))
         if i < 24:
             lo, hi = depth_range(frame.gt_depth)
-            tiles.append(np.concatenate([frame.rgb, colourise(frame.raw_depth, lo, hi)], axis=0))
+            tiles.append(np.concatenate([frame.rgb, colour_depth(frame.raw_depth, lo, hi)], axis=0))
     real_colour = [colour_stats(io.read_rgb(p)) for p in REAL_COLOUR if p.is_file()]
     result = {
         "benchmark": "engine_variety", "data": str(args.data), "split": args.split, "frames": n,

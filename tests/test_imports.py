@@ -75,3 +75,18 @@ def test_the_model_package_depends_on_nothing_above_it():
 
 def test_the_graph_sees_relative_imports():
     assert "aispo.model.dpt" in _graph()["aispo.model.aispo"]
+
+
+def test_every_name_a_benchmark_script_imports_from_the_package_exists():
+    """The benchmark scripts run by hand, not in the suite: a renamed function must not break one silently."""
+    import importlib
+
+    missing = []
+    for script in sorted((PACKAGE.parents[1] / "benchmarks").glob("*.py")):
+        for node in ast.walk(ast.parse(script.read_text())):
+            if isinstance(node, ast.ImportFrom) and not node.level and (node.module or "").startswith("aispo"):
+                module = importlib.import_module(node.module)
+                missing += [f"{script.name}: {node.module}.{a.name}" for a in node.names
+                            if not hasattr(module, a.name) and importlib.util.find_spec(
+                                f"{node.module}.{a.name}") is None]
+    assert not missing, missing

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aispo.visualize import depth_range, preview
+from aispo.visualize import colour_depth, depth_range, preview
 
 
 def _frame(h=60, w=80):
@@ -56,3 +56,12 @@ def test_a_confidence_panel_is_drawn_dark_to_yellow():
     dark = (row[:, 0] < 90) & (row[:, 1] < 40) & (row[:, 2] > 70) & (row[:, 2] < 130)  # viridis at 0: dark purple
     assert yellow.any() and dark.any()
     assert np.flatnonzero(yellow).max() > np.flatnonzero(dark).max()  # the map's left (0) dark, its right (1) yellow
+
+
+def test_a_grid_tile_colours_near_red_far_blue_and_holes_magenta():
+    depth = np.array([[0.5, 1.0, 1.5, 0.0]], np.float32)
+    tile = colour_depth(depth, 0.5, 1.5)
+    assert tile.shape == (1, 4, 3) and tile.dtype == np.uint8
+    near, far, hole = tile[0, 0].astype(int), tile[0, 2].astype(int), tile[0, 3]
+    assert near[0] > near[2] + 50 and far[2] > far[0]  # turbo's ends: dark red near, dark purple-blue far
+    assert hole.tolist() == [255, 0, 255]

@@ -22,6 +22,17 @@ def depth_range(*depths: np.ndarray | None) -> tuple[float, float]:
     return lo, max(hi, lo + 1e-3)
 
 
+def colour_depth(depth: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """(H, W) metres -> (H, W, 3) uint8 RGB on the previews' scale (turbo, near = red), no depth in magenta: for
+    picture grids of many frames, where a matplotlib figure per tile would cost more than the frames."""
+    import cv2
+
+    scaled = np.clip((hi - depth) / max(hi - lo, 1e-6) * 255, 0, 255).astype(np.uint8)
+    image = cv2.cvtColor(cv2.applyColorMap(scaled, cv2.COLORMAP_TURBO), cv2.COLOR_BGR2RGB)
+    image[~(depth > 0)] = (255, 0, 255)
+    return image
+
+
 def _tint(rgb: np.ndarray, where: np.ndarray, colour: np.ndarray) -> np.ndarray:
     out = rgb.copy()
     out[where] = (0.4 * out[where] + 0.6 * colour).astype(np.uint8)
