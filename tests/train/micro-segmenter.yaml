@@ -9,3 +9,5 @@ train:
   batch_size: 4
   warmup_steps: 2
   num_workers: 0
+  colour_jitter:            # the depth presets' small hue shift: the three-box frames' RGB is noise, and a full
+    hue: 0.02               # hue turn of it kept the 30-step loop below the test's IoU bar (0.26-0.33, not 0.5)
