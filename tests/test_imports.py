@@ -79,7 +79,7 @@ def test_the_graph_sees_relative_imports():
 
 def test_every_name_a_benchmark_script_imports_from_the_package_exists():
     """The benchmark scripts run by hand, not in the suite: a renamed function must not break one silently."""
-    import importlib
+    import importlib.util
 
     missing = []
     for script in sorted((PACKAGE.parents[1] / "benchmarks").glob("*.py")):

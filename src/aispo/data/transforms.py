@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from ..config import GlassReturnsConfig
+from ..config import ColourJitterConfig, GlassReturnsConfig
 from .glass_returns import randomise_glass_returns
 from .intrinsics import crop_intrinsics, flip_intrinsics, scale_intrinsics
 from .record import Frame
@@ -98,8 +98,9 @@ def clip_depth(frame: Frame, min_m: float, max_m: float) -> Frame:
     return replace(frame, raw_depth=clip(frame.raw_depth), gt_depth=clip(frame.gt_depth))
 
 
-def jitter_colour(frame: Frame, rng: np.random.Generator, brightness: float = 0.2, contrast: float = 0.2,
-                  saturation: float = 0.2, hue: float = 0.02) -> Frame:
+def jitter_colour(frame: Frame, rng: np.random.Generator, brightness: float = ColourJitterConfig.brightness,
+                  contrast: float = ColourJitterConfig.contrast, saturation: float = ColourJitterConfig.saturation,
+                  hue: float = ColourJitterConfig.hue) -> Frame:
     """Random brightness, contrast and saturation factors in [1 - s, 1 + s] and a hue shift of up to `hue`
     turns, drawn from `rng`; only the RGB changes."""
     rgb = frame.rgb.astype(np.float32)
@@ -156,10 +157,10 @@ class FrameTransform:
     train: bool = False
     flip_p: float = 0.5
     crop_min: float = 0.7  # smallest crop side as a fraction of the frame's; 1.0 disables cropping
-    brightness: float = 0.2
-    contrast: float = 0.2
-    saturation: float = 0.2
-    hue: float = 0.02
+    brightness: float = ColourJitterConfig.brightness
+    contrast: float = ColourJitterConfig.contrast
+    saturation: float = ColourJitterConfig.saturation
+    hue: float = ColourJitterConfig.hue
     depth_range: tuple[float, float] | None = None
     glass_returns: GlassReturnsConfig | None = None
 

@@ -43,7 +43,8 @@ def slot_kind(material: str, appearance: dict[str, Any]) -> str:
 
 def slot_bsdf(name: str, material: str) -> dict[str, Any]:
     """The Mitsuba BSDF dict of one slot (its baked values depend only on the slot's index)."""
-    kind, index = name.rsplit("_", 1)[0], int(name.rsplit("_", 1)[1])
+    kind, number = name.rsplit("_", 1)
+    index = int(number)
     if kind == GLOSSY_SLOT:
         return {"type": "roughplastic", "alpha": 0.1, "int_ior": PLASTIC_IOR,
                 "diffuse_reflectance": {"type": "bitmap", "raw": False,
