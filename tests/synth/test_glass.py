@@ -129,3 +129,30 @@ def test_thin_plastic_reads_through_to_the_table_more_exactly_and_shows_less_tha
     # measured: glass 0.66 / 9.7 DN, plastic 0.81 / 8.4 DN
     assert stats["plastic"][0] > stats["glass"][0] + 0.08
     assert stats["plastic"][1] < 0.95 * stats["glass"][1]
+
+
+def test_thin_plastic_scatter_applies_to_thin_walled_objects_only(glass_renderer, glass_frame):
+    """`thin_plastic_scatter` sets the projector-light albedo of the thin-walled plastic objects alone: a glass
+    tumbler renders as before, a plastic one as if nothing scattered, while glass keeps scattering."""
+    renderer, big_glass = glass_renderer
+    scattering = dataclasses.replace(sensor.StereoConfig(), ir_spp=2, glass_scatter=(0.5, 0.5))
+    plastic_off = dataclasses.replace(scattering, thin_plastic_scatter=(0.0, 0.0))
+    glass = frame.render_frame(renderer, big_glass, 0, seed=11, config=scattering)
+    glass_plastic_off = frame.render_frame(renderer, big_glass, 0, seed=11, config=plastic_off)
+    assert np.array_equal(glass.ir_left, glass_plastic_off.ir_left)  # no thin-walled object in the scene
+    assert glass_plastic_off.thin_plastic_scatter == 0.0 and glass.thin_plastic_scatter is None
+    plastic = _tumbler_scene(objects.THIN_PLASTIC_WALL_M[0])
+    plastic.instances[0].shape.params["thin_plastic"] = True
+    no_scatter = dataclasses.replace(scattering, glass_scatter=(0.0, 0.0))
+    try:
+        renderer.set_scene(plastic)
+        frames = {name: frame.render_frame(renderer, plastic, 0, seed=11, config=config)
+                  for name, config in (("scatters", scattering), ("off", plastic_off), ("none", no_scatter))}
+    finally:
+        renderer.set_scene(big_glass)  # the module's other tests render the fixture's scene with this renderer
+    assert np.array_equal(frames["off"].ir_left, frames["none"].ir_left)
+    pixels = frames["none"].instances == 1
+    right = {name: float(np.mean(np.abs(fd.raw_depth[pixels] - fd.gt_depth[pixels]) <= 0.01))
+             for name, fd in frames.items()}
+    print(f"plastic tumbler pixels within 1 cm: {right}")
+    assert right["scatters"] > right["off"] + 0.1

@@ -76,6 +76,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--glass-scatter", type=_albedo_range, default=stereo.glass_scatter, metavar="LO[,HI]",
                         help="Lambertian albedo of glass surfaces for the projector's dots, drawn per frame "
                              "(default 0: glass only refracts and reflects them)")
+    parser.add_argument("--thin-plastic-scatter", type=_albedo_range, default=None, metavar="LO[,HI]",
+                        help="the same for glassware with clear plastic's thin walls (default: as --glass-scatter)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
     parser.add_argument("--scenes", choices=sorted(RECIPES), default=run.scenes,
                         help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
@@ -93,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
     settings = RunSettings(seed=args.seed, split=args.split, size=tuple(args.resolution), views=args.views,
                            rgb_spp=args.rgb_spp, save_ir=args.ir, scenes=args.scenes, denoise=args.denoise,
                            stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp, sgbm_mode=args.sgbm,
-                                                      glass_scatter=args.glass_scatter))
+                                                      glass_scatter=args.glass_scatter,
+                                                      thin_plastic_scatter=args.thin_plastic_scatter))
     try:
         if args.merge:
             path = merge(args.out, args.n, settings, args.merge)

@@ -32,6 +32,7 @@ class FrameData:
     rig: sensor.IRRig
     timings: dict[str, float] = field(default_factory=dict)
     glass_scatter: float = 0.0  # the albedo drawn for the glass surfaces' scattering of the projector's dots
+    thin_plastic_scatter: float | None = None  # that of the thin-walled plastic objects (None: glass's)
 
 
 def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
@@ -49,22 +50,33 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
     times["gt"] = time.perf_counter() - t
     t = time.perf_counter()
     rig = sensor.ir_rig(camera, config)
-    scatter = glass_scatter(config, seed)
+    scatter, thin_scatter = glass_scatter(config, seed), thin_plastic_scatter(config, seed)
     ir = renderer.render_ir_pair(rig, scene.ir["projector_power"], scene.ir["ambient"], config.ir_spp, seed * 2 + 1,
-                                 scene.ir.get("lamp_ir", 0.0), scatter)
+                                 scene.ir.get("lamp_ir", 0.0), scatter, thin_scatter)
     times["ir"] = time.perf_counter() - t
     t = time.perf_counter()
     ir_left, ir_right = sensor.expose(ir[0], ir[1], rng, scene.ir["gain"], scene.ir["read_noise"], config)
     raw = sensor.stereo_depth(ir_left, ir_right, rig, config, camera.size)
     times["stereo"] = time.perf_counter() - t
-    return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times, scatter)
+    return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times, scatter,
+                     thin_scatter)
 
 
 def glass_scatter(config: sensor.StereoConfig, seed: int) -> float:
     """This frame's glass scattering albedo: uniform in `config.glass_scatter`, from its own generator so that a
     zero range leaves every other draw of the frame as it was."""
-    lo, hi = config.glass_scatter
-    return float(np.random.default_rng([seed, 13]).uniform(lo, hi)) if hi > lo else float(lo)
+    return _draw(config.glass_scatter, seed, 13)
+
+
+def thin_plastic_scatter(config: sensor.StereoConfig, seed: int) -> float | None:
+    """The thin-walled plastic objects' scattering albedo (`config.thin_plastic_scatter`), or None when they
+    scatter as glass does; its own generator too."""
+    return None if config.thin_plastic_scatter is None else _draw(config.thin_plastic_scatter, seed, 17)
+
+
+def _draw(bounds: tuple[float, float], seed: int, stream: int) -> float:
+    lo, hi = bounds
+    return float(np.random.default_rng([seed, stream]).uniform(lo, hi)) if hi > lo else float(lo)
 
 
 def render_rgb(renderer: Renderer, camera: Camera, seed: int, rng: np.random.Generator,

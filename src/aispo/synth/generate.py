@@ -30,7 +30,7 @@ RUN_FILE = "synth_run.json"  # the settings of the run, per split folder; a resu
 SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
 # Settings added after runs were first recorded, with the value those runs were made with.
 SETTINGS_ADDED_LATER = {"scenes": "tabletop", "denoise": "high"}
-STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0]}
+STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_plastic_scatter": None}
 DENOISE_QUALITIES = ("high", "balanced", "fast")
 
 
@@ -65,9 +65,11 @@ class RunSettings:
         if self.denoise not in DENOISE_QUALITIES:
             raise ValueError(f"unknown denoise quality {self.denoise!r}; "
                              f"expected one of {', '.join(DENOISE_QUALITIES)}")
-        lo, hi = self.stereo.glass_scatter
-        if not 0 <= lo <= hi <= 1:
-            raise ValueError(f"glass scatter range must satisfy 0 <= low <= high <= 1, got {lo}, {hi}")
+        for name in ("glass_scatter", "thin_plastic_scatter"):
+            bounds = getattr(self.stereo, name)
+            if bounds is not None and not 0 <= bounds[0] <= bounds[1] <= 1:
+                raise ValueError(f"{name.replace('_', ' ')} range must satisfy 0 <= low <= high <= 1, "
+                                 f"got {bounds[0]}, {bounds[1]}")
         if self.stereo.sgbm_mode not in ("sgbm", "3way"):
             raise ValueError(f"unknown SGBM mode {self.stereo.sgbm_mode!r}; expected sgbm or 3way")
         if not 0 <= self.seed < 2 ** 32:
@@ -78,6 +80,8 @@ class RunSettings:
         d = dataclasses.asdict(self)
         d["size"] = list(self.size)
         d["stereo"]["glass_scatter"] = list(self.stereo.glass_scatter)
+        if self.stereo.thin_plastic_scatter is not None:
+            d["stereo"]["thin_plastic_scatter"] = list(self.stereo.thin_plastic_scatter)
         d["recipe"] = scene_module.RECIPES[self.scenes].as_json()  # what the recipe's name stood for
         return d
 

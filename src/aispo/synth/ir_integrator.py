@@ -8,12 +8,13 @@ glass, which is why real sensors measure the background through glass. (Mitsuba'
 shadow rays at glass and turns glass into a hole.) Camera paths follow specular and glossy bounces only;
 a diffuse hit ends the path after the projector term and a dim ambient term (room IR).
 
-`glass_scatter` (0 = off) gives every glass surface a Lambertian reflectance for the projector's light: a camera
-ray that meets glass adds `glass_scatter / pi * cos * E` of the projector's irradiance E there before it
-refracts on. It is an effective albedo for whatever makes the dots visible *on* a real bottle (dust, scratches,
-mould lines, the projector's glints that a delta light in a delta reflection cannot sample); the light is not
-taken from the transmitted part. Where the table is right behind the glass its brighter pattern seen through
-wins the match; against a far background the glass's own pattern can, as on a real D435.
+`glass_scatter` (0 = off; one value per shape registry index, so that thin plastic can differ from glass) gives
+a glass surface a Lambertian reflectance for the projector's light: a camera ray that meets glass adds
+`glass_scatter / pi * cos * E` of the projector's irradiance E there before it refracts on. It is an effective
+albedo for whatever makes the dots visible *on* a real bottle (dust, scratches, mould lines, the projector's glints
+that a delta light in a delta reflection cannot sample); the light is not taken from the transmitted part. Where
+the table is right behind the glass its brighter pattern seen through wins the match; against a far background
+the glass's own pattern can, as on a real D435.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             self.eta = mi.Float(1.0)  # relative IOR per shape registry index
             self.ambient = mi.Float(0.0)
             self.lamp_ir = mi.Float(0.0)  # IR share of the room's lamps and windows (glints on glass/metal)
-            self.glass_scatter = mi.Float(0.0)  # Lambertian albedo of glass surfaces for the projector's light
+            self.glass_scatter = mi.Float(0.0)  # per shape registry index: glass's albedo for the projector
 
         @dr.syntax
         def sample(self, scene, sampler, ray, medium=None, active=True):
@@ -54,7 +55,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             active = mi.Bool(active)
             depth = mi.UInt32(0)
             projector, eta_table, ambient, lamp_ir = self.projector, self.eta, self.ambient, self.lamp_ir
-            glass_scatter = self.glass_scatter
+            scatter_table = self.glass_scatter
             environment = scene.environment()
             while dr.hint(active, label="active-stereo IR", include=[sampler]):
                 si = scene.ray_intersect(ray, active)
@@ -68,6 +69,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
                 active &= si.is_valid()
                 bsdf = si.bsdf(ray)
                 smooth = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+                glass_scatter = dr.gather(mi.Float, scatter_table, dr.reinterpret_array(mi.UInt32, si.shape), active)
                 on_glass = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.DeltaTransmission) & (glass_scatter > 0)
                 lit = smooth | on_glass
                 ds, emitted = projector.sample_direction(si, sampler.next_2d(), lit)

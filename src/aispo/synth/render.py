@@ -67,6 +67,7 @@ class Renderer:
         self._guides = mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
         self._ir = None  # (IR sensor pair, its (H, W)), built on first use
         self._instance_of_shape = np.zeros(table_size, np.int32)
+        self._thin_plastic_shape = np.zeros(table_size, bool)  # shapes that hold a thin-walled plastic object
         self.slot_of_instance: dict[int, str] = {}
 
     # ---- scene construction -------------------------------------------------------------------------
@@ -161,10 +162,13 @@ class Renderer:
         p["environment.scale"] = dr.opaque(mi.Float, scene.environment_scale)
         p.update()
         self._instance_of_shape[:] = 0
+        self._thin_plastic_shape[:] = False
+        thin = {inst.id for inst in scene.instances if inst.shape.params.get("thin_plastic")}
         for index, name in self.shape_names.items():
             for inst_id, slot in self.slot_of_instance.items():
                 if slot == name:
                     self._instance_of_shape[index] = inst_id
+                    self._thin_plastic_shape[index] = inst_id in thin
 
     def _set_mesh(self, name: str, vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray | None = None):
         from .meshes import vertex_normals
@@ -244,13 +248,15 @@ class Renderer:
         return depth, instances
 
     def render_ir_pair(self, rig, power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0,
-                       glass_scatter: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                       glass_scatter: float = 0.0,
+                       thin_plastic_scatter: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Linear IR radiance of the left and right cameras of `rig` (`sensor.IRRig`), each (H, W) float32.
 
         Both cameras render in one launch (Mitsuba's `batch` sensor: one kernel, ~30 % less than two). The
         projector sits at `rig.projector_pose` and shines its pattern with `power`; `ambient` is a dim
         uniform IR illumination (room light); `lamp_ir` scales what the scene's lamps and environment emit
-        in IR; `glass_scatter` the projector light glass surfaces scatter (`ir_integrator`).
+        in IR; `glass_scatter` the projector light glass surfaces scatter (`ir_integrator`), and
+        `thin_plastic_scatter` (None: the same) that of the thin-walled plastic objects.
         """
         mi, dr = self.mi, self.dr
         h, w = rig.size
@@ -270,7 +276,10 @@ class Renderer:
         self.projector_params.update()
         self._ir_integrator.ambient = dr.opaque(mi.Float, ambient)
         self._ir_integrator.lamp_ir = dr.opaque(mi.Float, lamp_ir)
-        self._ir_integrator.glass_scatter = dr.opaque(mi.Float, glass_scatter)
+        scatter = np.full(len(self._thin_plastic_shape), glass_scatter, np.float32)
+        if thin_plastic_scatter is not None:
+            scatter[self._thin_plastic_shape] = thin_plastic_scatter
+        self._ir_integrator.glass_scatter = mi.Float(scatter)
         image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
                           seed=int(seed) & 0x7FFFFFFF)
         image = np.array(image, np.float32)[..., 0]

@@ -43,6 +43,9 @@ class StereoConfig:
     min_valid_in_block: int = 1  # of the ir_scale^2 IR pixels behind an output pixel (calibrated)
     # Lambertian albedo of glass for the projector's light (ir_integrator), drawn per frame from this range
     glass_scatter: tuple[float, float] = (0.0, 0.0)
+    # the same for glassware with clear plastic's thin walls; None: the glass's draw. Real PET bottles show no dots
+    # on their bodies (docs/data-engine.md, Thin clear plastic), so a plastic-bottle recipe sets it to 0
+    thin_plastic_scatter: tuple[float, float] | None = None
     sgbm_mode: str = "3way"  # OpenCV's 3-direction SGBM (~2.5x faster than "sgbm", the same failure statistics)
 
 

@@ -114,6 +114,8 @@ def frame_record(frame: FrameData, split: str, slot_params: dict[int, dict], sav
         "seed": int(frame.seed), "split": split, "scene_seed": int(frame.scene.seed), "view": frame.view,
         "instances": instances, "generator": generator, "glass_scatter": round(frame.glass_scatter, 4),
     }
+    if frame.thin_plastic_scatter is not None:
+        record["thin_plastic_scatter"] = round(frame.thin_plastic_scatter, 4)
     if save_ir:
         record["ir"] = {"left": f"{prefix}_ir_l.png", "right": f"{prefix}_ir_r.png", "K": frame.rig.K.tolist(),
                         "size": list(frame.rig.size), "invalid_left_columns": frame.rig.pad,
