@@ -97,3 +97,36 @@ def test_thin_plastic_draws_the_same_shape_with_thinner_walls():
     assert plastic.params["wall"] < 0.4 * glass.params["wall"]
     outer = lambda s: np.max(np.linalg.norm(s.vertices[:, :2], axis=1))  # noqa: E731
     assert abs(outer(plastic) - outer(glass)) < 1e-6  # the walls grow inwards: the same outside
+
+
+def test_neck_finish_thickens_only_a_plastic_bottles_neck():
+    plain = objects.make_object(np.random.default_rng(7), "glassware", "train", categories=("bottle",),
+                                thin_plastic=True)
+    finished = objects.make_object(np.random.default_rng(7), "glassware", "train", categories=("bottle",),
+                                   thin_plastic=True, neck_finish=True)
+    lo, hi = objects.NECK_FINISH_WALL_M
+    assert lo <= finished.params["neck_wall"] <= hi and "neck_wall" not in plain.params
+    assert finished.params["wall"] == plain.params["wall"] and finished.params["height"] == plain.params["height"]
+    v, f = meshes.merge_duplicates(finished.vertices, finished.faces)
+    assert trimesh.Trimesh(v, f, process=False).is_watertight
+    p = finished.params
+    neck_base = p["height"] - p["neck_height"]
+
+    def innermost_radius(shape, z_lo, z_hi):  # the inner wall's radius in a height range (the axis excluded)
+        r = np.linalg.norm(shape.vertices[:, :2], axis=1)
+        z = shape.vertices[:, 2]
+        return r[(z > z_lo) & (z < z_hi) & (r > 1e-3)].min()
+
+    neck = (neck_base + 0.002, p["height"] - 0.001)
+    assert innermost_radius(finished, *neck) == pytest.approx(p["neck_radius"] - p["neck_wall"], abs=2e-4)
+    assert innermost_radius(plain, *neck) == pytest.approx(p["neck_radius"] - p["wall"], abs=2e-4)
+    body = (0.01, 0.5 * neck_base)
+    assert innermost_radius(finished, *body) == pytest.approx(innermost_radius(plain, *body), abs=1e-9)
+    # glass bottles and the other glassware ignore it, and draw what they drew
+    glass = objects.make_object(np.random.default_rng(7), "glassware", "train", categories=("bottle",),
+                                neck_finish=True)
+    assert "neck_wall" not in glass.params
+    cup = objects.make_object(np.random.default_rng(7), "glassware", "train", categories=("cup",), thin_plastic=True,
+                              neck_finish=True)
+    assert np.array_equal(cup.vertices, objects.make_object(np.random.default_rng(7), "glassware", "train",
+                                                            categories=("cup",), thin_plastic=True).vertices)

@@ -122,6 +122,23 @@ def test_a_run_recorded_before_the_scene_recipe_existed_still_resumes(tiny_run):
         run_file.write_text(json.dumps(recorded))
 
 
+def test_a_run_recorded_before_a_recipe_field_existed_still_resumes(tiny_run):
+    """Recipe fields added later (thin plastics, neck finishes) take their defaults in an older run's record."""
+    import json
+
+    from aispo.synth.generate import RECIPE_ADDED_LATER, RUN_FILE, generate
+
+    run_file = tiny_run / TINY.split / RUN_FILE
+    recorded = json.loads(run_file.read_text())
+    old = {**recorded, "recipe": {k: v for k, v in recorded["recipe"].items() if k not in RECIPE_ADDED_LATER}}
+    old["stereo"] = {k: v for k, v in old["stereo"].items() if k != "thin_plastic_scatter"}
+    run_file.write_text(json.dumps(old))
+    try:
+        assert generate(tiny_run, 2, TINY, show_progress=False) == 0
+    finally:
+        run_file.write_text(json.dumps(recorded))
+
+
 def test_shards_build_the_same_frames_and_merge_checks_them(tmp_path):
     """Two shards into one folder = the unsharded run, frame for frame; --merge names a missing shard."""
     import dataclasses

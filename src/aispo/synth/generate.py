@@ -31,6 +31,7 @@ SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
 # Settings added after runs were first recorded, with the value those runs were made with.
 SETTINGS_ADDED_LATER = {"scenes": "tabletop", "denoise": "high"}
 STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_plastic_scatter": None}
+RECIPE_ADDED_LATER = {"thin_plastic_p": 0.0, "neck_finish": False}
 DENOISE_QUALITIES = ("high", "balanced", "fast")
 
 
@@ -143,6 +144,8 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
             recipe["look"] = scene_module.json_ready(dataclasses.asdict(scene_module.LOOK_V1)) if used else None
         if "recipe" not in existing and existing["scenes"] in scene_module.RECIPES:
             existing["recipe"] = scene_module.RECIPES[existing["scenes"]].as_json()
+        if isinstance(existing.get("recipe"), dict):
+            existing["recipe"] = {**RECIPE_ADDED_LATER, **existing["recipe"]}
         if existing != wanted:
             diff = sorted(k for k in set(existing) | set(wanted) if existing.get(k) != wanted.get(k))
             raise ValueError(f"{split_dir} holds frames made with other settings (differs in: "

@@ -14,7 +14,9 @@ a glass surface a Lambertian reflectance for the projector's light: a camera ray
 albedo for whatever makes the dots visible *on* a real bottle (dust, scratches, mould lines, the projector's glints
 that a delta light in a delta reflection cannot sample); the light is not taken from the transmitted part. Where
 the table is right behind the glass its brighter pattern seen through wins the match; against a far background
-the glass's own pattern can, as on a real D435.
+the glass's own pattern can, as on a real D435. A shape can have a neck (`neck_plane`, per shape registry index:
+the points p with n . p > d): there the surface scatters `neck_scatter` instead, the glass's draw on a plastic
+bottle's thick threaded neck finish whose body does not scatter.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from types import ModuleType
 
 IR_MAX_DEPTH = 8  # camera path vertices: a thin-walled glass needs 4 interfaces to reach the table
 SHADOW_INTERFACES = 6
+NO_NECK = 1e9  # a neck plane offset no point reaches
 
 
 mi: ModuleType | None = None  # set by ir_integrator_class: @dr.syntax re-compiles `sample` against
@@ -45,6 +48,8 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             self.ambient = mi.Float(0.0)
             self.lamp_ir = mi.Float(0.0)  # IR share of the room's lamps and windows (glints on glass/metal)
             self.glass_scatter = mi.Float(0.0)  # per shape registry index: glass's albedo for the projector
+            self.neck_plane = mi.Float(0.0, 0.0, 0.0, NO_NECK)  # per shape index (nx, ny, nz, d), flattened
+            self.neck_scatter = mi.Float(0.0)
 
         @dr.syntax
         def sample(self, scene, sampler, ray, medium=None, active=True):
@@ -55,7 +60,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             active = mi.Bool(active)
             depth = mi.UInt32(0)
             projector, eta_table, ambient, lamp_ir = self.projector, self.eta, self.ambient, self.lamp_ir
-            scatter_table = self.glass_scatter
+            scatter_table, neck_table, neck_scatter = self.glass_scatter, self.neck_plane, self.neck_scatter
             environment = scene.environment()
             while dr.hint(active, label="active-stereo IR", include=[sampler]):
                 si = scene.ray_intersect(ray, active)
@@ -69,7 +74,11 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
                 active &= si.is_valid()
                 bsdf = si.bsdf(ray)
                 smooth = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-                glass_scatter = dr.gather(mi.Float, scatter_table, dr.reinterpret_array(mi.UInt32, si.shape), active)
+                shape_index = dr.reinterpret_array(mi.UInt32, si.shape)
+                glass_scatter = dr.gather(mi.Float, scatter_table, shape_index, active)
+                neck = dr.gather(mi.Vector4f, neck_table, shape_index, active)
+                in_neck = active & (dr.dot(mi.Vector3f(neck.x, neck.y, neck.z), si.p) > neck.w)
+                glass_scatter = dr.select(in_neck, neck_scatter, glass_scatter)
                 on_glass = active & mi.has_flag(bsdf.flags(), mi.BSDFFlags.DeltaTransmission) & (glass_scatter > 0)
                 lit = smooth | on_glass
                 ds, emitted = projector.sample_direction(si, sampler.next_2d(), lit)

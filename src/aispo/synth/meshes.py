@@ -50,11 +50,12 @@ def revolve(profile: np.ndarray, segments: int = 48) -> Mesh:
     return np.concatenate(vertices).astype(np.float32), faces[keep].astype(np.int32)
 
 
-def thin_wall(outer: np.ndarray, wall: float, base: float, foot: np.ndarray | None = None) -> np.ndarray:
+def thin_wall(outer: np.ndarray, wall: float | np.ndarray, base: float, foot: np.ndarray | None = None) -> np.ndarray:
     """The closed profile of an open vessel from its outer wall.
 
     outer: (P, 2) (r, z) from the bottom rim (z = 0) up to the lip, r > 0. The inner wall is the outer one
-    moved `wall` metres inwards (along the profile normal); the inside bottom is `base` metres above z = 0.
+    moved `wall` metres inwards (along the profile normal; one value, or one per profile point); the inside
+    bottom is `base` metres above z = 0.
     foot: optional (Q, 2) profile from the axis at z = 0 up to `outer[0]` (a wine glass's foot and stem);
     without it the vessel has a flat bottom with a sharp rim.
     """
@@ -62,7 +63,7 @@ def thin_wall(outer: np.ndarray, wall: float, base: float, foot: np.ndarray | No
     tangent = np.gradient(outer, axis=0)
     tangent /= np.linalg.norm(tangent, axis=1, keepdims=True) + 1e-12
     inward = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)  # left of the upward direction = towards axis
-    inner = outer + wall * inward
+    inner = outer + np.reshape(wall, (-1, 1)) * inward
     inner = inner[inner[:, 1] > base]
     inner[:, 0] = np.maximum(inner[:, 0], 1e-4)
     bottom_r = float(np.interp(base, inner[:, 1], inner[:, 0])) if len(inner) > 1 else outer[0, 0] - wall

@@ -56,6 +56,8 @@ def split_of_code(code: float) -> str:
 # life; 0.4 mm at least here, as Mitsuba offsets each new ray ~0.1-0.2 mm from the surface it leaves).
 GLASS_WALL_M = (0.0015, 0.003)
 THIN_PLASTIC_WALL_M = (0.0004, 0.0008)
+# A blow-moulded PET bottle keeps its preform's threaded neck finish (~1.5-3 mm), much thicker than its body
+NECK_FINISH_WALL_M = (0.0015, 0.003)
 
 
 def _lerp(lo: float, hi: float, t: float) -> float:
@@ -150,8 +152,9 @@ def wine_glass(rng, code, wall_m=(0.0012, 0.002)):
                      "stem_height": h_stem, "stem_radius": r_stem, "wall": wall}
 
 
-def bottle(rng, code, wall_m=(0.0015, 0.0025)):
-    """Body, shoulder, neck; `code` sets the body's slenderness."""
+def bottle(rng, code, wall_m=(0.0015, 0.0025), neck_wall_m=None):
+    """Body, shoulder, neck; `code` sets the body's slenderness. `neck_wall_m`: the neck's own wall range (a
+    plastic bottle's thick neck finish); None: the neck has the body's wall."""
     h = rng.uniform(0.12, 0.30)
     r = h * _lerp(0.10, 0.26, code)
     r = min(r, 0.055)
@@ -167,9 +170,14 @@ def bottle(rng, code, wall_m=(0.0015, 0.0025)):
     outer = np.concatenate([np.stack([np.full(5, r), z_body], 1), np.stack([r_sh, z_sh], 1),
                             np.stack([np.full(3, r_neck), z_neck], 1)])
     wall = rng.uniform(*wall_m)
-    profile = meshes.thin_wall(outer, wall, rng.uniform(0.003, 0.008))
-    return profile, {"height": h, "radius": r, "neck_radius": r_neck, "neck_height": h_neck,
-                     "shoulder_height": h_shoulder, "wall": wall}
+    base = rng.uniform(0.003, 0.008)
+    params = {"height": h, "radius": r, "neck_radius": r_neck, "neck_height": h_neck, "shoulder_height": h_shoulder,
+              "wall": wall}
+    walls = wall
+    if neck_wall_m is not None:
+        params["neck_wall"] = neck_wall = rng.uniform(*neck_wall_m)
+        walls = np.where(outer[:, 1] >= h_body + h_shoulder - 1e-9, neck_wall, wall)
+    return meshes.thin_wall(outer, walls, base), params
 
 
 def jar(rng, code, wall_m=GLASS_WALL_M):
@@ -241,10 +249,11 @@ CAN_LIE = {"bottle", "cup", "tumbler", "can", "cylinder", "jar"}
 
 def make_object(rng: np.random.Generator, family: str, split: str, segments: int = 48,
                 categories: tuple[str, ...] | None = None, lying_p: float = 0.25,
-                thin_plastic: bool = False) -> ObjectShape:
+                thin_plastic: bool = False, neck_finish: bool = False) -> ObjectShape:
     """A random object of `family` whose shape code lies in `split`'s bands; `categories` narrows the
     family's categories (default: all of them). `thin_plastic`: a glassware object gets the walls of clear
-    plastic (THIN_PLASTIC_WALL_M) instead of glass; the same random draws either way."""
+    plastic (THIN_PLASTIC_WALL_M) instead of glass; the same random draws either way. `neck_finish`: a thin plastic
+    bottle gets a thick neck (NECK_FINISH_WALL_M, one more draw), `params["neck_wall"]`."""
     if family not in CATEGORIES:
         raise ValueError(f"unknown family {family!r}; expected one of {', '.join(CATEGORIES)}")
     choices = categories or CATEGORIES[family]
@@ -255,6 +264,8 @@ def make_object(rng: np.random.Generator, family: str, split: str, segments: int
     category = str(rng.choice(choices))
     code, band = shape_code(rng, split)
     walls = {"wall_m": THIN_PLASTIC_WALL_M} if thin_plastic else {}  # else each generator's own glass walls
+    if thin_plastic and neck_finish and category == "bottle":
+        walls["neck_wall_m"] = NECK_FINISH_WALL_M
     if category == "box":
         size = (rng.uniform(0.03, 0.16), rng.uniform(0.03, 0.16), 0.03 + 0.22 * code)
         vertices, faces = meshes.box(size)

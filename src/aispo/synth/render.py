@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import materials
-from .ir_integrator import ir_integrator_class
+from .ir_integrator import NO_NECK, ir_integrator_class
 from .mitsuba_setup import load_mitsuba
-from .scene import Camera, Scene
+from .scene import Camera, Instance, Scene
 
 HIDDEN_TRIANGLE = np.array([[0, 0, -100], [0.001, 0, -100], [0, 0.001, -100]], np.float32)
 OPENCV_TO_MITSUBA = np.diag([-1.0, -1.0, 1.0, 1.0])  # Mitsuba cameras: x left, y up, z forward
@@ -68,6 +68,7 @@ class Renderer:
         self._ir = None  # (IR sensor pair, its (H, W)), built on first use
         self._instance_of_shape = np.zeros(table_size, np.int32)
         self._thin_plastic_shape = np.zeros(table_size, bool)  # shapes that hold a thin-walled plastic object
+        self._neck_plane = _no_necks(table_size)  # per shape: (n, d) of its neck finish's half-space
         self.slot_of_instance: dict[int, str] = {}
 
     # ---- scene construction -------------------------------------------------------------------------
@@ -163,12 +164,14 @@ class Renderer:
         p.update()
         self._instance_of_shape[:] = 0
         self._thin_plastic_shape[:] = False
-        thin = {inst.id for inst in scene.instances if inst.shape.params.get("thin_plastic")}
+        self._neck_plane = _no_necks(len(self._neck_plane))
+        by_id = {inst.id: inst for inst in scene.instances}
         for index, name in self.shape_names.items():
             for inst_id, slot in self.slot_of_instance.items():
                 if slot == name:
                     self._instance_of_shape[index] = inst_id
-                    self._thin_plastic_shape[index] = inst_id in thin
+                    self._thin_plastic_shape[index] = bool(by_id[inst_id].shape.params.get("thin_plastic"))
+                    self._neck_plane[index] = neck_plane(by_id[inst_id])
 
     def _set_mesh(self, name: str, vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray | None = None):
         from .meshes import vertex_normals
@@ -280,6 +283,8 @@ class Renderer:
         if thin_plastic_scatter is not None:
             scatter[self._thin_plastic_shape] = thin_plastic_scatter
         self._ir_integrator.glass_scatter = mi.Float(scatter)
+        self._ir_integrator.neck_plane = mi.Float(self._neck_plane.ravel())
+        self._ir_integrator.neck_scatter = dr.opaque(mi.Float, glass_scatter)
         image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
                           seed=int(seed) & 0x7FFFFFFF)
         image = np.array(image, np.float32)[..., 0]
@@ -298,6 +303,23 @@ class Renderer:
             "film": {"type": "hdrfilm", "width": 2 * w, "height": h, "rfilter": {"type": "box"},
                      "pixel_format": "luminance"},
             "sampler": {"type": "independent"}})
+
+
+def _no_necks(count: int) -> np.ndarray:
+    planes = np.zeros((count, 4), np.float32)
+    planes[:, 3] = NO_NECK
+    return planes
+
+
+def neck_plane(inst: Instance) -> np.ndarray:
+    """(nx, ny, nz, d): the world half-space n . p > d above the base of `inst`'s neck finish (bottles made with
+    `objects.NECK_FINISH_WALL_M`), or one no point is in."""
+    params = inst.shape.params
+    if not params.get("neck_wall"):
+        return _no_necks(1)[0]
+    axis = inst.pose[:3, 2]  # the bottle's axis: object z
+    base = inst.pose[:3, :3] @ np.array([0.0, 0.0, params["height"] - params["neck_height"]]) + inst.pose[:3, 3]
+    return np.array([*axis, axis @ base], np.float32)
 
 
 def _opaque_color(mi, dr, value) -> object:

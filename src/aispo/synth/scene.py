@@ -72,6 +72,7 @@ class Recipe:
     dark_diffuse_p: float = 0.0  # chance that a diffuse object is near-black (IR-absorbing: holes, not glass)
     glossy_diffuse_p: float = 0.0  # chance that a diffuse object has a glossy plastic finish
     thin_plastic_p: float = 0.0  # chance that a glassware object has clear plastic's thin walls (PET, PP)
+    neck_finish: bool = False  # thin plastic bottles keep a thick neck finish, which scatters as glass does
 
     def as_json(self) -> dict[str, Any]:
         return json_ready(dataclasses.asdict(self))
@@ -130,6 +131,10 @@ RECIPES["varied-plastics"] = dataclasses.replace(
 # glassware of `varied-upright`, half of the glassware thin-walled.
 RECIPES["varied-pet"] = dataclasses.replace(
     RECIPES["varied-plastics"], categories=RECIPES["varied-upright"].categories, lying_p=0.2, thin_plastic_p=0.5)
+# The real D435 frames' PET bottles return depth on their threaded necks (88 % of the top band, all of it right)
+# and none on their bodies (docs/data-engine.md): `varied-pet` whose plastic bottles keep a thick neck finish that
+# scatters the dots as glass does. Meant with `aispo synth --thin-plastic-scatter 0` (bodies that do not).
+RECIPES["varied-pet-finish"] = dataclasses.replace(RECIPES["varied-pet"], neck_finish=True)
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
@@ -224,13 +229,14 @@ def _make_shape(rng: np.random.Generator, family: str, split: str, spec: Recipe)
     # Drawn only where the recipe has thin plastics, so that the other recipes draw what they always drew.
     thin = family == "glassware" and spec.thin_plastic_p > 0 and bool(rng.uniform() < spec.thin_plastic_p)
     if spec.max_grasp_width_m is None:
-        return objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p, thin_plastic=thin)
+        return objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p, thin_plastic=thin,
+                                   neck_finish=spec.neck_finish)
     # Rejection sampling keeps each category's own size distribution below the limit. Only ~14 % of the grasp
     # recipes' glassware draws pass (cups and jars are mostly wider), so 50 tries failed about one scene in 200;
     # the scenes that passed before draw the same objects with more tries.
     for _ in range(GRASP_TRIES):
         shape = objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p,
-                                    thin_plastic=thin)
+                                    thin_plastic=thin, neck_finish=spec.neck_finish)
         if objects.grasp_width(shape) <= spec.max_grasp_width_m:
             return shape
     raise RuntimeError(f"no {family} object narrower than {spec.max_grasp_width_m} m in {GRASP_TRIES} draws")
