@@ -91,7 +91,8 @@ def synthetic_profile(root: Path, bands: int, max_frames: int, glass: GlassRetur
     presence and raw error where present (mm); with `glass`, after that training-time redraw of the returns."""
     frames = open_dataset(root, format="synthetic", split=split)
     rows: dict[str, list[list[float]]] = {"transparent": [], "specular": [], "transparent upright bottles": [],
-                                          "transparent upright vessels": [], "thin plastic upright vessels": []}
+                                          "transparent upright vessels": [], "thin plastic upright vessels": [],
+                                          "thin plastic upright bottles": []}
     for index in range(0, min(len(frames), 3 * max_frames), 3):
         frame = frames[index]
         if glass is not None:
@@ -115,6 +116,8 @@ def synthetic_profile(root: Path, bands: int, max_frames: int, glass: GlassRetur
                     rows["transparent upright vessels"].append(rows[material][-1])
                 if upright_vessel and params.get("thin_plastic"):  # `varied-pet`: PET/PP walls
                     rows["thin plastic upright vessels"].append(rows[material][-1])
+                if upright_bottle and params.get("thin_plastic"):  # what frame 080's three upright bottles are
+                    rows["thin plastic upright bottles"].append(rows[material][-1])
     profile = {}
     for material, values in rows.items():
         table = np.asarray(values, np.float64).reshape(-1, 3 * bands)
