@@ -158,34 +158,50 @@ def test_thin_plastic_scatter_applies_to_thin_walled_objects_only(glass_renderer
     assert right["scatters"] > right["off"] + 0.1
 
 
+def _pet_bottle_scene(finish: bool) -> scene.Scene:
+    """A thin-walled plastic bottle (with or without a thick neck finish) from 0.35 m at 35 degrees."""
+    neck_wall = objects.NECK_FINISH_WALL_M if finish else None
+    profile, params = objects.bottle(np.random.default_rng(5), 0.5, objects.THIN_PLASTIC_WALL_M, neck_wall)
+    vertices, faces = meshes.revolve(profile, 48)
+    shape = objects.ObjectShape("bottle", "glassware", vertices, faces, {**params, "thin_plastic": True})
+    pose = np.eye(4)
+    pose[2, 3] = scene.LIFT_M
+    inst = scene.Instance(1, shape, "transparent", {"tint": [1.0, 1.0, 1.0]}, pose)
+    return one_object_scene(inst, SIZE, 0.35, 35, 0.08, (0.3, 0.8), seed=3)
+
+
+def _neck_and_body_right(renderer, sc: scene.Scene, config: sensor.StereoConfig) -> list[float]:
+    """Fractions of the bottle's top quarter (in the image) and of the rest whose raw depth is within 1 cm."""
+    fd = frame.render_frame(renderer, sc, 0, seed=11, config=config)
+    pixels = fd.instances == 1
+    rows = np.flatnonzero(pixels.any(axis=1))
+    neck = pixels.copy()
+    neck[rows[0] + (rows[-1] - rows[0]) // 4:] = False
+    right = np.abs(fd.raw_depth - fd.gt_depth) <= 0.01
+    return [float(right[m].mean()) for m in (neck, pixels & ~neck)]
+
+
 def test_a_plastic_bottles_neck_finish_returns_its_own_depth_where_its_body_does_not(glass_renderer):
     """`varied-pet-finish`: a thin PET bottle whose body does not scatter the dots (thin plastic scatter 0) but
-    whose thick neck finish does (the glass's draw) returns depth on its neck, as the real D435 does."""
+    whose thick neck finish does (the glass's draw, or its own `neck_scatter`) returns depth on its neck, as the
+    real D435 does."""
     renderer, big_glass = glass_renderer
     config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2, glass_scatter=(0.5, 0.5),
                                  thin_plastic_scatter=(0.0, 0.0))
     stats = {}
     try:
         for finish in (False, True):
-            neck_wall = objects.NECK_FINISH_WALL_M if finish else None
-            profile, params = objects.bottle(np.random.default_rng(5), 0.5, objects.THIN_PLASTIC_WALL_M, neck_wall)
-            vertices, faces = meshes.revolve(profile, 48)
-            shape = objects.ObjectShape("bottle", "glassware", vertices, faces, {**params, "thin_plastic": True})
-            pose = np.eye(4)
-            pose[2, 3] = scene.LIFT_M
-            inst = scene.Instance(1, shape, "transparent", {"tint": [1.0, 1.0, 1.0]}, pose)
-            sc = one_object_scene(inst, SIZE, 0.35, 35, 0.08, (0.3, 0.8), seed=3)
-            renderer.set_scene(sc)
-            fd = frame.render_frame(renderer, sc, 0, seed=11, config=config)
-            pixels = fd.instances == 1
-            rows = np.flatnonzero(pixels.any(axis=1))
-            neck = pixels.copy()
-            neck[rows[0] + (rows[-1] - rows[0]) // 4:] = False  # the top quarter of the bottle in the image
-            right = np.abs(fd.raw_depth - fd.gt_depth) <= 0.01
-            stats[finish] = [float(right[m].mean()) for m in (neck, pixels & ~neck)]
+            renderer.set_scene(sc := _pet_bottle_scene(finish))
+            stats[finish] = _neck_and_body_right(renderer, sc, config)
+        for name, albedo in (("neck off", 0.0), ("neck 1.0", 1.0)):
+            stats[name] = _neck_and_body_right(renderer, sc, dataclasses.replace(config, neck_scatter=(albedo, albedo)))
     finally:
         renderer.set_scene(big_glass)  # the module's other tests render the fixture's scene with this renderer
-    print("within 1 cm (top quarter, rest), without and with the neck finish:", stats)
+    print("within 1 cm (top quarter, rest): without the neck finish, with it, its scatter 0 and 1:", stats)
     # measured: without 0.0 / 0.02, with 0.43 / 0.02
     assert stats[True][0] > stats[False][0] + 0.25
     assert abs(stats[True][1] - stats[False][1]) < 0.03 and stats[True][1] < 0.1
+    assert stats["neck off"][0] < stats[True][0] - 0.25  # --neck-scatter 0: the finish scatters nothing
+    assert stats["neck 1.0"][0] > stats[True][0]  # albedo 1 against the glass's 0.5: measured 0.45 against 0.43
+    assert frame.neck_scatter(config, 3) is None
+    assert 0.3 <= frame.neck_scatter(dataclasses.replace(config, neck_scatter=(0.3, 0.8)), 3) <= 0.8

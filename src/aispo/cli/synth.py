@@ -78,6 +78,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default 0: glass only refracts and reflects them)")
     parser.add_argument("--thin-plastic-scatter", type=_albedo_range, default=None, metavar="LO[,HI]",
                         help="the same for glassware with clear plastic's thin walls (default: as --glass-scatter)")
+    parser.add_argument("--neck-scatter", type=_albedo_range, default=None, metavar="LO[,HI]",
+                        help="the same for the thick neck finishes of --scenes varied-pet-finish bottles (default: as "
+                             "--glass-scatter)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
     parser.add_argument("--scenes", choices=sorted(RECIPES), default=run.scenes,
                         help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
@@ -96,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
                            rgb_spp=args.rgb_spp, save_ir=args.ir, scenes=args.scenes, denoise=args.denoise,
                            stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp, sgbm_mode=args.sgbm,
                                                       glass_scatter=args.glass_scatter,
-                                                      thin_plastic_scatter=args.thin_plastic_scatter))
+                                                      thin_plastic_scatter=args.thin_plastic_scatter,
+                                                      neck_scatter=args.neck_scatter))
     try:
         if args.merge:
             path = merge(args.out, args.n, settings, args.merge)

@@ -33,6 +33,7 @@ class FrameData:
     timings: dict[str, float] = field(default_factory=dict)
     glass_scatter: float = 0.0  # the albedo drawn for the glass surfaces' scattering of the projector's dots
     thin_plastic_scatter: float | None = None  # that of the thin-walled plastic objects (None: glass's)
+    neck_scatter: float | None = None  # that of plastic bottles' neck finishes (None: glass's)
 
 
 def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
@@ -51,15 +52,16 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
     t = time.perf_counter()
     rig = sensor.ir_rig(camera, config)
     scatter, thin_scatter = glass_scatter(config, seed), thin_plastic_scatter(config, seed)
+    neck = neck_scatter(config, seed)
     ir = renderer.render_ir_pair(rig, scene.ir["projector_power"], scene.ir["ambient"], config.ir_spp, seed * 2 + 1,
-                                 scene.ir.get("lamp_ir", 0.0), scatter, thin_scatter)
+                                 scene.ir.get("lamp_ir", 0.0), scatter, thin_scatter, neck)
     times["ir"] = time.perf_counter() - t
     t = time.perf_counter()
     ir_left, ir_right = sensor.expose(ir[0], ir[1], rng, scene.ir["gain"], scene.ir["read_noise"], config)
     raw = sensor.stereo_depth(ir_left, ir_right, rig, config, camera.size)
     times["stereo"] = time.perf_counter() - t
     return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times, scatter,
-                     thin_scatter)
+                     thin_scatter, neck)
 
 
 def glass_scatter(config: sensor.StereoConfig, seed: int) -> float:
@@ -72,6 +74,11 @@ def thin_plastic_scatter(config: sensor.StereoConfig, seed: int) -> float | None
     """The thin-walled plastic objects' scattering albedo (`config.thin_plastic_scatter`), or None when they
     scatter as glass does; its own generator too."""
     return None if config.thin_plastic_scatter is None else _draw(config.thin_plastic_scatter, seed, 17)
+
+
+def neck_scatter(config: sensor.StereoConfig, seed: int) -> float | None:
+    """The neck finishes' scattering albedo (`config.neck_scatter`), or None when they scatter as glass does."""
+    return None if config.neck_scatter is None else _draw(config.neck_scatter, seed, 19)
 
 
 def _draw(bounds: tuple[float, float], seed: int, stream: int) -> float:

@@ -30,7 +30,8 @@ RUN_FILE = "synth_run.json"  # the settings of the run, per split folder; a resu
 SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
 # Settings added after runs were first recorded, with the value those runs were made with.
 SETTINGS_ADDED_LATER = {"scenes": "tabletop", "denoise": "high"}
-STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_plastic_scatter": None}
+STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_plastic_scatter": None,
+                      "neck_scatter": None}
 RECIPE_ADDED_LATER = {"thin_plastic_p": 0.0, "neck_finish": False}
 DENOISE_QUALITIES = ("high", "balanced", "fast")
 
@@ -66,7 +67,7 @@ class RunSettings:
         if self.denoise not in DENOISE_QUALITIES:
             raise ValueError(f"unknown denoise quality {self.denoise!r}; "
                              f"expected one of {', '.join(DENOISE_QUALITIES)}")
-        for name in ("glass_scatter", "thin_plastic_scatter"):
+        for name in ("glass_scatter", "thin_plastic_scatter", "neck_scatter"):
             bounds = getattr(self.stereo, name)
             if bounds is not None and not 0 <= bounds[0] <= bounds[1] <= 1:
                 raise ValueError(f"{name.replace('_', ' ')} range must satisfy 0 <= low <= high <= 1, "
@@ -81,8 +82,9 @@ class RunSettings:
         d = dataclasses.asdict(self)
         d["size"] = list(self.size)
         d["stereo"]["glass_scatter"] = list(self.stereo.glass_scatter)
-        if self.stereo.thin_plastic_scatter is not None:
-            d["stereo"]["thin_plastic_scatter"] = list(self.stereo.thin_plastic_scatter)
+        for name in ("thin_plastic_scatter", "neck_scatter"):
+            if getattr(self.stereo, name) is not None:
+                d["stereo"][name] = list(getattr(self.stereo, name))
         d["recipe"] = scene_module.RECIPES[self.scenes].as_json()  # what the recipe's name stood for
         return d
 

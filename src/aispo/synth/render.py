@@ -252,14 +252,16 @@ class Renderer:
 
     def render_ir_pair(self, rig, power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0,
                        glass_scatter: float = 0.0,
-                       thin_plastic_scatter: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                       thin_plastic_scatter: float | None = None,
+                       neck_scatter: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Linear IR radiance of the left and right cameras of `rig` (`sensor.IRRig`), each (H, W) float32.
 
         Both cameras render in one launch (Mitsuba's `batch` sensor: one kernel, ~30 % less than two). The
         projector sits at `rig.projector_pose` and shines its pattern with `power`; `ambient` is a dim
         uniform IR illumination (room light); `lamp_ir` scales what the scene's lamps and environment emit
         in IR; `glass_scatter` the projector light glass surfaces scatter (`ir_integrator`), and
-        `thin_plastic_scatter` (None: the same) that of the thin-walled plastic objects.
+        `thin_plastic_scatter` (None: the same) that of the thin-walled plastic objects, `neck_scatter` (None: the
+        same) that of their neck finishes.
         """
         mi, dr = self.mi, self.dr
         h, w = rig.size
@@ -284,7 +286,7 @@ class Renderer:
             scatter[self._thin_plastic_shape] = thin_plastic_scatter
         self._ir_integrator.glass_scatter = mi.Float(scatter)
         self._ir_integrator.neck_plane = mi.Float(self._neck_plane.ravel())
-        self._ir_integrator.neck_scatter = dr.opaque(mi.Float, glass_scatter)
+        self._ir_integrator.neck_scatter = dr.opaque(mi.Float, glass_scatter if neck_scatter is None else neck_scatter)
         image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
                           seed=int(seed) & 0x7FFFFFFF)
         image = np.array(image, np.float32)[..., 0]

@@ -46,6 +46,8 @@ class StereoConfig:
     # the same for glassware with clear plastic's thin walls; None: the glass's draw. Real PET bottles show no dots
     # on their bodies (docs/data-engine.md, Thin clear plastic), so a plastic-bottle recipe sets it to 0
     thin_plastic_scatter: tuple[float, float] | None = None
+    # the same for the thick neck finishes of `varied-pet-finish` bottles; None: the glass's draw
+    neck_scatter: tuple[float, float] | None = None
     sgbm_mode: str = "3way"  # OpenCV's 3-direction SGBM (~2.5x faster than "sgbm", the same failure statistics)
 
 

@@ -116,6 +116,8 @@ def frame_record(frame: FrameData, split: str, slot_params: dict[int, dict], sav
     }
     if frame.thin_plastic_scatter is not None:
         record["thin_plastic_scatter"] = round(frame.thin_plastic_scatter, 4)
+    if frame.neck_scatter is not None:
+        record["neck_scatter"] = round(frame.neck_scatter, 4)
     if save_ir:
         record["ir"] = {"left": f"{prefix}_ir_l.png", "right": f"{prefix}_ir_r.png", "K": frame.rig.K.tolist(),
                         "size": list(frame.rig.size), "invalid_left_columns": frame.rig.pad,
