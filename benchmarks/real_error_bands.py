@@ -77,11 +77,14 @@ def band_row(part: np.ndarray, gt: np.ndarray, raw: np.ndarray, depths: dict[str
     if present.any():  # the returns: how many are the object's own surface, and how far off the rest are
         row["raw_right"] = round(float(raw_right(raw[present], gt[present])), 3)
         row["raw_signed_median_mm"] = round(float(np.median(raw[present] - gt[present]) * 1000), 1)
+    right = present & (np.abs(raw - gt) <= RIGHT_RELATIVE * gt)
     for name, depth in depths.items():
         error = depth[part] - gt[part]
         row[name] = {"median_m": round(float(np.median(depth[part])), 3),
                      "mae_mm": round(float(np.abs(error).mean() * 1000), 1),
                      "signed_mm": round(float(error.mean() * 1000), 1)}
+        if right.any():  # does the method keep the sensor's right returns, or overwrite them?
+            row[name]["mae_where_raw_right_mm"] = round(float(np.abs(depth[right] - gt[right]).mean() * 1000), 1)
     return row
 
 
