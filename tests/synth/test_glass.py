@@ -3,6 +3,7 @@ pixels, because the projector pattern lands on the table behind the glass."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 
 import numpy as np
@@ -30,6 +31,16 @@ def _big_glass_scene(size: tuple[int, int]) -> scene.Scene:
 
 
 SIZE = (128, 128)
+
+
+@contextlib.contextmanager
+def _restoring(renderer: Renderer, fixture_scene: scene.Scene):
+    """Lets a test load its own scenes into the module's renderer; the fixture's scene is back afterwards (the
+    module's other tests render it with this renderer)."""
+    try:
+        yield
+    finally:
+        renderer.set_scene(fixture_scene)
 
 
 @pytest.fixture(scope="module")
@@ -110,12 +121,10 @@ def test_thin_plastic_reads_through_to_the_table_more_exactly_and_shows_less_tha
     scenes = {"table": dataclasses.replace(glass, instances=[]), "glass": glass,
               "plastic": _tumbler_scene(objects.THIN_PLASTIC_WALL_M[0])}
     frames = {}
-    try:
+    with _restoring(renderer, big_glass):
         for name, sc in scenes.items():
             renderer.set_scene(sc)
             frames[name] = frame.render_frame(renderer, sc, 0, seed=11, config=config)
-    finally:
-        renderer.set_scene(big_glass)  # the module's other tests render the fixture's scene with this renderer
     table = frames["table"]
     stats = {}
     for name in ("glass", "plastic"):
@@ -144,12 +153,10 @@ def test_thin_plastic_scatter_applies_to_thin_walled_objects_only(glass_renderer
     plastic = _tumbler_scene(objects.THIN_PLASTIC_WALL_M[0])
     plastic.instances[0].shape.params["thin_plastic"] = True
     no_scatter = dataclasses.replace(scattering, glass_scatter=(0.0, 0.0))
-    try:
+    with _restoring(renderer, big_glass):
         renderer.set_scene(plastic)
         frames = {name: frame.render_frame(renderer, plastic, 0, seed=11, config=config)
                   for name, config in (("scatters", scattering), ("off", plastic_off), ("none", no_scatter))}
-    finally:
-        renderer.set_scene(big_glass)  # the module's other tests render the fixture's scene with this renderer
     assert np.array_equal(frames["off"].ir_left, frames["none"].ir_left)
     pixels = frames["none"].instances == 1
     right = {name: float(np.mean(np.abs(fd.raw_depth[pixels] - fd.gt_depth[pixels]) <= 0.01))
@@ -189,14 +196,12 @@ def test_a_plastic_bottles_neck_finish_returns_its_own_depth_where_its_body_does
     config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2, glass_scatter=(0.5, 0.5),
                                  thin_plastic_scatter=(0.0, 0.0))
     stats = {}
-    try:
+    with _restoring(renderer, big_glass):
         for finish in (False, True):
             renderer.set_scene(sc := _pet_bottle_scene(finish))
             stats[finish] = _neck_and_body_right(renderer, sc, config)
         for name, albedo in (("neck off", 0.0), ("neck 1.0", 1.0)):
             stats[name] = _neck_and_body_right(renderer, sc, dataclasses.replace(config, neck_scatter=(albedo, albedo)))
-    finally:
-        renderer.set_scene(big_glass)  # the module's other tests render the fixture's scene with this renderer
     print("within 1 cm (top quarter, rest): without the neck finish, with it, its scatter 0 and 1:", stats)
     # measured: without 0.0 / 0.02, with 0.43 / 0.02
     assert stats[True][0] > stats[False][0] + 0.25

@@ -71,17 +71,19 @@ def glass_scatter(config: sensor.StereoConfig, seed: int) -> float:
 
 
 def thin_plastic_scatter(config: sensor.StereoConfig, seed: int) -> float | None:
-    """The thin-walled plastic objects' scattering albedo (`config.thin_plastic_scatter`), or None when they
-    scatter as glass does; its own generator too."""
-    return None if config.thin_plastic_scatter is None else _draw(config.thin_plastic_scatter, seed, 17)
+    """The thin-walled plastic objects' albedo (`config.thin_plastic_scatter`; None: they scatter as glass)."""
+    return _draw(config.thin_plastic_scatter, seed, 17)
 
 
 def neck_scatter(config: sensor.StereoConfig, seed: int) -> float | None:
-    """The neck finishes' scattering albedo (`config.neck_scatter`), or None when they scatter as glass does."""
-    return None if config.neck_scatter is None else _draw(config.neck_scatter, seed, 19)
+    """The neck finishes' albedo (`config.neck_scatter`; None: they scatter as glass does)."""
+    return _draw(config.neck_scatter, seed, 19)
 
 
-def _draw(bounds: tuple[float, float], seed: int, stream: int) -> float:
+def _draw(bounds: tuple[float, float] | None, seed: int, stream: int) -> float | None:
+    """Uniform in `bounds` from the frame's generator `stream` (each range its own), None for no range."""
+    if bounds is None:
+        return None
     lo, hi = bounds
     return float(np.random.default_rng([seed, stream]).uniform(lo, hi)) if hi > lo else float(lo)
 

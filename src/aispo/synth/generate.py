@@ -33,6 +33,7 @@ SETTINGS_ADDED_LATER = {"scenes": "tabletop", "denoise": "high"}
 STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_plastic_scatter": None,
                       "neck_scatter": None}
 RECIPE_ADDED_LATER = {"thin_plastic_p": 0.0, "neck_finish": False}
+SCATTER_RANGES = ("glass_scatter", "thin_plastic_scatter", "neck_scatter")  # StereoConfig's albedo ranges
 DENOISE_QUALITIES = ("high", "balanced", "fast")
 
 
@@ -67,7 +68,7 @@ class RunSettings:
         if self.denoise not in DENOISE_QUALITIES:
             raise ValueError(f"unknown denoise quality {self.denoise!r}; "
                              f"expected one of {', '.join(DENOISE_QUALITIES)}")
-        for name in ("glass_scatter", "thin_plastic_scatter", "neck_scatter"):
+        for name in SCATTER_RANGES:
             bounds = getattr(self.stereo, name)
             if bounds is not None and not 0 <= bounds[0] <= bounds[1] <= 1:
                 raise ValueError(f"{name.replace('_', ' ')} range must satisfy 0 <= low <= high <= 1, "
@@ -81,8 +82,7 @@ class RunSettings:
     def as_json(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["size"] = list(self.size)
-        d["stereo"]["glass_scatter"] = list(self.stereo.glass_scatter)
-        for name in ("thin_plastic_scatter", "neck_scatter"):
+        for name in SCATTER_RANGES:  # JSON lists, as a recorded run reads back
             if getattr(self.stereo, name) is not None:
                 d["stereo"][name] = list(getattr(self.stereo, name))
         d["recipe"] = scene_module.RECIPES[self.scenes].as_json()  # what the recipe's name stood for

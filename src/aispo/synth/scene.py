@@ -131,9 +131,9 @@ RECIPES["varied-plastics"] = dataclasses.replace(
 # glassware of `varied-upright`, half of the glassware thin-walled.
 RECIPES["varied-pet"] = dataclasses.replace(
     RECIPES["varied-plastics"], categories=RECIPES["varied-upright"].categories, lying_p=0.2, thin_plastic_p=0.5)
-# The real D435 frames' PET bottles return depth on their threaded necks (88 % of the top band, all of it right)
-# and none on their bodies (docs/data-engine.md): `varied-pet` whose plastic bottles keep a thick neck finish that
-# scatters the dots as glass does. Meant with `aispo synth --thin-plastic-scatter 0` (bodies that do not).
+# The real D435 frames' PET bottles return depth on their threaded necks (89 % of the top band, 98 % of it right)
+# and almost none on their upper bodies (docs/data-engine.md): `varied-pet` whose plastic bottles keep a thick neck
+# finish that scatters the dots as glass does. Meant with `aispo synth --thin-plastic-scatter 0` (bodies that do not).
 RECIPES["varied-pet-finish"] = dataclasses.replace(RECIPES["varied-pet"], neck_finish=True)
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
