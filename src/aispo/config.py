@@ -39,6 +39,11 @@ class SwinConfig:
     window_size: int
     patch_size: int
     drop_path_rate: float
+    # The channels the raw-depth encoder reads, in order: "raw" (the raw depth), "fill" (the hole fill a
+    # fill_residual decoder corrects, so that the network sees what it adds its correction to), "mask" (the
+    # object mask). Models before v17 read the raw depth alone. "raw" comes first, so that a model fine-tuned
+    # from one with fewer channels starts as that model (`--init` zero-initialises the added channels).
+    inputs: tuple[str, ...] = ("raw",)
 
 
 @dataclass
@@ -52,6 +57,7 @@ class FusionConfig:
 
 
 DECODER_OUTPUTS = ("metric", "fill_residual")
+DEPTH_ENCODER_INPUTS = ("raw", "fill", "mask")
 CONFIDENCE_RESOLUTIONS = ("full", "half")
 
 
@@ -377,6 +383,8 @@ def _check_choices(config: Config) -> None:
         (getattr(model, "output", "metric"), "output")
     if output not in DECODER_OUTPUTS:
         raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")
+    if model.arch == "aispo":
+        _check_depth_encoder_inputs(model.depth_encoder.inputs)
     if model.arch == "aispo" and model.decoder.confidence_resolution not in CONFIDENCE_RESOLUTIONS:
         raise ConfigError(f"config key 'model.decoder.confidence_resolution': expected one of "
                           f"{CONFIDENCE_RESOLUTIONS}, got {model.decoder.confidence_resolution!r}")
@@ -385,6 +393,13 @@ def _check_choices(config: Config) -> None:
     if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":
         raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
                           f"model.input.multiple ({model.input.multiple})")
+
+
+def _check_depth_encoder_inputs(inputs: tuple[str, ...]) -> None:
+    unknown = [name for name in inputs if name not in DEPTH_ENCODER_INPUTS]
+    if unknown or not inputs or inputs[0] != "raw" or len(set(inputs)) != len(inputs):
+        raise ConfigError(f"config key 'model.depth_encoder.inputs': expected 'raw' first, then any of 'fill' and "
+                          f"'mask' once each, got {list(inputs)}")
 
 
 def _check_colour_jitter(jitter: ColourJitterConfig) -> None:

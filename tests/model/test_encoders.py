@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 import torch
 from safetensors.torch import save_file
@@ -62,3 +64,17 @@ def test_depth_encoder_stage_shapes():
     feats = enc(torch.rand(2, 1, 256, 256))
     assert [tuple(f.shape) for f in feats] == [(2, 32, 64, 64), (2, 64, 32, 32), (2, 128, 16, 16),
                                                (2, 256, 8, 8)]
+
+
+def test_depth_encoder_reads_the_fill_and_mask_it_is_configured_for():
+    cfg = replace(_tiny_cfg().depth_encoder, inputs=("raw", "fill", "mask"))
+    torch.manual_seed(0)
+    enc = DepthEncoder(cfg, (64, 64))
+    assert enc.swin.patch_embed.proj.weight.shape[1] == 3
+    raw, fill, mask = torch.rand(1, 1, 64, 64), torch.rand(1, 1, 64, 64), torch.rand(1, 1, 64, 64) > 0.5
+    first = enc(raw, fill, mask)[0]
+    assert first.shape == (1, 32, 16, 16)
+    assert not torch.allclose(enc(raw, fill + 0.3, mask)[0], first)  # the fill reaches the features
+    assert not torch.allclose(enc(raw, fill, ~mask)[0], first)  # and so does the mask
+    with pytest.raises(ValueError, match="reads the fill"):
+        enc(raw, None, mask)

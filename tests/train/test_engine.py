@@ -21,7 +21,7 @@ from aispo.checkpoint import load_model, load_tensors
 from aispo.config import load_config
 from aispo.data.io import read_depth, write_depth
 from aispo.train import Trainer, TrainingError, TrainOptions
-from aispo.train.engine import train_transform
+from aispo.train.engine import build_stage_model, train_transform
 from aispo.train.state import latest_checkpoint
 from tests.data.layouts import write_synthetic_frame
 from tests.data.test_transforms import tilted_plane_frame
@@ -113,6 +113,24 @@ def test_init_fine_tunes_a_model_and_starts_a_new_head_fresh(dataset, prior_run,
     assert json.loads((second / "run.json").read_text())["init"] == str(first)
     with pytest.raises(TrainingError, match="a 'shape_prior' model; stage completion trains 'aispo'"):
         Trainer(_opts("completion", dataset, tmp_path / "third", init=prior_run, max_steps=1)).fit()
+
+
+def test_init_into_a_depth_encoder_with_more_inputs_starts_as_the_model_it_came_from(dataset, prior_run, tmp_path):
+    """A model whose depth encoder also reads the fill and mask, fine-tuned from a raw-only one: the added
+    input channels start at zero, so before its first step it computes exactly what the old model did."""
+    first = tmp_path / "first"
+    Trainer(_opts("completion", dataset, first, prior=prior_run, epochs=1, lr=2e-3)).fit()
+    wider = replace(load_config(MICRO), model=replace(load_config(MICRO).model, depth_encoder=replace(
+        load_config(MICRO).model.depth_encoder, inputs=("raw", "fill", "mask"))))
+    model = build_stage_model("completion", wider, None, init=first)
+    old, _ = load_model(first / "model")
+    weight = model.depth_encoder.swin.patch_embed.proj.weight
+    assert weight.shape[1] == 3 and torch.equal(weight[:, 1:], torch.zeros_like(weight[:, 1:]))
+    torch.manual_seed(0)
+    rgb, raw = torch.rand(1, 3, 48, 64), torch.rand(1, 1, 48, 64) + 0.4
+    mask, fill = (torch.rand(1, 1, 48, 64) > 0.6).float(), torch.rand(1, 1, 48, 64) + 0.4
+    with torch.no_grad():
+        assert torch.equal(model.eval()(rgb, raw, mask, fill), old.eval()(rgb, raw, mask, fill))
 
 
 def test_a_fine_tune_without_prior_resumes_from_its_checkpoint(dataset, prior_run, tmp_path):

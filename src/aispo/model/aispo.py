@@ -97,10 +97,13 @@ class AISPO(nn.Module):
         return mask
 
     def forward_intermediates(self, rgb: torch.Tensor, raw_depth: torch.Tensor,
-                              mask: torch.Tensor | None = None) -> dict[str, list[torch.Tensor]]:
+                              mask: torch.Tensor | None = None,
+                              fill: torch.Tensor | None = None) -> dict[str, list[torch.Tensor]]:
         """The four-level features of every stream and of the fusion, each `(B, C, h, w)`."""
         mask = self._check_inputs(rgb, raw_depth, mask)
-        out = {"depth": self.depth_encoder(raw_depth)}
+        if "fill" in self.depth_encoder.inputs:
+            fill = base_of_correction(raw_depth, mask, fill, self.cfg.input.fill)
+        out = {"depth": self.depth_encoder(raw_depth, fill, mask)}
         if self.rgb_encoder is not None:
             out["rgb"] = self.rgb_encoder(rgb)
         if self.shape_encoder is not None:
@@ -108,9 +111,9 @@ class AISPO(nn.Module):
         out["fused"] = self.fusion(out["depth"], tuple(rgb.shape[-2:]), rgb=out.get("rgb"), shape=out.get("shape"))
         return out
 
-    def forward_features(self, rgb: torch.Tensor, raw_depth: torch.Tensor,
-                         mask: torch.Tensor | None = None) -> list[torch.Tensor]:
-        return self.forward_intermediates(rgb, raw_depth, mask)["fused"]
+    def forward_features(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
+                         fill: torch.Tensor | None = None) -> list[torch.Tensor]:
+        return self.forward_intermediates(rgb, raw_depth, mask, fill)["fused"]
 
     def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
                 fill: torch.Tensor | None = None,
@@ -119,9 +122,9 @@ class AISPO(nn.Module):
         and for `input.fill: inpaint` the hole fill `(B, 1, H, W)` metres -> completed depth `(B, 1, H, W)`
         in metres, in [0, max_depth]; with `with_confidence` (a model with `decoder.confidence`) also the
         `(B, 1, H, W)` confidence logits (training uses them; `inference` turns them into probabilities)."""
-        fused = self.forward_features(rgb, raw_depth, mask)
-        if self.cfg.decoder.output == "fill_residual":
+        if self.cfg.decoder.output == "fill_residual" or "fill" in self.depth_encoder.inputs:
             fill = base_of_correction(raw_depth, mask, fill, self.cfg.input.fill)
+        fused = self.forward_features(rgb, raw_depth, mask, fill)
         return self.decoder(fused, out_size=tuple(raw_depth.shape[-2:]), fill=fill, with_confidence=with_confidence)
 
     def inference(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,

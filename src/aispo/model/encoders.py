@@ -76,7 +76,8 @@ class RGBEncoder(nn.Module):
 
 
 class DepthEncoder(nn.Module):
-    """ψ: Swin on one depth channel; the outputs of its four stages as `(B, C_i, H/4/2^i, W/4/2^i)`."""
+    """ψ: Swin on the raw depth (and, as `cfg.inputs` lists, the hole fill and the object mask); the outputs of
+    its four stages as `(B, C_i, H/4/2^i, W/4/2^i)`."""
 
     timm_name = "swin_base_patch4_window7_224.ms_in22k_ft_in1k"
 
@@ -87,7 +88,7 @@ class DepthEncoder(nn.Module):
         kwargs = _pretrained_kwargs(pretrained, weights)
         self.swin = timm.create_model(
             self.timm_name,
-            in_chans=1,
+            in_chans=len(cfg.inputs),
             img_size=tuple(input_size),
             strict_img_size=False,  # any size: timm pads windows and odd stages
             patch_size=cfg.patch_size,
@@ -100,17 +101,32 @@ class DepthEncoder(nn.Module):
             **kwargs,
         )
         self.channels = [cfg.embed_dim * 2**i for i in range(len(cfg.depths))]
+        self.inputs = tuple(cfg.inputs)
 
-    def _inputs(self, raw_depth: torch.Tensor) -> torch.Tensor:
+    def _inputs(self, raw_depth: torch.Tensor, fill: torch.Tensor | None,
+                mask: torch.Tensor | None) -> torch.Tensor:
         # Metres scaled to about [0, 1]; missing pixels stay exactly 0.
-        return raw_depth / self.max_depth
+        channels = {"raw": lambda: raw_depth / self.max_depth,
+                    "fill": lambda: _required(fill, "fill") / self.max_depth,
+                    "mask": lambda: _required(mask, "mask").to(raw_depth.dtype)}
+        return torch.cat([channels[name]() for name in self.inputs], dim=1)
 
-    def forward_intermediates(self, raw_depth: torch.Tensor) -> list[torch.Tensor]:
+    def forward_intermediates(self, raw_depth: torch.Tensor, fill: torch.Tensor | None = None,
+                              mask: torch.Tensor | None = None) -> list[torch.Tensor]:
+        """raw_depth `(B, 1, H, W)` metres; fill `(B, 1, H, W)` metres and mask `(B, 1, H, W)` when `inputs`
+        names them."""
         return self.swin.forward_intermediates(
             # norm=True applies Swin's final LayerNorm to the last stage, as its classifier would see it.
-            self._inputs(raw_depth), indices=len(self.channels), norm=True, output_fmt="NCHW",
+            self._inputs(raw_depth, fill, mask), indices=len(self.channels), norm=True, output_fmt="NCHW",
             intermediates_only=True,
         )
 
-    def forward(self, raw_depth: torch.Tensor) -> list[torch.Tensor]:
-        return self.forward_intermediates(raw_depth)
+    def forward(self, raw_depth: torch.Tensor, fill: torch.Tensor | None = None,
+                mask: torch.Tensor | None = None) -> list[torch.Tensor]:
+        return self.forward_intermediates(raw_depth, fill, mask)
+
+
+def _required(x: torch.Tensor | None, name: str) -> torch.Tensor:
+    if x is None:
+        raise ValueError(f"DepthEncoder: this encoder reads the {name} (depth_encoder.inputs), none was given")
+    return x

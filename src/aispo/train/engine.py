@@ -98,7 +98,27 @@ def initialise_from(model: nn.Module, init: Path, stage: str) -> list[str]:
     found, _, _ = read_checkpoint_config(folder)
     if found != KINDS[stage]:
         raise TrainingError(f"--init {init}: a '{found}' model; stage {stage} trains '{KINDS[stage]}' models")
-    return load_state(model, load_tensors(folder / WEIGHTS_NAME), f"--init {folder}", allow_missing=True)
+    state = widen_input_channels(model, load_tensors(folder / WEIGHTS_NAME), f"--init {folder}")
+    return load_state(model, state, f"--init {folder}", allow_missing=True)
+
+
+def widen_input_channels(model: nn.Module, state: dict[str, torch.Tensor], source: str) -> dict[str, torch.Tensor]:
+    """Convolutions of `model` that read more input channels than the same weights in `state` (a depth encoder
+    given the hole fill as well as the raw depth): the file's weights go to the first channels, the added ones
+    start at zero, so the fine-tuned model starts as the one it came from."""
+    own = model.state_dict()
+    widened = dict(state)
+    for key, value in state.items():
+        mine = own.get(key)
+        if (mine is None or mine.ndim != 4 or value.ndim != 4 or value.shape[1] >= mine.shape[1]
+                or value.shape[:1] + value.shape[2:] != mine.shape[:1] + mine.shape[2:]):
+            continue
+        wider = torch.zeros_like(mine)
+        wider[:, :value.shape[1]] = value
+        widened[key] = wider
+        print(f"{source}: {key} reads {mine.shape[1]} input channels, the file {value.shape[1]}: "
+              f"the added ones start at zero", file=sys.stderr)
+    return widened
 
 
 def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path | None = None,
