@@ -4,7 +4,8 @@
 
 Each run is a fresh process (`python -m aispo.cli complete ...`: imports, model load, reading the frame,
 completion, writing the whole output set), timed from outside; peak memory is the child's maximum resident
-set size. With --onnx, the same for `--backend onnxruntime` on that export. Records the load average, machine
+set size. Rows: `--backend auto` (the default: ONNX Runtime for a checkpoint with a model.onnx) and `--backend
+torch`, each with and without preview.png. With --onnx, the same for `--backend onnxruntime` on that export. Records the load average, machine
 and commit; writes benchmarks/results/startup.json and the `startup` section of docs/status.md.
 """
 
@@ -69,8 +70,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-doc", action="store_true")
     args = parser.parse_args(argv)
     load_before = os.getloadavg()
-    # preview.png (matplotlib) is the slowest output; without it the run ends right after the depth is written
-    rows = [measure(args.checkpoint, "torch", args.runs, preview) for preview in (True, False)]
+    # "auto" is what a user gets (ONNX Runtime when the checkpoint has a model.onnx, as the bundled one does);
+    # preview.png is the slowest output; without it the run ends right after the depth and cloud are written.
+    rows = [measure(args.checkpoint, backend, args.runs, preview) for backend in ("auto", "torch")
+            for preview in (True, False)]
     if args.onnx is not None:
         rows += [measure(args.onnx, "onnxruntime", args.runs, preview) for preview in (True, False)]
     result = record("startup", load_before, frame="ClearGrasp D435 000000080, 1280x720", rows=rows)
