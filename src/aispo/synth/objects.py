@@ -176,7 +176,8 @@ def bottle(rng, code, wall_m=(0.0015, 0.0025), neck_wall_m=None):
     walls = wall
     if neck_wall_m is not None:
         params["neck_wall"] = neck_wall = rng.uniform(*neck_wall_m)
-        walls = np.where(outer[:, 1] >= h_body + h_shoulder - 1e-9, neck_wall, wall)
+        params["neck_base"] = h_body + h_shoulder  # where the finish starts, object z (render.neck_plane)
+        walls = np.where(outer[:, 1] >= params["neck_base"] - 1e-9, neck_wall, wall)
     return meshes.thin_wall(outer, walls, base), params
 
 

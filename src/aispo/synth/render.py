@@ -320,7 +320,7 @@ def neck_plane(inst: Instance) -> np.ndarray:
     if not params.get("neck_wall"):
         return _no_necks(1)[0]
     axis = inst.pose[:3, 2]  # the bottle's axis: object z
-    base = inst.pose[:3, :3] @ np.array([0.0, 0.0, params["height"] - params["neck_height"]]) + inst.pose[:3, 3]
+    base = inst.pose[:3, :3] @ np.array([0.0, 0.0, params["neck_base"]]) + inst.pose[:3, 3]
     return np.array([*axis, axis @ base], np.float32)
 
 
