@@ -29,6 +29,7 @@ from aispo.data import open_dataset  # noqa: E402
 from aispo.evaluate import evaluate, markdown_table  # noqa: E402
 from aispo.methods import get_method  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
+from aispo.synth.generate import SCATTER_RANGES  # noqa: E402
 
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 BUNDLED_RECORD = REPO / "benchmarks" / "results" / "bundled_model.json"
@@ -219,11 +220,35 @@ def source_lines(data: str) -> list[str]:
             continue
         run = json.loads(run_file.read_text())
         frames = sum(1 for _ in folder.glob("*/*_frame.json"))
-        scatter = run["stereo"].get("glass_scatter") or [0.0, 0.0]
+        ranges = ", ".join(f"{name.replace('_', ' ')} {r[0]:g}-{r[-1]:g} (`--{name.replace('_', '-')}`)"
+                           for name in SCATTER_RANGES if (r := run["stereo"].get(name)) is not None)
         lines.append(f"  - `{spec}`: {frames} frames on disk at export, recipe `{run.get('scenes')}`, "
-                     f"seed {run['seed']}, glass scatter {scatter[0]:g}-{scatter[-1]:g} "
-                     "(`aispo synth --glass-scatter`)")
+                     f"seed {run['seed']}, {ranges or 'glass scatter 0-0 (`--glass-scatter`)'}")
     return lines
+
+
+# What each recipe (`aispo synth --scenes`) draws, in a sentence; docs/data-engine.md has the distributions.
+RECIPE_NOTES = {
+    "varied": "1-12 glass, metal and diffuse objects (flat and lying ones included), cameras at 0.25-1.5 m and "
+              "25-90 degrees with the fields of view of six RGB-D cameras, a simulated active-stereo sensor",
+    "varied-upright": "`varied` with upright bottles, jars, cups and tumblers three times as frequent",
+    "varied-plastics": "`varied` with black and glossy opaque plastics (cases, lids, wallets)",
+    "varied-pet": "`varied-plastics` with the upright glassware of `varied-upright`, half of it thin-walled clear "
+                  "plastic (PET bottles, cups, boxes)",
+    "varied-pet-finish": "`varied-pet` whose thin plastic bottles keep a thick neck finish that scatters the "
+                         "projector's dots as glass does",
+}
+
+
+def recipe_sentence(data: str) -> str:
+    """The recipes of the training sources, each with what it draws."""
+    recipes = []
+    for spec in dict.fromkeys(data.split(",")):
+        run_file = REPO / spec.removeprefix("synthetic:") / "train" / "synth_run.json"
+        if run_file.is_file():
+            recipes.append(json.loads(run_file.read_text()).get("scenes"))
+    notes = [f"`{name}`: {RECIPE_NOTES.get(name, 'see docs/data-engine.md')}" for name in dict.fromkeys(recipes)]
+    return "The engine's recipes (docs/data-engine.md): " + "; ".join(notes) + "." if notes else ""
 
 
 def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
@@ -246,10 +271,7 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         "## Data",
         f"- `aispo synth`: {info.get('train_frames')} training frames at {config.model.input.size[0]}x"
         f"{config.model.input.size[1]}, validation on split `val` of the first source, metrics on split `test` "
-        "(object shapes never in train). The engine's `varied` recipe: 1-12 glass, metal and diffuse objects "
-        "(flat and lying ones included), cameras at 0.25-1.5 m and 25-90 degrees with the fields of view of six "
-        "RGB-D cameras, a simulated active-stereo sensor (see docs/data-engine.md); `varied-upright`: the same with "
-        "upright bottles, jars, cups and tumblers three times as frequent.",
+        "(object shapes never in train). " + recipe_sentence(info.get("data", "")),
         f"- Data source: `{info.get('data')}` (a source named twice is drawn twice as often):",
         *source_lines(info.get("data", "")),
         "",
