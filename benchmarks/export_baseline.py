@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+BUNDLED_AISPO = REPO / "src" / "aispo" / "checkpoints" / "aispo-tiny-synth"
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from export_bundled import compare, copy_model, source_lines  # noqa: E402
@@ -29,6 +30,18 @@ from aispo.checkpoint import read_checkpoint_config  # noqa: E402
 def _row(result: dict) -> str:
     o = result["object"]
     return f"| {result['method']} | {o['mae'] * 1000:.1f} | {o['delta_105']:.1f} |"
+
+
+def budget_line(info: dict, run: dict) -> str:
+    """The baseline's last training beside the bundled AISPO's last fine-tune: data, steps, wall time."""
+    _, _, aispo = read_checkpoint_config(BUNDLED_AISPO)
+    same = "the same data" if aispo.get("data") == run.get("data") else f"`{aispo.get('data')}`"
+    return (f"- Budget: the bundled tiny AISPO's last fine-tune had {aispo.get('steps')} steps of "
+            f"{aispo.get('global_batch')} frames, {aispo.get('wall_time_s', 0) / 60:.0f} min, on {same}; this "
+            f"baseline {info.get('steps')} steps of {info.get('global_batch')}, "
+            f"{info.get('wall_time_s', 0) / 60:.0f} min"
+            + (". Both were fine-tuned from earlier models (`--init`), AISPO along the longer line of them."
+               if info.get("init") and aispo.get("init") else "."))
 
 
 def card(info: dict, run: dict, results: dict, machine: dict) -> str:
@@ -48,8 +61,7 @@ def card(info: dict, run: dict, results: dict, machine: dict) -> str:
         + (f"fine-tuned from `{info['init']}`" if info.get("init") else "from scratch")
         + f", wall time {info.get('wall_time_s', 0) / 60:.0f} min on "
         f"{machine['cpu']} ({machine['cores']} cores), commit {info.get('commit')}.",
-        "- Budget: the tiny AISPO it is compared with was fine-tuned over several sessions (its model card); this "
-        "baseline had fewer steps, so the comparison favours AISPO by its longer training.",
+        budget_line(info, run),
         "",
         "## Results (measured by `benchmarks/export_baseline.py`), object pixels, native resolution",
         "",
