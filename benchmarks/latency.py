@@ -152,7 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--dtypes", default="fp32,bf16",
-                        help="torch rows' dtypes (a CPU without AMX emulates bf16 ~10x slower: fp32 there)")
+                        help="torch rows' dtypes (a CPU without amx_bf16 or avx512_bf16 emulates bf16 ~10x slower: "
+                             "fp32 there)")
     parser.add_argument("--compile", default="", metavar="PRESETS",
                         help="also time these presets in bf16 through torch.compile (comma-separated; the "
                              "compile time is reported)")
