@@ -5,8 +5,9 @@
 Each run is a fresh process (`python -m aispo.cli complete ...`: imports, model load, reading the frame,
 completion, writing the whole output set), timed from outside; peak memory is the child's maximum resident
 set size. Rows: `--backend auto` (the default: ONNX Runtime for a checkpoint with a model.onnx) and `--backend
-torch`, each with and without preview.png. With --onnx, the same for `--backend onnxruntime` on that export. Records the load average, machine
-and commit; writes benchmarks/results/startup.json and the `startup` section of docs/status.md.
+torch`, each with and without preview.png. With --onnx, the same for `--backend onnxruntime` on that export.
+Records the load average, machine and commit; writes benchmarks/results/startup.json and the `startup` section
+of docs/status.md.
 """
 
 from __future__ import annotations

@@ -20,9 +20,12 @@ ONNX_NAME = "model.onnx"
 
 class TorchNetwork:
     """An `nn.Module` (the AISPO network or a baseline) on `device`, under bf16 autocast when `bf16` (then its
-    linear and convolution weights are stored in bf16, in place: `aispo.model.precision.cast_for_bf16`)."""
+    linear and convolution weights are stored in bf16, in place: `aispo.model.precision.cast_for_bf16`).
+    `compile`: run its forward through `torch.compile` (inductor, static shapes). The first call compiles for
+    about a minute on a 2-core CPU, and every new input size compiles again; after that the tiny preset runs
+    ~25-35 % faster (`benchmarks/latency.py --compile`): worth it for a stream of same-size frames only."""
 
-    def __init__(self, model, device: str = "cpu", bf16: bool | None = None):
+    def __init__(self, model, device: str = "cpu", bf16: bool | None = None, compile: bool = False):
         import inspect
 
         from .model.precision import cast_for_bf16
@@ -36,6 +39,11 @@ class TorchNetwork:
         self.bf16 = device.startswith("cuda") if bf16 is None else bf16
         if self.bf16:
             cast_for_bf16(self.model)  # in place: the weights autocast would otherwise cast on every call
+        self.forward = self.model.inference
+        if compile:
+            import torch
+
+            self.forward = torch.compile(self.model.inference, dynamic=False)
 
     def __call__(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         import torch
@@ -44,7 +52,7 @@ class TorchNetwork:
                    if name in self.takes}
         with torch.inference_mode(), torch.autocast(device_type=self.device.split(":")[0], dtype=torch.bfloat16,
                                                     enabled=self.bf16):
-            outputs = self.model.inference(**tensors)
+            outputs = self.forward(**tensors)
         return {name: out.float().cpu().numpy() for name, out in zip(self.output_names, outputs)}
 
 

@@ -84,8 +84,8 @@ class DepthCompleter:
     with. `model` is the PyTorch module when the backend is torch, else None."""
 
     def __init__(self, model, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None,
-                 segmenter=None, flip_average: bool = False):
-        self.network = model if isinstance(model, OnnxNetwork) else TorchNetwork(model, device, bf16)
+                 segmenter=None, flip_average: bool = False, compile: bool = False):
+        self.network = model if isinstance(model, OnnxNetwork) else TorchNetwork(model, device, bf16, compile)
         self.model = getattr(self.network, "model", None)
         self.device = device
         self.input_spec = input_spec
@@ -96,13 +96,15 @@ class DepthCompleter:
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
-                        backend: str = "torch", segmenter="bundled", flip_average: bool = False) -> DepthCompleter:
+                        backend: str = "torch", segmenter="bundled", flip_average: bool = False,
+                        compile: bool = False) -> DepthCompleter:
         """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
         ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported.
         segmenter: the mask predictor for frames without a mask: "bundled" (the bundled one, if this install
         has it), a segmenter checkpoint folder, a predictor object (`aispo.sam2_adapter.Sam2MaskRefiner`), or
         None (no mask: only the sensor's holes are filled). flip_average: average with the mirrored frame's
-        prediction (see `__init__`)."""
+        prediction (see `__init__`). compile: the PyTorch backend through `torch.compile` (a minute's compiling
+        on the first frame; `aispo.backends.TorchNetwork`)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
@@ -113,10 +115,13 @@ class DepthCompleter:
                 raise CheckpointError(f"{folder}: a '{kind}' checkpoint, not a depth-completion model")
             if device != "cpu":
                 raise ValueError(f"backend 'onnxruntime' runs on the CPU here, got device {device!r}")
+            if compile:
+                raise ValueError("compile=True is for the torch backend; ONNX Runtime optimises its graph itself")
             return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", segmenter=masks,
                        flip_average=flip_average)
         model, config = load_model(folder, kind="aispo")
-        return cls(model, config.model.input, device, bf16, segmenter=masks, flip_average=flip_average)
+        return cls(model, config.model.input, device, bf16, segmenter=masks, flip_average=flip_average,
+                   compile=compile)
 
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
         """The network's outputs at the input resolution, each (H, W) float32: "depth" in metres and, for a

@@ -84,6 +84,10 @@ CATALOGUE = [  # (what, argument overrides (None = drop the argument), extra fla
     ("intrinsics of another aspect", {"--intrinsics": "K_other_aspect.json"}, [], "another aspect ratio"),
     ("checkpoint missing", {}, ["--checkpoint", "/nowhere/model"], "checkpoint folder not found"),
     ("missing --depth", {"--depth": None}, [], "give --rgb and --depth (files, folders or globs), or --bag"),
+    ("compile on ONNX Runtime", {}, ["--compile", "--backend", "onnxruntime"],
+     "--compile runs PyTorch; it cannot be combined with --backend onnxruntime"),
+    ("bf16 on ONNX Runtime", {}, ["--bf16", "--backend", "onnxruntime"],
+     "--bf16 runs PyTorch; it cannot be combined with --backend onnxruntime"),
 ]
 
 

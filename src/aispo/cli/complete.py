@@ -17,11 +17,12 @@ import sys
 from pathlib import Path
 
 from .options import (
-    add_flip_average_argument,
+    add_inference_arguments,
     add_output_arguments,
     add_sam2_arguments,
+    open_completer,
     output_options,
-    resolve_backend,
+    segmenter_option,
 )
 
 
@@ -61,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32; auto "
                              "(default): onnxruntime on the CPU when the folder has a model.onnx (faster per frame "
                              "than PyTorch's float32, and a start-up of ~1 s instead of ~4 s), else torch")
-    add_flip_average_argument(parser)
+    add_inference_arguments(parser)
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
 
@@ -121,22 +122,6 @@ def read_frame(rgb_path: Path, depth_path: Path, mask_path: Path | None, args: a
     return rgb, raw, mask, K
 
 
-def _segmenter(args: argparse.Namespace):
-    """The mask predictor `--segmenter` (and `--sam2`) name for DepthCompleter.from_pretrained: "bundled", a
-    folder, a SAM 2 refiner of one, or None for "none"."""
-    segmenter = None if args.segmenter == "none" else args.segmenter
-    if getattr(args, "sam2", None) is None:
-        return segmenter
-    from ..infer import load_segmenter
-    from ..sam2_adapter import Sam2Error, Sam2MaskRefiner
-
-    base = load_segmenter(segmenter, args.device)
-    if base is None:
-        raise Sam2Error("--sam2 takes its box prompts from the segmenter's mask; this install has no segmenter "
-                        "(or --segmenter none was given)")
-    return Sam2MaskRefiner.from_files(args.sam2, base, args.sam2_config, args.device)
-
-
 def _no_mask_note(completer) -> str:
     if completer.segmenter is not None:
         return "note: no --mask given: the segmenter predicts the transparent/specular pixels (written as mask.png)"
@@ -153,8 +138,6 @@ def _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask) -> di
 
 def run(args: argparse.Namespace) -> int:
     from .. import inputs
-    from ..bundled import bundled
-    from ..infer import DepthCompleter
     from ..outputs import check_output_folder, write_completion
 
     if args.bag is not None:
@@ -177,10 +160,7 @@ def run(args: argparse.Namespace) -> int:
     notes = inputs.Notes([])
     out = check_output_folder(args.out)
     rgb, raw, mask, K = read_frame(args.rgb, args.depth, args.mask, args, notes)
-    checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    backend = resolve_backend(args.backend, checkpoint, args.device)
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=backend,
-                                               segmenter=_segmenter(args), flip_average=args.flip_average)
+    completer, checkpoint = open_completer(args, segmenter_option(args))
     if args.mask is None:
         notes.add(_no_mask_note(completer))
     for line in notes.lines:
@@ -198,16 +178,11 @@ def run_batch(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from .. import atomic, inputs
-    from ..bundled import bundled
-    from ..infer import DepthCompleter
     from ..outputs import BATCH, check_output_folder, write_completion
 
     pairs = frame_pairs(args)
     out = check_output_folder(args.out, marker=BATCH)
-    checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device,
-                                               backend=resolve_backend(args.backend, checkpoint, args.device),
-                                               segmenter=_segmenter(args), flip_average=args.flip_average)
+    completer, checkpoint = open_completer(args, segmenter_option(args))
     if args.mask is None:
         print(_no_mask_note(completer), file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .options import add_flip_average_argument, add_output_arguments
+    from .options import add_inference_arguments, add_output_arguments
 
     parser.add_argument("--out", required=True, type=Path, help="folder for one output set per saved frame")
     parser.add_argument("--playback", type=Path, help="a recording (.db3 or .bag) instead of a camera")
@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", choices=("auto", "torch", "onnxruntime"), default="auto",
                         help="as for aispo complete: auto is onnxruntime on the CPU when the folder has model.onnx")
     parser.add_argument("--segmenter", default="bundled", help="bundled, a segmenter folder, or none")
-    add_flip_average_argument(parser)
+    add_inference_arguments(parser)
     add_output_arguments(parser)
     parser.add_argument("--device", default="cpu")
 
@@ -45,17 +45,11 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1, name: str 
     from tqdm import tqdm
 
     from .. import atomic
-    from ..bundled import bundled
-    from ..infer import DepthCompleter
     from ..outputs import BATCH, check_output_folder, write_completion
-    from .options import output_options, resolve_backend
+    from .options import open_completer, output_options, segmenter_option
 
     out = check_output_folder(args.out, marker=BATCH)
-    checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    segmenter = None if args.segmenter == "none" else args.segmenter
-    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device,
-                                               backend=resolve_backend(args.backend, checkpoint, args.device),
-                                               segmenter=segmenter, flip_average=args.flip_average)
+    completer, checkpoint = open_completer(args, segmenter_option(args))
     out.mkdir(parents=True, exist_ok=True)
     saved = []
     bar = tqdm(desc="complete", unit="frame", dynamic_ncols=True, total=source.max_frames)

@@ -20,10 +20,44 @@ def add_output_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
 
 
-def add_flip_average_argument(parser: argparse.ArgumentParser) -> None:
+def add_inference_arguments(parser: argparse.ArgumentParser) -> None:
+    """How the network runs: test-time flip averaging, and PyTorch's faster paths for streams."""
     parser.add_argument("--flip-average", action="store_true",
                         help="also complete the mirrored frame and average the two (twice the network time; "
                              "a few %% lower error, docs/results.md)")
+    parser.add_argument("--compile", action="store_true",
+                        help="PyTorch through torch.compile: about a minute of compiling on the first frame, then "
+                             "~25-35 %% faster per frame; for streams of one frame size (implies --backend torch)")
+    parser.add_argument("--bf16", action="store_true",
+                        help="PyTorch in bf16: ~1.4x faster on a CPU with native bf16 (amx_bf16, avx512_bf16), "
+                             "~10x slower on one without; outputs differ by bf16 rounding (implies --backend torch)")
+
+
+def open_completer(args: argparse.Namespace, segmenter):
+    """The `DepthCompleter` a command's options name (--checkpoint, default the bundled model; --backend,
+    --device, --flip-average, --compile, --bf16) with `segmenter` for frames without a mask.
+    Returns (completer, checkpoint)."""
+    import sys
+
+    from ..bundled import bundled
+    from ..infer import DepthCompleter
+
+    checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
+    torch_only = [name for name in ("compile", "bf16") if getattr(args, name, False)]
+    if torch_only and args.backend == "onnxruntime":
+        raise ValueError(f"--{torch_only[0]} runs PyTorch; it cannot be combined with --backend onnxruntime")
+    backend = "torch" if torch_only else resolve_backend(args.backend, checkpoint, args.device)
+    if getattr(args, "bf16", False) and args.device == "cpu":
+        from ..runtime import cpu_bf16_instructions
+
+        if not cpu_bf16_instructions():
+            print("aispo: note: this CPU has no native bf16 (amx_bf16 or avx512_bf16): --bf16 is emulated and "
+                  "slower than float32 here", file=sys.stderr)
+    completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=backend,
+                                               bf16=True if getattr(args, "bf16", False) else None,
+                                               segmenter=segmenter, flip_average=args.flip_average,
+                                               compile=getattr(args, "compile", False))
+    return completer, checkpoint
 
 
 def probability(text: str) -> float:
@@ -60,3 +94,19 @@ def add_sam2_arguments(parser: argparse.ArgumentParser) -> None:
                              "publishes them, or .safetensors; the sam2 extra), one box prompt per object")
     parser.add_argument("--sam2-config", default=None, help="SAM 2 size (tiny, small, base_plus, large) or config "
                                                             "path in the sam2 package (default: from the file name)")
+
+
+def segmenter_option(args: argparse.Namespace):
+    """The mask predictor `--segmenter` (and `--sam2`) name for DepthCompleter.from_pretrained: "bundled", a
+    folder, a SAM 2 refiner of one, or None for "none"."""
+    segmenter = None if args.segmenter == "none" else args.segmenter
+    if getattr(args, "sam2", None) is None:
+        return segmenter
+    from ..infer import load_segmenter
+    from ..sam2_adapter import Sam2Error, Sam2MaskRefiner
+
+    base = load_segmenter(segmenter, args.device)
+    if base is None:
+        raise Sam2Error("--sam2 takes its box prompts from the segmenter's mask; this install has no segmenter "
+                        "(or --segmenter none was given)")
+    return Sam2MaskRefiner.from_files(args.sam2, base, args.sam2_config, args.device)
