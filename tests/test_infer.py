@@ -270,3 +270,19 @@ def test_flip_average_is_the_mean_of_the_frame_and_its_mirror_and_mirror_equivar
         assert np.allclose(out[name], (a[name] + b[name][:, ::-1]) / 2, atol=1e-6)
         assert np.abs(a[name] - b[name][:, ::-1]).max() > 1e-4  # the untrained network is not mirror-symmetric
     assert np.allclose(averaged.predict(*mirror)["depth"][:, ::-1], out["depth"], atol=1e-5)
+
+
+def test_cli_complete_flip_averages_by_default_and_one_pass_on_request(checkpoint, frame_files, tmp_path):
+    """`aispo complete` runs the frame and its mirror (a single frame waits for its result); --no-flip-average one
+    pass, as `aispo live` does by default."""
+    rgb, raw, mask = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"]), read_mask(frame_files["mask"])
+    expected = {flip: DepthCompleter.from_pretrained(checkpoint, segmenter=None, flip_average=flip)
+                .complete(rgb, raw, mask).depth for flip in (True, False)}
+    assert np.abs(expected[True] - expected[False]).max() > 1e-4
+    for flag, flip in ((None, True), ("--no-flip-average", False)):
+        out = tmp_path / str(flip)
+        assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
+                    str(frame_files["mask"]), "--checkpoint", str(checkpoint), "--backend", "torch", "--no-preview",
+                    "--out", str(out), *([flag] if flag else [])]) == 0
+        np.testing.assert_allclose(np.load(out / "depth.npy"), expected[flip], atol=1e-6)
+        assert json.loads((out / "summary.json").read_text())["flip_average"] is flip

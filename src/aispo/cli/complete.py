@@ -62,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32; auto "
                              "(default): onnxruntime on the CPU when the folder has a model.onnx (faster per frame "
                              "than PyTorch's float32, and a start-up of ~1 s instead of ~4 s), else torch")
-    add_inference_arguments(parser)
+    add_inference_arguments(parser, flip_average=True)
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
 
@@ -133,7 +133,7 @@ def _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask) -> di
     return {"rgb": str(rgb_path), "depth": str(depth_path), "mask": str(mask_path) if mask_path else None,
             "intrinsics": str(args.intrinsics) if args.intrinsics else None, "checkpoint": str(checkpoint),
             "size": list(raw.shape), "mask_fraction": float(mask.mean()) if mask is not None else 0.0,
-            "raw_missing_fraction": float((raw == 0).mean())}
+            "raw_missing_fraction": float((raw == 0).mean()), "flip_average": bool(args.flip_average)}
 
 
 def run(args: argparse.Namespace) -> int:

@@ -20,11 +20,14 @@ def add_output_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
 
 
-def add_inference_arguments(parser: argparse.ArgumentParser) -> None:
-    """How the network runs: test-time flip averaging, and PyTorch's faster paths for streams."""
-    parser.add_argument("--flip-average", action="store_true",
-                        help="also complete the mirrored frame and average the two (twice the network time; "
-                             "a few %% lower error, docs/results.md)")
+def add_inference_arguments(parser: argparse.ArgumentParser, flip_average: bool = False) -> None:
+    """How the network runs: test-time flip averaging (on by default where `flip_average`: `aispo complete`, whose
+    frames wait for the result; off for camera streams, where it would halve the frame rate), and PyTorch's
+    faster paths for streams."""
+    parser.add_argument("--flip-average", action=argparse.BooleanOptionalAction, default=flip_average,
+                        help="also complete the mirrored frame and average the two: twice the network time, "
+                             "a lower mean MAE on every real and synthetic set measured (docs/results.md; "
+                             "default: %(default)s)")
     parser.add_argument("--compile", action="store_true",
                         help="PyTorch through torch.compile: about a minute of compiling on the first frame, then "
                              "~25-35 %% faster per frame; for streams of one frame size (implies --backend torch)")
