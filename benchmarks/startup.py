@@ -24,7 +24,6 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from doc_sections import publish, record  # noqa: E402
 
 FRAME = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 RESULTS = REPO / "benchmarks" / "results"
@@ -77,6 +76,10 @@ def main(argv: list[str] | None = None) -> int:
             for preview in (True, False)]
     if args.onnx is not None:
         rows += [measure(args.onnx, "onnxruntime", args.runs, preview) for preview in (True, False)]
+    # Imported only now: it imports PyTorch (machine facts), and a child forked from a process that holds PyTorch
+    # reports that process's resident set as its own peak (Linux keeps ru_maxrss across fork and exec).
+    from doc_sections import publish, record
+
     result = record("startup", load_before, frame="ClearGrasp D435 000000080, 1280x720", rows=rows)
     lines = [f"`aispo complete` on a 1280x720 D435 frame, fresh process each run, "
              f"`python benchmarks/startup.py` (load average {load_before[0]:.2f} before, commit "
