@@ -1,6 +1,9 @@
 """`aispo serve`: the web page (gradio, the `web` extra) on http://HOST:PORT.
 
     aispo serve [--port 7860] [--host 127.0.0.1] [--checkpoint DIR] [--backend onnxruntime]
+
+The model runs as `aispo complete` runs it (the same --backend, --flip-average, --compile and --bf16 options and
+defaults), so a frame gives the page the depth the command line gives it.
 """
 
 from __future__ import annotations
@@ -11,19 +14,22 @@ import argparse
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (0.0.0.0: every interface)")
     parser.add_argument("--port", type=int, default=7860)
+    from .options import add_inference_arguments
+
     parser.add_argument("--checkpoint", default=None, help="checkpoint folder (default: the bundled model)")
-    parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch")
+    parser.add_argument("--backend", choices=("auto", "torch", "onnxruntime"), default="auto",
+                        help="as for aispo complete: auto is onnxruntime on the CPU when the folder has model.onnx")
     parser.add_argument("--segmenter", default="bundled", help="bundled, a segmenter folder, or none")
+    parser.add_argument("--device", default="cpu")
+    add_inference_arguments(parser, flip_average=True)
 
 
 def make_app(args: argparse.Namespace):
-    from ..bundled import bundled
-    from ..infer import DepthCompleter
     from ..web import build_app
+    from .options import open_completer, segmenter_option
 
-    checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    segmenter = None if args.segmenter == "none" else args.segmenter
-    return build_app(DepthCompleter.from_pretrained(checkpoint, backend=args.backend, segmenter=segmenter))
+    completer, _ = open_completer(args, segmenter_option(args))
+    return build_app(completer)
 
 
 def run(args: argparse.Namespace) -> int:
