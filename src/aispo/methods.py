@@ -88,7 +88,7 @@ def _learned(default: str, predicted_mask: bool = False, flip_average: bool = Fa
     """A trained network (AISPO or the U-Net baseline) through aispo.infer: the network's depth on the mask and
     the holes, the sensor's where it measured outside the mask. The mask is the frame's own, or with
     `predicted_mask` the bundled segmenter's (what a user without masks gets; the frame's mask is not used);
-    `flip_average`: averaged with the mirrored frame's prediction (`aispo complete --flip-average`)."""
+    `flip_average`: averaged with the mirrored frame's prediction (what `aispo complete` does by default)."""
 
     def factory(checkpoint: Path | None) -> DepthMethod:
         from aispo.bundled import bundled
