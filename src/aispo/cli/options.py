@@ -38,7 +38,7 @@ def add_inference_arguments(parser: argparse.ArgumentParser, flip_average: bool 
 
 def open_completer(args: argparse.Namespace, segmenter):
     """The `DepthCompleter` a command's options name (--checkpoint, default the bundled model; --backend,
-    --device, --flip-average, --compile, --bf16) with `segmenter` for frames without a mask.
+    --device, and those of `add_inference_arguments`) with `segmenter` for frames without a mask.
     Returns (completer, checkpoint)."""
     import sys
 
@@ -46,20 +46,20 @@ def open_completer(args: argparse.Namespace, segmenter):
     from ..infer import DepthCompleter
 
     checkpoint = args.checkpoint or str(bundled("aispo-tiny-synth"))
-    torch_only = [name for name in ("compile", "bf16") if getattr(args, name, False)]
+    torch_only = [name for name in ("compile", "bf16") if getattr(args, name)]
     if torch_only and args.backend == "onnxruntime":
         raise ValueError(f"--{torch_only[0]} runs PyTorch; it cannot be combined with --backend onnxruntime")
     backend = "torch" if torch_only else resolve_backend(args.backend, checkpoint, args.device)
-    if getattr(args, "bf16", False) and args.device == "cpu":
+    if args.bf16 and args.device == "cpu":
         from ..runtime import cpu_bf16_instructions
 
         if not cpu_bf16_instructions():
             print("aispo: note: this CPU has no native bf16 (amx_bf16 or avx512_bf16): --bf16 is emulated and "
                   "slower than float32 here", file=sys.stderr)
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=backend,
-                                               bf16=True if getattr(args, "bf16", False) else None,
+                                               bf16=True if args.bf16 else None,
                                                segmenter=segmenter, flip_average=args.flip_average,
-                                               compile=getattr(args, "compile", False))
+                                               compile=args.compile)
     return completer, checkpoint
 
 
