@@ -222,7 +222,7 @@ def test_changed_pixels_and_the_workspace_limit(checkpoint, frame_files, tmp_pat
 def test_confidence_map_is_written_and_can_thin_the_cloud(checkpoint, frame_files, tmp_path):
     import cv2
 
-    completer = DepthCompleter.from_pretrained(checkpoint)
+    completer = DepthCompleter.from_pretrained(checkpoint, flip_average=True)  # as aispo complete runs by default
     rgb, raw = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"])
     mask = cv2.imread(str(frame_files["mask"]), cv2.IMREAD_GRAYSCALE) > 0
     confidence = completer.complete(rgb, raw, mask).confidence
