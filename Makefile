@@ -4,7 +4,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test demo bench-latency bench-synth clean
+.PHONY: setup test demo docs-screenshot bench-latency bench-synth clean
 
 setup: $(STAMP)
 
@@ -32,6 +32,10 @@ test: setup
 
 demo: setup
 	$(VENV)/bin/aispo demo --out demo_out
+
+# docs/img/web.png: the web page as its browser test sees it (a plain test run writes nothing in the tree)
+docs-screenshot: setup
+	AISPO_DOCS_SCREENSHOT=1 $(PY) -m pytest -q tests/test_web.py
 
 bench-synth: setup
 	$(PY) benchmarks/synth_throughput.py

@@ -1,8 +1,10 @@
 """The web page in a real headless Chromium: load the bundled example, complete it, see the preview, the point
-cloud and the downloads; a bad upload shows its error on the page. A screenshot is kept for the docs."""
+cloud and the downloads; a bad upload shows its error on the page. `make docs-screenshot` keeps the
+screenshot for the docs."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import socket
 import time
@@ -96,9 +98,8 @@ def test_the_page_completes_the_example_in_a_real_browser(server, tmp_path):
     assert src and ("preview" in src or src.startswith("data:image"))
     assert cloud_painted > 0.03, f"the point-cloud panel stayed blank ({cloud_painted:.1%} painted)"
     assert shot.stat().st_size > 50_000
-    docs = Path(__file__).resolve().parents[1] / "docs" / "img" / "web.png"
-    if docs.parent.is_dir():
-        shutil.copyfile(shot, docs)  # the picture docs/status.md shows: the page as this test saw it
+    if os.environ.get("AISPO_DOCS_SCREENSHOT") == "1":  # `make docs-screenshot`: a test run leaves the tree clean
+        shutil.copyfile(shot, Path(__file__).resolve().parents[1] / "docs" / "img" / "web.png")
 
 
 def test_a_bad_upload_shows_its_error_on_the_page(server, tmp_path):
