@@ -16,9 +16,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import sys
-import time
+from functools import partial
 from pathlib import Path
 
 import torch
@@ -28,7 +27,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
-from latency import inputs_for  # noqa: E402
+from latency import inputs_for, median_ms  # noqa: E402
 
 from aispo.config import load_config  # noqa: E402
 from aispo.registry import create_model  # noqa: E402
@@ -42,13 +41,8 @@ def gemm_gflops(side: int, dtype: torch.dtype, runs: int) -> float:
     """Median GFLOP/s of `side` x `side` matrix products (2 side³ FLOPs each) after two warm-up products."""
     g = torch.Generator().manual_seed(0)
     a, b = (torch.randn(side, side, generator=g).to(dtype) for _ in range(2))
-    seconds = []
-    for i in range(runs + 2):
-        start = time.perf_counter()
-        torch.mm(a, b)
-        if i >= 2:
-            seconds.append(time.perf_counter() - start)
-    return 2 * side**3 / statistics.median(seconds) / 1e9
+    median, _ = median_ms(partial(torch.mm, a, b), runs, warmup=2, sync=lambda: None)
+    return 2 * side**3 / (median / 1000) / 1e9
 
 
 def forward_gflop(preset: str, size: int) -> tuple[float, dict[str, float]]:
