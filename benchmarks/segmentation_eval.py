@@ -48,10 +48,16 @@ def mask_scores(frames, predictor: MaskPredictor) -> dict:
     per_frame = []
     for i in range(len(frames)):
         frame = frames[i]
-        predicted = predictor.predict(frame.rgb, frame.raw_depth).mask
+        prediction = predictor.predict(frame.rgb, frame.raw_depth)
+        predicted = prediction.mask
+        # Where the IoU goes: pixels marked that are not the object's, object pixels missed, and the transparent
+        # class alone (the union can be right while the class is wrong).
         per_frame.append({"frame": str(frame.source.get("id", i)), "iou": mask_iou(predicted, frame.mask),
                           "boundary_f": boundary_f_score(predicted, frame.mask),
-                          "true_fraction": float(frame.mask.mean()), "predicted_fraction": float(predicted.mean())})
+                          "true_fraction": float(frame.mask.mean()), "predicted_fraction": float(predicted.mean()),
+                          "false_positive_fraction": float((predicted & ~frame.mask).mean()),
+                          "missed_fraction": float((frame.mask & ~predicted).mean()),
+                          "transparent_class_iou": mask_iou(prediction.transparent > predictor.threshold, frame.mask)})
     return {"n": len(per_frame), "iou": float(np.mean([f["iou"] for f in per_frame])),
             "boundary_f": float(np.mean([f["boundary_f"] for f in per_frame])), "per_frame": per_frame}
 
