@@ -14,6 +14,7 @@ from aispo.losses import (
     confidence_loss,
     confidence_targets,
     shape_prior_loss,
+    silhouette_band,
     sobel_magnitude,
 )
 
@@ -105,6 +106,43 @@ def test_completion_loss_by_hand():
     assert out["full"].item() == pytest.approx(0.5)  # two valid pixels, both 0.5 off
     assert out["masked"].item() == pytest.approx(0.5)  # the only masked pixel with valid GT
     assert out["loss"].item() == pytest.approx(0.5 + 0.8 * 0.5)
+
+
+def test_silhouette_band_is_the_ring_either_side_of_the_outline():
+    mask = torch.zeros(1, 1, 12, 12)
+    mask[..., 4:8, 4:8] = 1  # a 4x4 square
+    band = silhouette_band(mask, radius=1)[0, 0]
+    expected = torch.zeros(12, 12, dtype=torch.bool)
+    expected[3:9, 3:9] = True  # dilated by 1
+    expected[5:7, 5:7] = False  # minus eroded by 1
+    assert torch.equal(band, expected)
+    # A mask that runs off the image edge is not outlined along the edge.
+    edge = torch.zeros(1, 1, 6, 6)
+    edge[..., :, :3] = 1
+    assert torch.equal(silhouette_band(edge, radius=1)[0, 0].any(dim=0),
+                       torch.tensor([False, False, True, True, False, False]))
+    assert not silhouette_band(torch.ones(1, 1, 6, 6)).any()
+    assert not silhouette_band(torch.zeros(1, 1, 6, 6)).any()
+    with pytest.raises(ValueError, match="radius"):
+        silhouette_band(mask, radius=0)
+
+
+def test_silhouette_term_penalises_a_smoothed_step_and_only_when_weighted():
+    gt = torch.full((1, 1, 16, 16), 1.0)
+    gt[..., 6:10, 6:10] = 0.8  # an object 20 cm in front of the table
+    mask = (gt < 0.9).float()
+    sharp, smooth = gt.clone(), torch.nn.functional.avg_pool2d(gt, 3, stride=1, padding=1, count_include_pad=False)
+    plain = completion_loss(smooth, gt, mask)
+    assert "silhouette" not in plain
+    weighted = completion_loss(smooth, gt, mask, beta_silhouette=2.0, silhouette_radius=1)
+    assert weighted["silhouette"].item() > 0.05  # the smoothed step is off by ~7-9 cm across the outline
+    assert weighted["loss"].item() == pytest.approx(plain["loss"].item() + 2.0 * weighted["silhouette"].item())
+    assert completion_loss(sharp, gt, mask, beta_silhouette=2.0)["loss"].item() == 0.0
+    # Its gradient reaches only the band's pixels.
+    pred = smooth.clone().requires_grad_(True)
+    completion_loss(pred, gt, mask, beta_full=0.0, beta_masked=0.0, beta_silhouette=1.0,
+                    silhouette_radius=1)["loss"].backward()
+    assert torch.equal(pred.grad[0, 0] != 0, silhouette_band(mask, 1)[0, 0])
 
 
 def test_loss_shape_errors_name_the_argument():

@@ -10,7 +10,10 @@ the whole image the tiny network of our training study collapsed to a flat outpu
 the constant prediction's 0.88 for 60 steps on 8 frames; per instance it fell to 0.68).
 
 Stage 2 (completion): L = 1.0 * L1(all valid GT pixels) + 0.8 * L1(object pixels with valid GT).
-Each L1 is a per-image mean, averaged over the batch, as the paper's (1/N) sum_i writes it.
+Each L1 is a per-image mean, averaged over the batch, as the paper's (1/N) sum_i writes it. An optional third
+term (weight `beta_silhouette`, 0 in the paper's presets) is the L1 on a band of pixels either side of the
+mask's outline: there the ground truth steps from the object to what lies behind it, and a network that smooths
+the step puts depth between the two, which a grasp planner reads as a wider object.
 """
 
 from __future__ import annotations
@@ -149,14 +152,31 @@ def shape_prior_loss(
     return {"loss": loss, "full": full, "masked": masked, "sobel": sobel, "aligned": aligned}
 
 
+def silhouette_band(mask: torch.Tensor, radius: int = 2) -> torch.Tensor:
+    """The pixels within `radius` pixels (chessboard distance) of the outline of a (B, 1, H, W) mask, on both
+    sides of it: dilation minus erosion. Returns (B, 1, H, W) bool; all False where the mask is empty or full."""
+    check_image("mask", mask, channels=1)
+    if radius < 1:
+        raise ValueError(f"radius: expected >= 1 pixel, got {radius}")
+    inside = (as_float_mask("mask", mask) > 0).float()
+    size = 2 * radius + 1
+    dilated = F.max_pool2d(inside, size, stride=1, padding=radius)
+    # Erosion as the dilation of the outside; padding with "outside" would erode the image border too.
+    eroded = 1.0 - F.max_pool2d(F.pad(1.0 - inside, (radius,) * 4, mode="replicate"), size, stride=1)
+    return (dilated - eroded) > 0.5
+
+
 def completion_loss(
     pred: torch.Tensor,
     gt_depth: torch.Tensor,
     mask: torch.Tensor,
     beta_full: float = 1.0,
     beta_masked: float = 0.8,
+    beta_silhouette: float = 0.0,
+    silhouette_radius: int = 2,
 ) -> dict[str, torch.Tensor]:
-    """Stage-2 loss over (B, 1, H, W) metres: L1 on all valid GT + L1 on the object pixels with valid GT."""
+    """Stage-2 loss over (B, 1, H, W) metres: L1 on all valid GT + L1 on the object pixels with valid GT
+    (+ L1 on the valid pixels of the mask's `silhouette_band` when `beta_silhouette` > 0)."""
     check_image("pred", pred, channels=1)
     if pred.shape != gt_depth.shape or pred.shape != mask.shape:
         raise ValueError(f"pred {tuple(pred.shape)}, gt_depth {tuple(gt_depth.shape)} and mask "
@@ -166,7 +186,11 @@ def completion_loss(
     objects = valid & (as_float_mask("mask", mask) > 0)
     full = _masked_l1(pred, gt, valid)
     masked = _masked_l1(pred, gt, objects)
-    return {"loss": beta_full * full + beta_masked * masked, "full": full, "masked": masked}
+    out = {"loss": beta_full * full + beta_masked * masked, "full": full, "masked": masked}
+    if beta_silhouette > 0:
+        out["silhouette"] = _masked_l1(pred, gt, valid & silhouette_band(mask, silhouette_radius))
+        out["loss"] = out["loss"] + beta_silhouette * out["silhouette"]
+    return out
 
 
 DELTA_CONFIDENT = 1.05  # a pixel's depth is "right" when max(pred / gt, gt / pred) < 1.05 (the delta-1.05 metric)
