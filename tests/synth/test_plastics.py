@@ -31,8 +31,9 @@ def box_frames() -> dict[str, tuple[frame.FrameData, str]]:
     config = sensor.StereoConfig()
     renderer = Renderer(SIZE, sensor.pattern_for(SIZE[1], config, 0), config.projector_fov_deg, rgb_spp=4)
     out = {}
-    for name, p in (("bright matte", 0.0), ("black glossy", 1.0)):
-        sc = _box_scene(materials.sample_appearance(np.random.default_rng(1), "diffuse", dark_p=p, glossy_p=p))
+    for name, p, vivid in (("bright matte", 0.0, 0.0), ("black glossy", 1.0, 0.0), ("vivid glossy", 0.0, 1.0)):
+        sc = _box_scene(materials.sample_appearance(np.random.default_rng(1), "diffuse", dark_p=p,
+                                                    glossy_p=max(p, vivid), vivid_p=vivid))
         renderer.set_scene(sc)
         fd = frame.render_frame(renderer, sc, 0, seed=3, config=dataclasses.replace(config, ir_spp=2))
         out[name] = (fd, renderer.slot_of_instance[1])
@@ -63,3 +64,41 @@ def test_only_the_plastics_recipe_draws_black_and_glossy_objects():
     dark, glossy, n = shares("varied-plastics")
     assert n > 60 and 0.15 < dark < 0.45 and 0.35 < glossy < 0.65
     assert shares("varied")[:2] == (0.0, 0.0)
+
+
+def _saturation(rgb: np.ndarray) -> np.ndarray:
+    """HSV saturation of (..., 3) colours."""
+    rgb = rgb.astype(np.float64)
+    return 1 - rgb.min(axis=-1) / np.maximum(rgb.max(axis=-1), 1e-9)
+
+
+def test_vivid_textures_are_one_saturated_colour_the_procedural_ones_never_reach():
+    rng = np.random.default_rng(4)
+    vivid = [materials.vivid_texture(rng, 32) for _ in range(40)]
+    procedural = [materials.procedural_texture(rng, 32, materials.DIFFUSE_BRIGHTNESS) for _ in range(40)]
+    # Saturation of the mean colour, in sRGB as a camera shows it (linear 0.1 is sRGB 0.35).
+    srgb = [np.clip(t.mean(axis=(0, 1)), 0, 1) ** (1 / 2.2) for t in vivid + procedural]
+    vivid_s, procedural_s = _saturation(np.array(srgb[:40])), _saturation(np.array(srgb[40:]))
+    assert vivid_s.min() > 0.5 and np.median(vivid_s) > 0.7
+    assert np.median(procedural_s) < 0.45
+    assert all(t.std(axis=(0, 1)).max() < 0.05 * t.mean(axis=(0, 1)).max() for t in vivid)  # one colour
+
+
+def test_a_vivid_box_renders_saturated_and_keeps_its_depth(box_frames):
+    (bright, _), (vivid, slot) = box_frames["bright matte"], box_frames["vivid glossy"]
+    box = vivid.instances == 1
+    assert slot.startswith(materials.GLOSSY_SLOT + "_")
+    measured, plain = (float(np.median(_saturation(fd.rgb[box]))) for fd in (vivid, bright))
+    print(f"vivid box: median saturation {measured:.2f} (bright matte {plain:.2f}), missing {_missing(vivid):.3f}")
+    assert measured > 0.5 and plain < 0.4  # measured 0.70 and 0.35
+    assert _missing(vivid) < 0.15  # an opaque plastic in a saturated colour still returns the dots
+
+
+def test_only_the_vivid_recipe_draws_vivid_objects():
+    def share(recipe: str) -> float:
+        diffuse = [i for seed in range(60) for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
+                   if i.material == "diffuse"]
+        return float(np.mean([i.appearance.get("vivid", False) for i in diffuse]))
+
+    assert 0.2 < share("varied-pet-vivid") < 0.5  # 0.5 of the diffuse objects that are not dark (0.3)
+    assert share("varied-pet-finish") == 0.0

@@ -9,6 +9,7 @@ recipe without glossy objects, render as before.
 
 from __future__ import annotations
 
+import colorsys
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,12 @@ GLOSSY_SLOT = "plastic"
 PLASTIC_IOR = 1.49  # acrylic; polystyrene and polycarbonate are 1.55-1.59
 DIFFUSE_BRIGHTNESS = (0.1, 0.85)  # per channel, of a diffuse object's two texture colours
 DARK_BRIGHTNESS = (0.01, 0.06)  # black plastic, rubber, dark cases: what an IR projector's dots vanish on
+# Vivid plastics (bowls, cups, cases, toys): one saturated sRGB colour, hue anywhere, saturation and value drawn
+# here. DIFFUSE_BRIGHTNESS draws each linear channel from 0.1 up (sRGB 89 up), so no texture of the engine was
+# ever as saturated as a pink bowl or a red cup (a channel near linear 0.01-0.05): the segmenter, never shown
+# one, marked them as glass on the real frames.
+VIVID_SATURATION = (0.65, 1.0)
+VIVID_VALUE = (0.55, 1.0)
 
 
 def slot_names() -> list[tuple[str, str]]:
@@ -73,10 +80,11 @@ def slot_parameters(name: str, material: str) -> dict[str, Any]:
 
 
 def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0.0,
-                      glossy_p: float = 0.0) -> dict[str, Any]:
+                      glossy_p: float = 0.0, vivid_p: float = 0.0) -> dict[str, Any]:
     """Per-scene values of one object's material: tint, roughness or texture. A diffuse object is dark with
-    chance `dark_p` and glossy with chance `glossy_p` (then `finish` and a roughness `alpha`); at 0 neither
-    draws a number, so recipes without them sample exactly as before."""
+    chance `dark_p`, else one vivid colour (`vivid_texture`) with chance `vivid_p`, and glossy with chance
+    `glossy_p` (then `finish` and a roughness `alpha`); at 0 none of them draws a number, so recipes without
+    them sample exactly as before."""
     if material == "transparent":
         tint = 1.0 - rng.uniform(0.0, 0.12) * rng.dirichlet(np.ones(3)) * 3
         return {"tint": np.clip(tint, 0.6, 1.0).round(4).tolist()}
@@ -85,10 +93,17 @@ def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0
         return {"alpha": round(float(rng.uniform(0.02, 0.15)), 4), "tint": tint.round(4).tolist()}
     if material == "diffuse":
         dark = dark_p > 0 and rng.uniform() < dark_p
-        texture = procedural_texture(rng, TEXTURE_SIZE["object"], DARK_BRIGHTNESS if dark else DIFFUSE_BRIGHTNESS)
+        vivid = not dark and vivid_p > 0 and rng.uniform() < vivid_p
+        if vivid:
+            texture = vivid_texture(rng, TEXTURE_SIZE["object"])
+        else:
+            texture = procedural_texture(rng, TEXTURE_SIZE["object"],
+                                         DARK_BRIGHTNESS if dark else DIFFUSE_BRIGHTNESS)
         appearance: dict[str, Any] = {"texture": texture}
         if dark:
             appearance["dark"] = True
+        if vivid:
+            appearance["vivid"] = True
         if glossy_p > 0 and rng.uniform() < glossy_p:
             appearance.update(finish="glossy", alpha=round(float(rng.uniform(0.02, 0.3)), 4))
         return appearance
@@ -119,6 +134,16 @@ def procedural_texture(rng: np.random.Generator, size: int, brightness: tuple[fl
     t = t + rng.uniform(0.02, 0.15) * _smooth_noise(rng, size, cells=size // 4)
     texture = base[None, None] * (1 - t[..., None]) + other[None, None] * t[..., None]
     return np.clip(texture, 0.01, 0.95).astype(np.float32)
+
+
+def vivid_texture(rng: np.random.Generator, size: int) -> np.ndarray:
+    """One saturated colour (HSV hue uniform, saturation `VIVID_SATURATION`, value `VIVID_VALUE`, in sRGB) with
+    a faint mottle of 1-3 %, as moulded plastic has; (size, size, 3) float32 linear reflectance."""
+    hue, saturation, value = rng.uniform(0, 1), rng.uniform(*VIVID_SATURATION), rng.uniform(*VIVID_VALUE)
+    rgb = np.array(colorsys.hsv_to_rgb(hue, saturation, value))
+    linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    mottle = 1 + rng.uniform(0.01, 0.03) * _smooth_noise(rng, size, cells=size // 8)
+    return np.clip(linear[None, None] * mottle[..., None], 0.002, 0.95).astype(np.float32)
 
 
 def _smooth_noise(rng: np.random.Generator, size: int, cells: int) -> np.ndarray:

@@ -71,6 +71,7 @@ class Recipe:
     look: CameraLook | None = None  # a sampled colour-camera pipeline; None: plain auto-exposure and sRGB
     dark_diffuse_p: float = 0.0  # chance that a diffuse object is near-black (IR-absorbing: holes, not glass)
     glossy_diffuse_p: float = 0.0  # chance that a diffuse object has a glossy plastic finish
+    vivid_diffuse_p: float = 0.0  # chance that a diffuse object that is not dark has one saturated colour
     thin_plastic_p: float = 0.0  # chance that a glassware object has clear plastic's thin walls (PET, PP)
     neck_finish: bool = False  # thin plastic bottles keep a thick neck finish, which scatters as glass does
 
@@ -135,6 +136,11 @@ RECIPES["varied-pet"] = dataclasses.replace(
 # and almost none on their upper bodies (docs/data-engine.md): `varied-pet` whose plastic bottles keep a thick neck
 # finish that scatters the dots as glass does. Meant with `aispo synth --thin-plastic-scatter 0` (bodies that do not).
 RECIPES["varied-pet-finish"] = dataclasses.replace(RECIPES["varied-pet"], neck_finish=True)
+# The segmenter's false positives on the real D435 frames are vivid opaque plastics (a pink bowl, a pink-and-black
+# case, red cups on the Kinect frame): `varied-pet-finish` with more opaque objects, half of those not dark in one
+# saturated colour (`materials.vivid_texture`).
+RECIPES["varied-pet-vivid"] = dataclasses.replace(RECIPES["varied-pet-finish"], family_p=(0.4, 0.15, 0.45),
+                                                  vivid_diffuse_p=0.5)
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
@@ -268,7 +274,8 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
         used[material] += 1
         instances.append(Instance(len(instances) + 1, shape, material,
                                   materials.sample_appearance(rng, material, spec.dark_diffuse_p,
-                                                              spec.glossy_diffuse_p), pose))
+                                                              spec.glossy_diffuse_p, spec.vivid_diffuse_p),
+                                  pose))
     return instances
 
 
