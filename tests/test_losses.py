@@ -123,8 +123,13 @@ def test_silhouette_band_is_the_ring_either_side_of_the_outline():
                        torch.tensor([False, False, True, True, False, False]))
     assert not silhouette_band(torch.ones(1, 1, 6, 6)).any()
     assert not silhouette_band(torch.zeros(1, 1, 6, 6)).any()
+    assert torch.equal(silhouette_band(mask.bool(), radius=1)[0, 0], expected)  # bool masks as well
     with pytest.raises(ValueError, match="radius"):
         silhouette_band(mask, radius=0)
+    with pytest.raises(ValueError, match="mask"):
+        silhouette_band(torch.zeros(12, 12))  # no batch and channel axes
+    with pytest.raises(ValueError, match="mask"):
+        silhouette_band(mask * 0.5)  # a soft mask
 
 
 def test_silhouette_term_penalises_a_smoothed_step_and_only_when_weighted():

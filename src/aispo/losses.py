@@ -155,10 +155,10 @@ def shape_prior_loss(
 def silhouette_band(mask: torch.Tensor, radius: int = 2) -> torch.Tensor:
     """The pixels within `radius` pixels (chessboard distance) of the outline of a (B, 1, H, W) mask, on both
     sides of it: dilation minus erosion. Returns (B, 1, H, W) bool; all False where the mask is empty or full."""
-    check_image("mask", mask, channels=1)
     if radius < 1:
         raise ValueError(f"radius: expected >= 1 pixel, got {radius}")
-    inside = (as_float_mask("mask", mask) > 0).float()
+    inside = as_float_mask("mask", mask)  # bool or {0, 1}
+    check_image("mask", inside, channels=1)
     size = 2 * radius + 1
     dilated = F.max_pool2d(inside, size, stride=1, padding=radius)
     # Erosion as the dilation of the outside; padding with "outside" would erode the image border too.
