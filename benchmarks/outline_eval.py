@@ -1,0 +1,106 @@
+"""Depth on the objects' outlines against their interiors: where a completion that smooths across an edge goes wrong.
+
+    python benchmarks/outline_eval.py --data synthetic:data/grasp --split test \
+        --method v16=aispo --method v19=aispo:runs/v19-silhouette/model --method unet=unet \
+        [--width 2] [--json benchmarks/results/outline_eval.json]
+
+A grasp planner back-projects the completed depth inside the target's mask. Pixels on the mask's outline whose
+depth lies between the object and what is behind it become points beside the object, and the hand opens too wide
+for it. Per method and frame: MAE and δ1.05 on the outline (mask pixels within `--width` pixels of its edge, native
+resolution) and on the interior (the rest of the mask), then the mean over frames; both with valid ground truth.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from doc_sections import publish, record  # noqa: E402
+
+from aispo.data import open_dataset  # noqa: E402
+from aispo.methods import checked_depth, get_method  # noqa: E402
+
+
+def outline_and_interior(mask: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """(outline, interior) of an (H, W) bool mask: its pixels within `width` px (chessboard) of the edge, the rest."""
+    if width < 1:
+        raise ValueError(f"width: expected >= 1 pixel, got {width}")
+    inside = mask.astype(np.uint8)
+    # Border pixels count as inside the erosion's padding: a mask cut by the image edge has no outline there.
+    eroded = cv2.erode(inside, np.ones((2 * width + 1,) * 2, np.uint8), borderType=cv2.BORDER_REPLICATE) > 0
+    return mask & ~eroded, eroded
+
+
+def region_scores(depth: np.ndarray, gt: np.ndarray, region: np.ndarray) -> dict | None:
+    """MAE (m) and δ1.05 (%) of `depth` on the pixels of `region` with valid ground truth; None if there are none."""
+    ok = region & np.isfinite(gt) & (gt > 0)
+    if not ok.any():
+        return None
+    d, g = depth[ok].astype(np.float64), gt[ok].astype(np.float64)
+    ratio = np.maximum(d / g, g / np.maximum(d, 1e-6))
+    return {"mae": float(np.abs(d - g).mean()), "delta_105": float((ratio < 1.05).mean() * 100)}
+
+
+def mean_scores(rows: list[dict | None]) -> dict | None:
+    rows = [r for r in rows if r is not None]
+    if not rows:
+        return None
+    return {"n_images": len(rows), **{k: float(np.mean([r[k] for r in rows])) for k in ("mae", "delta_105")}}
+
+
+def measure(frames, method, name: str, width: int) -> dict:
+    outline, interior = [], []
+    for i in tqdm(range(len(frames)), desc=f"outline {name}", unit="frame"):
+        frame = frames[i]
+        if frame.gt_depth is None or not frame.mask.any():
+            continue
+        depth = checked_depth(name, method(frame), frame)
+        edge, inner = outline_and_interior(frame.mask, width)
+        outline.append(region_scores(depth, frame.gt_depth, edge))
+        interior.append(region_scores(depth, frame.gt_depth, inner))
+    return {"outline": mean_scores(outline), "interior": mean_scores(interior)}
+
+
+def _method_spec(text: str) -> tuple[str, str, Path | None]:
+    name, sep, rest = text.partition("=")
+    method, _, checkpoint = rest.partition(":")
+    if not sep or not name or not method:
+        raise argparse.ArgumentTypeError(f"expected NAME=METHOD[:CHECKPOINT] such as v19=aispo:runs/v19/model, "
+                                         f"got {text!r}")
+    return name, method, Path(checkpoint) if checkpoint else None
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/grasp")
+    parser.add_argument("--split", default="test")
+    parser.add_argument("--method", type=_method_spec, action="append", required=True,
+                        help="NAME=METHOD[:CHECKPOINT] (repeatable): METHOD as `aispo eval --method` takes it")
+    parser.add_argument("--width", type=int, default=2, help="outline width in pixels (default 2)")
+    parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "outline_eval.json")
+    args = parser.parse_args()
+    fmt, _, path = args.data.partition(":")
+    load_before = os.getloadavg()
+    frames = open_dataset(Path(path), format=fmt, split=args.split)
+    results = {}
+    for name, method, checkpoint in args.method:
+        results[name] = {"method": method, "checkpoint": str(checkpoint) if checkpoint else "bundled",
+                         **measure(frames, get_method(method, checkpoint), name, args.width)}
+        o, n = results[name]["outline"], results[name]["interior"]
+        print(f"{name}: outline {o['mae'] * 1000:.1f} mm / {o['delta_105']:.1f} %, "
+              f"interior {n['mae'] * 1000:.1f} mm / {n['delta_105']:.1f} % ({o['n_images']} frames)")
+    publish(record("outline_eval", load_before, data=args.data, split=args.split, width_px=args.width,
+                   methods=results), args.json)
+
+
+if __name__ == "__main__":
+    main()
