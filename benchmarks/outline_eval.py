@@ -17,8 +17,8 @@ import os
 import sys
 from pathlib import Path
 
-import cv2
 import numpy as np
+import torch
 from tqdm import tqdm
 
 REPO = Path(__file__).resolve().parents[1]
@@ -27,34 +27,24 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from doc_sections import publish, record  # noqa: E402
 
 from aispo.data import open_dataset  # noqa: E402
+from aispo.losses import silhouette_band  # noqa: E402
 from aispo.methods import checked_depth, get_method  # noqa: E402
+from aispo.metrics import depth_metrics, get_protocol, mean_over_images  # noqa: E402
+
+NATIVE = {"min_depth": get_protocol("native").min_depth, "max_depth": get_protocol("native").max_depth}
 
 
 def outline_and_interior(mask: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """(outline, interior) of an (H, W) bool mask: its pixels within `width` px (chessboard) of the edge, the rest."""
-    if width < 1:
-        raise ValueError(f"width: expected >= 1 pixel, got {width}")
-    inside = mask.astype(np.uint8)
-    # Border pixels count as inside the erosion's padding: a mask cut by the image edge has no outline there.
-    eroded = cv2.erode(inside, np.ones((2 * width + 1,) * 2, np.uint8), borderType=cv2.BORDER_REPLICATE) > 0
-    return mask & ~eroded, eroded
+    """(outline, interior) of an (H, W) bool mask: its pixels on the inner side of `silhouette_band` (the training
+    loss's band, so a mask cut by the image edge has no outline there), and the rest."""
+    band = silhouette_band(torch.from_numpy(mask)[None, None], width)[0, 0].numpy()
+    return mask & band, mask & ~band
 
 
-def region_scores(depth: np.ndarray, gt: np.ndarray, region: np.ndarray) -> dict | None:
-    """MAE (m) and δ1.05 (%) of `depth` on the pixels of `region` with valid ground truth; None if there are none."""
-    ok = region & np.isfinite(gt) & (gt > 0)
-    if not ok.any():
-        return None
-    d, g = depth[ok].astype(np.float64), gt[ok].astype(np.float64)
-    ratio = np.maximum(d / g, g / np.maximum(d, 1e-6))
-    return {"mae": float(np.abs(d - g).mean()), "delta_105": float((ratio < 1.05).mean() * 100)}
-
-
-def mean_scores(rows: list[dict | None]) -> dict | None:
-    rows = [r for r in rows if r is not None]
-    if not rows:
-        return None
-    return {"n_images": len(rows), **{k: float(np.mean([r[k] for r in rows])) for k in ("mae", "delta_105")}}
+def scores(rows: list[dict | None]) -> dict | None:
+    """`mean_over_images` of the per-frame metrics, with how many frames counted."""
+    mean = mean_over_images(rows)
+    return None if mean is None else {"n_images": sum(r is not None for r in rows), **mean}
 
 
 def measure(frames, method, name: str, width: int) -> dict:
@@ -65,9 +55,9 @@ def measure(frames, method, name: str, width: int) -> dict:
             continue
         depth = checked_depth(name, method(frame), frame)
         edge, inner = outline_and_interior(frame.mask, width)
-        outline.append(region_scores(depth, frame.gt_depth, edge))
-        interior.append(region_scores(depth, frame.gt_depth, inner))
-    return {"outline": mean_scores(outline), "interior": mean_scores(interior)}
+        outline.append(depth_metrics(depth, frame.gt_depth, edge, **NATIVE))
+        interior.append(depth_metrics(depth, frame.gt_depth, inner, **NATIVE))
+    return {"outline": scores(outline), "interior": scores(interior)}
 
 
 def _method_spec(text: str) -> tuple[str, str, Path | None]:
