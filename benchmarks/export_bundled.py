@@ -87,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
 
     model_dir = args.run / "model"
     _, config, info = read_checkpoint_config(model_dir)
+    previous = json.loads(BUNDLED_RECORD.read_text()) if BUNDLED_RECORD.is_file() else None
     run_record = args.run / "run.json"  # the learning rate the run used (`aispo train --lr` overrides the config's)
     if run_record.is_file():  # the learning rate and precision the run used, where the model's info lacks them
         run = json.loads(run_record.read_text())
@@ -95,7 +96,6 @@ def main(argv: list[str] | None = None) -> int:
         _, _, prior_info = read_checkpoint_config(args.prior / "model")
         prior_notes = None
     else:  # a fresh machine has no stage-1 run: the inherited encoder's record travels with the bundled model
-        previous = json.loads(BUNDLED_RECORD.read_text())
         prior_info = previous["prior_info"]
         prior_notes = [note for note in previous["limitations"] if note.startswith("The stage-1")]
     candidate = real_scores(model_dir)
@@ -137,11 +137,52 @@ def main(argv: list[str] | None = None) -> int:
               "beats_inpainting_on_each_real_frame": beats_inpaint_real, "machine": machine_info(),
               "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
     record["limitations"] = limitations(args.prior, args.data, config, prior_notes)
+    record["lineage"] = lineage(info, args.out, previous)
     atomic.write_json(BUNDLED_RECORD, record, indent=2)
     atomic.write_text(args.out / "MODEL_CARD.md", card(config, info, prior_info, results, met, beats_inpaint, record))
     print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}, "
           f"on each real frame: {beats_inpaint_real}")
     return 0
+
+
+def lineage(info: dict, out: Path, previous: dict | None) -> list[dict]:
+    """The stage-2 runs behind the model, oldest first, each with what it trained on and how the model it made
+    scored on the real frames. A run fine-tuned from the bundled folder (`aispo train --init`) inherits the
+    bundled model's lineage plus that model; a run trained from anything else starts a new one."""
+    init = info.get("init")
+    if previous is None or init is None or (REPO / init).resolve() != out.resolve():
+        return []
+    return [*previous.get("lineage", []), lineage_entry(previous)]
+
+
+def lineage_entry(record: dict) -> dict:
+    """One bundled model's stage-2 run, from its bundled_model.json record."""
+    info = record["info"]
+    real = record["results"]["real_cleargrasp"][-1]["object"]
+    return {"date": record["date"], "commit": info.get("commit"), "data": info.get("data"), "init": info.get("init"),
+            "steps": info.get("steps"), "global_batch": info.get("global_batch"), "lr": info.get("lr"),
+            "wall_time_s": info.get("wall_time_s"),
+            "real_object": {"mae": real["mae"], "delta_105": real["delta_105"]}}
+
+
+def lineage_lines(record: dict) -> list[str]:
+    """The model card's table of the fine-tunes behind the model, and their total."""
+    chain = record.get("lineage", [])
+    if not chain:
+        return []
+    rows = [*chain, lineage_entry(record)]
+    steps = sum(r.get("steps") or 0 for r in rows)
+    hours = sum(r.get("wall_time_s") or 0 for r in rows) / 3600
+    lines = ["", f"Stage 2 is a chain of {len(rows)} runs, each fine-tuned from the one before: {steps} steps and "
+             f"{hours:.1f} h of CPU in all (the last row is this model; real D435 scores as measured when each was "
+             "exported, so rows measured under older evaluation code can differ from a rerun):", "",
+             "| exported | data | steps | wall time (min) | real D435 MAE (mm) | real D435 δ1.05 (%) |",
+             "|---|---|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['date'][:10]} | `{r.get('data')}` | {r.get('steps')} | "
+                     f"{(r.get('wall_time_s') or 0) / 60:.0f} | {r['real_object']['mae'] * 1000:.1f} | "
+                     f"{r['real_object']['delta_105']:.1f} |")
+    return lines
 
 
 def prior_reference_losses(data: Path, config) -> dict[str, float]:
@@ -286,8 +327,9 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         + (f", fine-tuned from `{info['init']}` (`aispo train --init`)" if info.get("init") else "")
         + {True: ", under bf16 autocast.", False: ", in float32."}.get(info.get("amp_bf16"), "."),
         *([f"- Weights: {info['weight_average']}."] if info.get("weight_average") else []),
-        f"- Total {hours:.1f} h on {m['cpu']} ({m['cores']} cores), device {info.get('device')}, commit "
-        f"{info.get('commit')}.",
+        f"- This run: {hours:.1f} h with its stage 1 on {m['cpu']} ({m['cores']} cores), device "
+        f"{info.get('device')}, commit {info.get('commit')}.",
+        *lineage_lines(record),
         "",
         "## Results (measured by `benchmarks/export_bundled.py`)",
         "",
