@@ -37,17 +37,26 @@ TARGET = {"mae": 0.015, "delta_105": 80.0}  # synthetic novel-shape test split, 
 REAL_TARGET = {"mae": 0.025, "delta_105": 60.0}  # mean over the real D435 frames, object pixels
 
 
-def real_scores(checkpoint: Path) -> dict:
-    """Object-pixel scores on the real ClearGrasp D435 frames at native resolution: per frame and mean."""
+# How users get depth: one pass (the Python API, `aispo live`) and averaged with the mirrored frame (`aispo complete`).
+REAL_PASSES = {"one pass": "aispo", "flip-averaged": "aispo-flip"}
+
+
+def real_scores(checkpoint: Path) -> dict[str, dict]:
+    """Object-pixel scores on the real ClearGrasp D435 frames at native resolution, per frame and mean, for each
+    of `REAL_PASSES`."""
     real = open_dataset(REAL, format="cleargrasp")
-    return evaluate(real, get_method("aispo", checkpoint), str(checkpoint), "native", progress=False)
+    return {name: evaluate(real, get_method(method, checkpoint), str(checkpoint), "native", progress=False)
+            for name, method in REAL_PASSES.items()}
 
 
-def better_on_real(candidate: dict, current: dict) -> bool:
-    """The candidate replaces the bundled model only when it is better on the real frames: lower mean MAE and
-    higher mean δ1.05."""
-    c, b = candidate["object"], current["object"]
-    return c["mae"] < b["mae"] and c["delta_105"] > b["delta_105"]
+def better_on_real(candidate: dict[str, dict], current: dict[str, dict]) -> bool:
+    """The candidate replaces the bundled model only when it is better on the real frames as users get them: lower
+    mean MAE and higher mean δ1.05, both in one pass and flip-averaged (session 25 exported a model that was better
+    in one pass only and worse flip-averaged, on the synthetic splits and on the grasp table: `aispo complete`'s
+    output got worse)."""
+    def better(c: dict, b: dict) -> bool:
+        return c["mae"] < b["mae"] and c["delta_105"] > b["delta_105"]
+    return all(better(candidate[name]["object"], current[name]["object"]) for name in REAL_PASSES)
 
 
 def copy_model(model_dir: Path, out: Path) -> None:
@@ -101,9 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     candidate = real_scores(model_dir)
     if (args.out / "config.json").is_file():
         current = real_scores(args.out)
-        print(f"real D435 frames, object pixels: candidate MAE {candidate['object']['mae'] * 1000:.1f} mm, "
-              f"δ1.05 {candidate['object']['delta_105']:.1f} %; bundled MAE {current['object']['mae'] * 1000:.1f} "
-              f"mm, δ1.05 {current['object']['delta_105']:.1f} %")
+        for name in REAL_PASSES:
+            c, b = candidate[name]["object"], current[name]["object"]
+            print(f"real D435 frames, object pixels, {name}: candidate MAE {c['mae'] * 1000:.1f} mm, δ1.05 "
+                  f"{c['delta_105']:.1f} %; bundled MAE {b['mae'] * 1000:.1f} mm, δ1.05 {b['delta_105']:.1f} %")
         if not better_on_real(candidate, current) and not args.force:
             record = compare(args.data, {"candidate": model_dir, "bundled": args.out}, info, prior_info)
             atomic.write_json(REPO / "benchmarks" / "results" / "candidate_model.json", record, indent=2)
