@@ -8,6 +8,9 @@ A grasp planner back-projects the completed depth inside the target's mask. Pixe
 depth lies between the object and what is behind it become points beside the object, and the hand opens too wide
 for it. Per method and frame: MAE and δ1.05 on the outline (mask pixels within `--width` pixels of its edge, native
 resolution) and on the interior (the rest of the mask), then the mean over frames; both with valid ground truth.
+The silhouette errors (`aispo.metrics.silhouette_errors`, same width, 1 cm tolerance) say which way an outline
+is wrong: `bleed` (the object spills onto its background: grasps open too wide) or `erosion` (its rim falls to the
+background: fingers land on it). Each also per material, where the frames label their instances' materials.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from doc_sections import publish, record  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
 from aispo.losses import silhouette_band  # noqa: E402
 from aispo.methods import checked_depth, get_method  # noqa: E402
-from aispo.metrics import depth_metrics, get_protocol, mean_over_images  # noqa: E402
+from aispo.metrics import depth_metrics, get_protocol, mean_over_images, silhouette_errors  # noqa: E402
 
 NATIVE = {"min_depth": get_protocol("native").min_depth, "max_depth": get_protocol("native").max_depth}
 
@@ -47,17 +50,50 @@ def scores(rows: list[dict | None]) -> dict | None:
     return None if mean is None else {"n_images": sum(r is not None for r in rows), **mean}
 
 
+def material_masks(frame) -> dict[str, np.ndarray]:
+    """The frame's mask split by the materials its instances are labelled with (empty parts left out)."""
+    if frame.instances is None or not frame.material:
+        return {}
+    parts = {}
+    for material in sorted(set(frame.material.values())):
+        ids = [i for i, m in frame.material.items() if m == material]
+        part = frame.mask & np.isin(frame.instances, ids)
+        if part.any():
+            parts[material] = part
+    return parts
+
+
+def mean_silhouette(rows: list[dict | None]) -> dict | None:
+    kept = [r for r in rows if r is not None]
+    if not kept:
+        return None
+    return {"n_images": len(kept), **{k: float(np.mean([r[k] for r in kept])) for k in ("bleed", "erosion")}}
+
+
 def measure(frames, method, name: str, width: int) -> dict:
-    outline, interior = [], []
+    groups: dict[str, dict[str, list]] = {}
     for i in tqdm(range(len(frames)), desc=f"outline {name}", unit="frame"):
         frame = frames[i]
         if frame.gt_depth is None or not frame.mask.any():
             continue
         depth = checked_depth(name, method(frame), frame)
-        edge, inner = outline_and_interior(frame.mask, width)
-        outline.append(depth_metrics(depth, frame.gt_depth, edge, **NATIVE))
-        interior.append(depth_metrics(depth, frame.gt_depth, inner, **NATIVE))
-    return {"outline": scores(outline), "interior": scores(interior)}
+        for group, mask in {"all": frame.mask, **material_masks(frame)}.items():
+            rows = groups.setdefault(group, {"outline": [], "interior": [], "silhouette": []})
+            edge, inner = outline_and_interior(mask, width)
+            rows["outline"].append(depth_metrics(depth, frame.gt_depth, edge, **NATIVE))
+            rows["interior"].append(depth_metrics(depth, frame.gt_depth, inner, **NATIVE))
+            rows["silhouette"].append(silhouette_errors(depth, frame.gt_depth, mask, width=width, **NATIVE))
+    summary = {group: {"outline": scores(rows["outline"]), "interior": scores(rows["interior"]),
+                       "silhouette": mean_silhouette(rows["silhouette"])} for group, rows in groups.items()}
+    return {**summary.pop("all"), "by_material": summary}
+
+
+def report(name: str, result: dict) -> None:
+    for group, part in {"all": result, **result["by_material"]}.items():
+        o, n, s = part["outline"], part["interior"], part["silhouette"]
+        print(f"{name} {group}: outline {o['mae'] * 1000:.1f} mm / {o['delta_105']:.1f} %, interior "
+              f"{n['mae'] * 1000:.1f} mm / {n['delta_105']:.1f} % ({o['n_images']} frames); bleed "
+              f"{s['bleed']:.1f} %, erosion {s['erosion']:.1f} %")
 
 
 def _method_spec(text: str) -> tuple[str, str, Path | None]:
@@ -85,9 +121,7 @@ def main() -> None:
     for name, method, checkpoint in args.method:
         results[name] = {"method": method, "checkpoint": str(checkpoint) if checkpoint else "bundled",
                          **measure(frames, get_method(method, checkpoint), name, args.width)}
-        o, n = results[name]["outline"], results[name]["interior"]
-        print(f"{name}: outline {o['mae'] * 1000:.1f} mm / {o['delta_105']:.1f} %, "
-              f"interior {n['mae'] * 1000:.1f} mm / {n['delta_105']:.1f} % ({o['n_images']} frames)")
+        report(name, results[name])
     publish(record("outline_eval", load_before, data=args.data, split=args.split, width_px=args.width,
                    methods=results), args.json)
 

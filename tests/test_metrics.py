@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 import torch
 
-from aispo.metrics import PROTOCOLS, depth_metrics, frame_metrics, get_protocol, mean_over_images
+from aispo.metrics import (
+    PROTOCOLS,
+    depth_metrics,
+    frame_metrics,
+    get_protocol,
+    mean_over_images,
+    silhouette_errors,
+)
 
 RANGE = {"min_depth": 0.1, "max_depth": 10.0}
 
@@ -89,3 +96,52 @@ def test_presets_exist_and_unknown_is_an_error():
     assert get_protocol("cleargrasp").eval_size == (256, 144)
     with pytest.raises(ValueError, match="unknown metric protocol 'kitti'"):
         get_protocol("kitti")
+
+
+def _square_on_table(side: int = 10, size: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """A `side`-pixel square object at 0.5 m on a background at 0.8 m, centred in a size x size image."""
+    gt = np.full((size, size), 0.8, np.float32)
+    mask = np.zeros((size, size), bool)
+    lo = (size - side) // 2
+    mask[lo:lo + side, lo:lo + side] = True
+    gt[mask] = 0.5
+    return gt, mask
+
+
+def _grown(mask: np.ndarray, px: int) -> np.ndarray:
+    """The square mask grown (px > 0) or shrunk (px < 0) by |px| pixels on each side."""
+    ys, xs = np.nonzero(mask)
+    out = np.zeros_like(mask)
+    out[ys.min() - px:ys.max() + 1 + px, xs.min() - px:xs.max() + 1 + px] = True
+    return out
+
+
+def test_silhouette_errors_are_zero_for_the_truth_and_none_without_a_band():
+    gt, mask = _square_on_table()
+    assert silhouette_errors(gt, gt, mask) == {"bleed": 0.0, "erosion": 0.0}
+    assert silhouette_errors(gt, gt, np.zeros_like(mask)) is None
+    assert silhouette_errors(gt, gt, np.ones_like(mask)) is None  # the image edge is no outline: no outer band
+
+
+def test_silhouette_bleed_and_erosion_by_hand():
+    gt, mask = _square_on_table(side=10)
+    wider = np.where(_grown(mask, 2), 0.5, 0.8)  # the object spills 2 px onto the table
+    # outer band 3 px: (16² - 10²) pixels, of which (14² - 10²) are pulled 0.3 m nearer
+    assert silhouette_errors(wider, gt, mask, width=3) == pytest.approx({"bleed": 100 * 96 / 156, "erosion": 0.0})
+    narrower = np.where(_grown(mask, -2), 0.5, 0.8)  # its outer 2 px fall to the table
+    # inner band 3 px: (10² - 4²) pixels, of which (10² - 6²) are pushed 0.3 m away
+    assert silhouette_errors(narrower, gt, mask, width=3) == pytest.approx({"bleed": 0.0, "erosion": 100 * 64 / 84})
+    missing = np.where(mask, 0.0, gt)  # a hole where the object is: its rim is lost, nothing spills
+    assert silhouette_errors(missing, gt, mask) == {"bleed": 0.0, "erosion": 100.0}
+
+
+def test_silhouette_errors_tolerance_and_bad_inputs():
+    gt, mask = _square_on_table()
+    assert silhouette_errors(gt + 0.005, gt, mask, tolerance_m=0.01) == {"bleed": 0.0, "erosion": 0.0}
+    assert silhouette_errors(gt + 0.02, gt, mask, tolerance_m=0.01) == {"bleed": 0.0, "erosion": 100.0}
+    with pytest.raises(ValueError, match="one \\(H, W\\) shape"):
+        silhouette_errors(gt[:-1], gt, mask)
+    with pytest.raises(ValueError, match="width"):
+        silhouette_errors(gt, gt, mask, width=0)
+    with pytest.raises(ValueError, match="NaN"):
+        silhouette_errors(np.where(mask, np.nan, gt), gt, mask)

@@ -162,3 +162,40 @@ def boundary_f_score(pred, gt, tolerance: float | None = None) -> float:
     precision = float((to_gt[bp] <= tolerance).mean())
     recall = float((to_pred[bg] <= tolerance).mean())
     return 0.0 if precision + recall == 0 else 2 * precision * recall / (precision + recall)
+
+
+def silhouette_errors(pred, gt, mask, *, width: int = 3, tolerance_m: float = 0.01, min_depth: float = 1e-3,
+                      max_depth: float = np.inf) -> dict[str, float] | None:
+    """Where the completed objects end against where they truly end: the two errors a grasp planner feels.
+
+    pred, gt: (H, W) metres; mask: (H, W) bool, the objects. Two bands `width` pixels wide along the mask's
+    outline (the image's own edge is not an outline: an object cut by it keeps its pixels there):
+        bleed   = percent of the pixels just outside the mask whose depth is more than `tolerance_m` nearer the
+                  camera than the truth: the object spills onto its background and looks wider;
+        erosion = percent of the mask's pixels next to its edge whose depth is more than `tolerance_m` farther
+                  than the truth, or missing: the object's rim falls to the background and looks narrower.
+    Object MAE mixes both with the error inside; a planner that opens too wide needs the first to fall, one whose
+    fingers land on the rim the second. Pixels with GT outside [min_depth, max_depth] do not count. None when
+    either band has no such pixel.
+    """
+    p = _as_array("pred", pred).astype(np.float64)
+    g = _as_array("gt", gt).astype(np.float64)
+    m = _as_array("mask", mask).astype(bool)
+    if p.shape != g.shape or m.shape != g.shape:
+        raise ValueError(f"pred {p.shape}, gt {g.shape} and mask {m.shape} must be one (H, W) shape")
+    if width < 1:
+        raise ValueError(f"width: expected >= 1 pixel, got {width}")
+    if not np.isfinite(p).all():
+        raise ValueError(f"pred: contains {int((~np.isfinite(p)).sum())} NaN/inf value(s)")
+    kernel = np.ones((2 * width + 1, 2 * width + 1), np.uint8)
+    m8 = m.astype(np.uint8)
+    outer = (cv2.dilate(m8, kernel) > 0) & ~m
+    inner = m & ~(cv2.erode(m8, kernel) > 0)  # default border: the image edge does not erode
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(g) & (g > 0) & (g >= min_depth) & (g <= max_depth)
+    outer, inner = outer & valid, inner & valid
+    if not outer.any() or not inner.any():
+        return None
+    nearer = (p > 0) & (g - p > tolerance_m)
+    farther = (p <= 0) | (p - g > tolerance_m)
+    return {"bleed": float(100.0 * nearer[outer].mean()), "erosion": float(100.0 * farther[inner].mean())}
