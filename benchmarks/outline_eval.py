@@ -30,6 +30,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from doc_sections import publish, record  # noqa: E402
 
 from aispo.data import open_dataset  # noqa: E402
+from aispo.evaluate import mean_silhouette  # noqa: E402
 from aispo.losses import silhouette_band  # noqa: E402
 from aispo.methods import checked_depth, get_method  # noqa: E402
 from aispo.metrics import depth_metrics, get_protocol, mean_over_images, silhouette_errors  # noqa: E402
@@ -61,13 +62,6 @@ def material_masks(frame) -> dict[str, np.ndarray]:
         if part.any():
             parts[material] = part
     return parts
-
-
-def mean_silhouette(rows: list[dict | None]) -> dict | None:
-    kept = [r for r in rows if r is not None]
-    if not kept:
-        return None
-    return {"n_images": len(kept), **{k: float(np.mean([r[k] for r in kept])) for k in ("bleed", "erosion")}}
 
 
 def measure(frames, method, name: str, width: int) -> dict:

@@ -13,7 +13,7 @@ from aispo.checkpoint import save_model
 from aispo.cli import main as cli
 from aispo.config import load_config
 from aispo.data import open_dataset
-from aispo.metrics import frame_metrics, mean_over_images
+from aispo.metrics import frame_metrics, mean_over_images, silhouette_errors
 
 
 @pytest.fixture()
@@ -36,6 +36,11 @@ def test_eval_json_matches_per_image_metrics(real, tmp_path, method):
     for key, value in expected.items():
         assert result["object"][key] == pytest.approx(value)
     assert result["all"]["mae"] < result["object"]["mae"]  # the background is measured well, glass is not
+    outlines = [silhouette_errors(d, f.gt_depth, f.mask, min_depth=1e-3) for d, f in zip(depth, frames)]
+    assert result["silhouette"]["n_images"] == 2
+    for key in ("bleed", "erosion"):
+        assert result["silhouette"][key] == pytest.approx(sum(o[key] for o in outlines) / 2)
+    assert result["silhouette"]["erosion"] > 0  # raw depth loses the glass's rim
 
 
 def test_inpainting_beats_raw_on_real_glass(real, tmp_path):
@@ -54,6 +59,7 @@ def test_eval_of_a_learned_checkpoint_prints_the_table(real, tmp_path, capsys):
          "--protocol", "transcg", "--limit", "1"])
     text = capsys.readouterr().out
     assert "protocol 'transcg'" in text and "| aispo | 1 |" in text and "δ1.05" in text
+    assert "object outlines (frame resolution" in text and "erosion" in text
 
 
 @pytest.mark.parametrize(("args", "message"), [

@@ -4,7 +4,9 @@
                --preset transcg|cleargrasp|dreds|native [--json FILE] [--limit N]
 
 Object pixels (the frame's non-Lambertian mask) and the whole image are scored per image under the named
-protocol, then averaged over images; the output names the protocol and how many images counted.
+protocol, then averaged over images; the output names the protocol and how many images counted. The silhouette
+errors (`aispo.metrics.silhouette_errors`: how much of the objects' outline bleeds onto the background or erodes
+into it) are scored at the frame's own resolution whatever the protocol: a grasp planner sees that depth.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .methods import checked_depth
-from .metrics import METRIC_KEYS, frame_metrics, get_protocol, mean_over_images
+from .metrics import METRIC_KEYS, frame_metrics, get_protocol, mean_over_images, silhouette_errors
 
 LABELS = {"rmse": "RMSE", "mae": "MAE", "rel": "REL", "delta_105": "δ1.05", "delta_110": "δ1.10",
           "delta_125": "δ1.25"}
@@ -25,7 +27,7 @@ def evaluate(frames, method, method_name: str, protocol: str = "native", limit: 
     """Score `method` (Frame -> (H, W) metres) on every frame with ground truth."""
     proto = get_protocol(protocol)
     n = len(frames) if limit is None else min(limit, len(frames))
-    objects, alls, per_frame, skipped = [], [], [], 0
+    objects, alls, silhouettes, per_frame, skipped = [], [], [], [], 0
     for i in tqdm(range(n), desc=f"eval {method_name}", unit="frame", disable=not progress):
         frame = frames[i]
         if frame.gt_depth is None:
@@ -33,8 +35,11 @@ def evaluate(frames, method, method_name: str, protocol: str = "native", limit: 
             continue
         depth = checked_depth(method_name, method(frame), frame)
         scores = frame_metrics(depth, frame.gt_depth, frame.mask, proto)
+        scores["silhouette"] = silhouette_errors(depth, frame.gt_depth, frame.mask, min_depth=proto.min_depth,
+                                                 max_depth=proto.max_depth)
         objects.append(scores["object"])
         alls.append(scores["all"])
+        silhouettes.append(scores["silhouette"])
         per_frame.append({"frame": str(frame.source.get("id", i)), **scores})
     return {
         "protocol": proto.name,
@@ -45,8 +50,17 @@ def evaluate(frames, method, method_name: str, protocol: str = "native", limit: 
         "n_without_gt": skipped,
         "object": mean_over_images(objects),
         "all": mean_over_images(alls),
+        "silhouette": mean_silhouette(silhouettes),
         "per_frame": per_frame,
     }
+
+
+def mean_silhouette(rows: list[dict[str, float] | None]) -> dict[str, float] | None:
+    """The mean bleed and erosion over the images that have both bands, and how many did; None if none did."""
+    kept = [r for r in rows if r is not None]
+    if not kept:
+        return None
+    return {"n_images": len(kept), **{k: sum(r[k] for r in kept) / len(kept) for k in ("bleed", "erosion")}}
 
 
 def _cells(scores: dict | None) -> list[str]:

@@ -164,7 +164,7 @@ def boundary_f_score(pred, gt, tolerance: float | None = None) -> float:
     return 0.0 if precision + recall == 0 else 2 * precision * recall / (precision + recall)
 
 
-def silhouette_errors(pred, gt, mask, *, width: int = 3, tolerance_m: float = 0.01, min_depth: float = 1e-3,
+def silhouette_errors(pred, gt, mask, *, width: int = 2, tolerance_m: float = 0.01, min_depth: float = 1e-3,
                       max_depth: float = np.inf) -> dict[str, float] | None:
     """Where the completed objects end against where they truly end: the two errors a grasp planner feels.
 

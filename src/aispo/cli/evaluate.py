@@ -39,6 +39,11 @@ def run(args: argparse.Namespace) -> int:
           f"{result['protocol_description']}\n")
     for group, title in (("object", "object pixels"), ("all", "whole image")):
         print(f"{title}:\n{markdown_table([result], group)}\n")
+    if result["silhouette"] is not None:
+        sil = result["silhouette"]
+        print(f"object outlines (frame resolution, 2 px either side, 1 cm tolerance; {sil['n_images']} images): "
+              f"bleed {sil['bleed']:.1f} % of the pixels just outside (objects look wider), erosion "
+              f"{sil['erosion']:.1f} % of those just inside (objects look narrower)\n")
     if args.json is not None:
         atomic.write_json(args.json, result, indent=2)
     return 0
