@@ -32,7 +32,8 @@ from aispo.runtime import git_commit, machine_info  # noqa: E402
 from aispo.synth.generate import SCATTER_RANGES  # noqa: E402
 
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
-BUNDLED_RECORD = REPO / "benchmarks" / "results" / "bundled_model.json"
+BUNDLED = REPO / "checkpoints" / "aispo-tiny-synth"
+BUNDLED_RECORD = REPO / "benchmarks" / "results" / "bundled_model.json"  # describes the model in BUNDLED
 TARGET = {"mae": 0.015, "delta_105": 80.0}  # synthetic novel-shape test split, object pixels
 REAL_TARGET = {"mae": 0.025, "delta_105": 60.0}  # mean over the real D435 frames, object pixels
 
@@ -90,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="the stage-1 run whose shape encoder the model carries; omitted: it kept the bundled "
                              "model's (fine-tuned with --init and no --prior), described by bundled_model.json")
     parser.add_argument("--data", type=Path, default=REPO / "data" / "varied")
-    parser.add_argument("--out", type=Path, default=REPO / "checkpoints" / "aispo-tiny-synth")
+    parser.add_argument("--out", type=Path, default=BUNDLED)
     parser.add_argument("--force", action="store_true", help="replace the bundled model even if not better")
     args = parser.parse_args(argv)
 
@@ -105,6 +106,9 @@ def main(argv: list[str] | None = None) -> int:
         _, _, prior_info = read_checkpoint_config(args.prior / "model")
         prior_notes = None
     else:  # a fresh machine has no stage-1 run: the inherited encoder's record travels with the bundled model
+        if previous is None:
+            raise SystemExit(f"--prior is needed: without it the shape encoder's record is read from {BUNDLED_RECORD}, "
+                             "which does not exist")
         prior_info = previous["prior_info"]
         prior_notes = [note for note in previous["limitations"] if note.startswith("The stage-1")]
     candidate = real_scores(model_dir)
@@ -116,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{c['delta_105']:.1f} %; bundled MAE {b['mae'] * 1000:.1f} mm, δ1.05 {b['delta_105']:.1f} %")
         if not better_on_real(candidate, current) and not args.force:
             record = compare(args.data, {"candidate": model_dir, "bundled": args.out}, info, prior_info)
+            record["real_passes"] = {"candidate": candidate, "bundled": current}  # what the rule judged
             atomic.write_json(REPO / "benchmarks" / "results" / "candidate_model.json", record, indent=2)
             print(f"not exported: {model_dir} is not better than {args.out} on the real frames; both measured in "
                   f"benchmarks/results/candidate_model.json")
@@ -147,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
               "beats_inpainting_on_each_real_frame": beats_inpaint_real, "machine": machine_info(),
               "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
     record["limitations"] = limitations(args.prior, args.data, config, prior_notes)
-    record["lineage"] = lineage(info, args.out, previous)
+    record["lineage"] = lineage(info, args.out, previous if args.out.resolve() == BUNDLED.resolve() else None)
     atomic.write_json(BUNDLED_RECORD, record, indent=2)
     atomic.write_text(args.out / "MODEL_CARD.md", card(config, info, prior_info, results, met, beats_inpaint, record))
     print(f"exported {model_dir} -> {args.out}; target met: {met}; beats inpainting: {beats_inpaint}, "
@@ -160,7 +165,11 @@ def lineage(info: dict, out: Path, previous: dict | None) -> list[dict]:
     scored on the real frames. A run fine-tuned from the bundled folder (`aispo train --init`) inherits the
     bundled model's lineage plus that model; a run trained from anything else starts a new one."""
     init = info.get("init")
-    if previous is None or init is None or (REPO / init).resolve() != out.resolve():
+    if previous is None or not init:
+        return []
+    # `aispo train` records --init as typed: relative to where it ran, the repository root as a rule
+    if out.resolve() not in {Path(init).resolve(), (REPO / init).resolve()}:
+        print(f"lineage: the run started from {init}, not from {out}; the model card lists this run alone")
         return []
     return [*previous.get("lineage", []), lineage_entry(previous)]
 
@@ -184,8 +193,8 @@ def lineage_lines(record: dict) -> list[str]:
     steps = sum(r.get("steps") or 0 for r in rows)
     hours = sum(r.get("wall_time_s") or 0 for r in rows) / 3600
     lines = ["", f"Stage 2 is a chain of {len(rows)} runs, each fine-tuned from the one before: {steps} steps and "
-             f"{hours:.1f} h of CPU in all (the last row is this model; real D435 scores as measured when each was "
-             "exported, so rows measured under older evaluation code can differ from a rerun):", "",
+             f"{hours:.1f} h of training in all (the last row is this model; real D435 scores as measured when each "
+             "was exported, so rows measured under older evaluation code can differ from a rerun):", "",
              "| exported | data | steps | wall time (min) | real D435 MAE (mm) | real D435 δ1.05 (%) |",
              "|---|---|---:|---:|---:|---:|"]
     for r in rows:

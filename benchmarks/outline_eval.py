@@ -52,7 +52,8 @@ def scores(rows: list[dict | None]) -> dict | None:
 
 
 def material_masks(frame) -> dict[str, np.ndarray]:
-    """The frame's mask split by the materials its instances are labelled with (empty parts left out)."""
+    """The frame's mask split by the materials its instances are labelled with (empty parts left out). A part's
+    outer band can hold another material's pixels where two objects touch: its bleed counts them too."""
     if frame.instances is None or not frame.material:
         return {}
     parts = {}
@@ -79,12 +80,16 @@ def measure(frames, method, name: str, width: int) -> dict:
             rows["silhouette"].append(silhouette_errors(depth, frame.gt_depth, mask, width=width, **NATIVE))
     summary = {group: {"outline": scores(rows["outline"]), "interior": scores(rows["interior"]),
                        "silhouette": mean_silhouette(rows["silhouette"])} for group, rows in groups.items()}
-    return {**summary.pop("all"), "by_material": summary}
+    empty = {"outline": None, "interior": None, "silhouette": None}
+    return {**summary.pop("all", empty), "by_material": summary}
 
 
 def report(name: str, result: dict) -> None:
     for group, part in {"all": result, **result["by_material"]}.items():
         o, n, s = part["outline"], part["interior"], part["silhouette"]
+        if o is None or n is None or s is None:  # no frame had both an outline and an interior with ground truth
+            print(f"{name} {group}: no frame to score")
+            continue
         print(f"{name} {group}: outline {o['mae'] * 1000:.1f} mm / {o['delta_105']:.1f} %, interior "
               f"{n['mae'] * 1000:.1f} mm / {n['delta_105']:.1f} % ({o['n_images']} frames); bleed "
               f"{s['bleed']:.1f} %, erosion {s['erosion']:.1f} %")

@@ -40,7 +40,7 @@ def test_eval_json_matches_per_image_metrics(real, tmp_path, method):
     assert result["silhouette"]["n_images"] == 2
     for key in ("bleed", "erosion"):
         assert result["silhouette"][key] == pytest.approx(sum(o[key] for o in outlines) / 2)
-    assert result["silhouette"]["erosion"] > 0  # raw depth loses the glass's rim
+    assert result["silhouette"]["erosion"] > 0  # neither raw depth nor inpainting finds the glass's rim
 
 
 def test_inpainting_beats_raw_on_real_glass(real, tmp_path):
