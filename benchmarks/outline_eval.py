@@ -29,11 +29,11 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
 
-from aispo.data import open_dataset  # noqa: E402
-from aispo.evaluate import mean_silhouette  # noqa: E402
+from aispo.data import open_data_spec  # noqa: E402
+from aispo.evaluate import counted_mean  # noqa: E402
 from aispo.losses import silhouette_band  # noqa: E402
 from aispo.methods import checked_depth, get_method  # noqa: E402
-from aispo.metrics import depth_metrics, get_protocol, mean_over_images, silhouette_errors  # noqa: E402
+from aispo.metrics import SILHOUETTE_KEYS, depth_metrics, get_protocol, silhouette_errors  # noqa: E402
 
 NATIVE = {"min_depth": get_protocol("native").min_depth, "max_depth": get_protocol("native").max_depth}
 
@@ -43,12 +43,6 @@ def outline_and_interior(mask: np.ndarray, width: int) -> tuple[np.ndarray, np.n
     loss's band, so a mask cut by the image edge has no outline there), and the rest."""
     band = silhouette_band(torch.from_numpy(mask)[None, None], width)[0, 0].numpy()
     return mask & band, mask & ~band
-
-
-def scores(rows: list[dict | None]) -> dict | None:
-    """`mean_over_images` of the per-frame metrics, with how many frames counted."""
-    mean = mean_over_images(rows)
-    return None if mean is None else {"n_images": sum(r is not None for r in rows), **mean}
 
 
 def material_masks(frame) -> dict[str, np.ndarray]:
@@ -78,8 +72,9 @@ def measure(frames, method, name: str, width: int) -> dict:
             rows["outline"].append(depth_metrics(depth, frame.gt_depth, edge, **NATIVE))
             rows["interior"].append(depth_metrics(depth, frame.gt_depth, inner, **NATIVE))
             rows["silhouette"].append(silhouette_errors(depth, frame.gt_depth, mask, width=width, **NATIVE))
-    summary = {group: {"outline": scores(rows["outline"]), "interior": scores(rows["interior"]),
-                       "silhouette": mean_silhouette(rows["silhouette"])} for group, rows in groups.items()}
+    summary = {group: {"outline": counted_mean(rows["outline"]), "interior": counted_mean(rows["interior"]),
+                       "silhouette": counted_mean(rows["silhouette"], SILHOUETTE_KEYS)}
+               for group, rows in groups.items()}
     empty = {"outline": None, "interior": None, "silhouette": None}
     return {**summary.pop("all", empty), "by_material": summary}
 
@@ -113,9 +108,8 @@ def main() -> None:
     parser.add_argument("--width", type=int, default=2, help="outline width in pixels (default 2)")
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "outline_eval.json")
     args = parser.parse_args()
-    fmt, _, path = args.data.partition(":")
     load_before = os.getloadavg()
-    frames = open_dataset(Path(path), format=fmt, split=args.split)
+    frames = open_data_spec(args.data, split=args.split)
     results = {}
     for name, method, checkpoint in args.method:
         results[name] = {"method": method, "checkpoint": str(checkpoint) if checkpoint else "bundled",

@@ -16,7 +16,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .methods import checked_depth
-from .metrics import METRIC_KEYS, frame_metrics, get_protocol, mean_over_images, silhouette_errors
+from .metrics import METRIC_KEYS, SILHOUETTE_KEYS, frame_metrics, get_protocol, mean_over_images, silhouette_errors
 
 LABELS = {"rmse": "RMSE", "mae": "MAE", "rel": "REL", "delta_105": "δ1.05", "delta_110": "δ1.10",
           "delta_125": "δ1.25"}
@@ -50,17 +50,15 @@ def evaluate(frames, method, method_name: str, protocol: str = "native", limit: 
         "n_without_gt": skipped,
         "object": mean_over_images(objects),
         "all": mean_over_images(alls),
-        "silhouette": mean_silhouette(silhouettes),
+        "silhouette": counted_mean(silhouettes, SILHOUETTE_KEYS),
         "per_frame": per_frame,
     }
 
 
-def mean_silhouette(rows: list[dict[str, float] | None]) -> dict[str, float] | None:
-    """The mean bleed and erosion over the images that have both bands, and how many did; None if none did."""
-    kept = [r for r in rows if r is not None]
-    if not kept:
-        return None
-    return {"n_images": len(kept), **{k: sum(r[k] for r in kept) / len(kept) for k in ("bleed", "erosion")}}
+def counted_mean(rows: list[dict[str, float] | None], keys: tuple[str, ...] = METRIC_KEYS) -> dict[str, float] | None:
+    """`mean_over_images` of `keys`, with how many images scored; None if none did."""
+    mean = mean_over_images(rows, keys)
+    return None if mean is None else {"n_images": sum(r is not None for r in rows), **mean}
 
 
 def _cells(scores: dict | None) -> list[str]:

@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 
 METRIC_KEYS = ("rmse", "mae", "rel", "delta_105", "delta_110", "delta_125")
+SILHOUETTE_KEYS = ("bleed", "erosion")
 _THRESHOLDS = {"delta_105": 1.05, "delta_110": 1.10, "delta_125": 1.25}
 
 
@@ -94,12 +95,13 @@ def depth_metrics(pred, gt, mask=None, *, min_depth: float, max_depth: float) ->
     return out
 
 
-def mean_over_images(results: list[dict[str, float] | None]) -> dict[str, float] | None:
-    """The mean of per-image metrics, skipping images that scored None; None if all did."""
+def mean_over_images(results: list[dict[str, float] | None],
+                     keys: tuple[str, ...] = METRIC_KEYS) -> dict[str, float] | None:
+    """The mean of per-image metrics (`keys` of each), skipping images that scored None; None if all did."""
     kept = [r for r in results if r is not None]
     if not kept:
         return None
-    return {key: float(np.mean([r[key] for r in kept])) for key in METRIC_KEYS}
+    return {key: float(np.mean([r[key] for r in kept])) for key in keys}
 
 
 def _resize_nearest(x: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -187,10 +189,12 @@ def silhouette_errors(pred, gt, mask, *, width: int = 2, tolerance_m: float = 0.
         raise ValueError(f"width: expected >= 1 pixel, got {width}")
     if not np.isfinite(p).all():
         raise ValueError(f"pred: contains {int((~np.isfinite(p)).sum())} NaN/inf value(s)")
-    kernel = np.ones((2 * width + 1, 2 * width + 1), np.uint8)
-    m8 = m.astype(np.uint8)
-    outer = (cv2.dilate(m8, kernel) > 0) & ~m
-    inner = m & ~(cv2.erode(m8, kernel) > 0)  # default border: the image edge does not erode
+    import torch  # imported here: the other metrics need numpy only
+
+    from .losses import silhouette_band  # the training loss's band: one definition of "next to the outline"
+
+    band = silhouette_band(torch.from_numpy(m)[None, None], width)[0, 0].numpy()
+    outer, inner = band & ~m, band & m
     with np.errstate(invalid="ignore"):
         valid = np.isfinite(g) & (g > 0) & (g >= min_depth) & (g <= max_depth)
     outer, inner = outer & valid, inner & valid
