@@ -10,7 +10,9 @@ for it. Per method and frame: MAE and δ1.05 on the outline (mask pixels within 
 resolution) and on the interior (the rest of the mask), then the mean over frames; both with valid ground truth.
 The silhouette errors (`aispo.metrics.silhouette_errors`, same width, 1 cm tolerance) say which way an outline
 is wrong: `bleed` (the object spills onto its background: grasps open too wide) or `erosion` (its rim falls to the
-background: fingers land on it). Each also per material, where the frames label their instances' materials.
+background: fingers land on it). Then the whole mask: its MAE / δ1.05 and its median signed error (prediction
+minus truth, positive = too far from the camera), per frame and averaged. Each also per material, where the frames
+label their instances' materials.
 """
 
 from __future__ import annotations
@@ -59,6 +61,12 @@ def material_masks(frame) -> dict[str, np.ndarray]:
     return parts
 
 
+def median_error(depth: np.ndarray, gt: np.ndarray, mask: np.ndarray) -> dict | None:
+    """{'median_error_m': median of prediction minus truth} over the mask's pixels with valid ground truth."""
+    use = mask & np.isfinite(gt) & (gt >= NATIVE["min_depth"]) & (gt <= NATIVE["max_depth"])
+    return {"median_error_m": float(np.median(depth[use] - gt[use]))} if use.any() else None
+
+
 def measure(frames, method, name: str, width: int) -> dict:
     groups: dict[str, dict[str, list]] = {}
     for i in tqdm(range(len(frames)), desc=f"outline {name}", unit="frame"):
@@ -67,26 +75,32 @@ def measure(frames, method, name: str, width: int) -> dict:
             continue
         depth = checked_depth(name, method(frame), frame)
         for group, mask in {"all": frame.mask, **material_masks(frame)}.items():
-            rows = groups.setdefault(group, {"outline": [], "interior": [], "silhouette": []})
+            rows = groups.setdefault(group, {"outline": [], "interior": [], "silhouette": [], "object": [],
+                                             "offset": []})
             edge, inner = outline_and_interior(mask, width)
             rows["outline"].append(depth_metrics(depth, frame.gt_depth, edge, **NATIVE))
             rows["interior"].append(depth_metrics(depth, frame.gt_depth, inner, **NATIVE))
             rows["silhouette"].append(silhouette_errors(depth, frame.gt_depth, mask, width=width, **NATIVE))
+            rows["object"].append(depth_metrics(depth, frame.gt_depth, mask, **NATIVE))
+            rows["offset"].append(median_error(depth, frame.gt_depth, mask))
     summary = {group: {"outline": counted_mean(rows["outline"]), "interior": counted_mean(rows["interior"]),
-                       "silhouette": counted_mean(rows["silhouette"], SILHOUETTE_KEYS)}
+                       "silhouette": counted_mean(rows["silhouette"], SILHOUETTE_KEYS),
+                       "object": counted_mean(rows["object"]),
+                       "offset": counted_mean(rows["offset"], ("median_error_m",))}
                for group, rows in groups.items()}
-    empty = {"outline": None, "interior": None, "silhouette": None}
+    empty = dict.fromkeys(("outline", "interior", "silhouette", "object", "offset"))
     return {**summary.pop("all", empty), "by_material": summary}
 
 
 def report(name: str, result: dict) -> None:
     for group, part in {"all": result, **result["by_material"]}.items():
-        o, n, s = part["outline"], part["interior"], part["silhouette"]
-        if o is None or n is None or s is None:  # no frame had both an outline and an interior with ground truth
+        o, n, s, whole, off = (part[k] for k in ("outline", "interior", "silhouette", "object", "offset"))
+        if None in (o, n, s, whole, off):  # no frame had both an outline and an interior with ground truth
             print(f"{name} {group}: no frame to score")
             continue
-        print(f"{name} {group}: outline {o['mae'] * 1000:.1f} mm / {o['delta_105']:.1f} %, interior "
-              f"{n['mae'] * 1000:.1f} mm / {n['delta_105']:.1f} % ({o['n_images']} frames); bleed "
+        print(f"{name} {group}: object {whole['mae'] * 1000:.1f} mm / {whole['delta_105']:.1f} %, median error "
+              f"{off['median_error_m'] * 1000:+.1f} mm; outline {o['mae'] * 1000:.1f} mm / {o['delta_105']:.1f} %, "
+              f"interior {n['mae'] * 1000:.1f} mm / {n['delta_105']:.1f} % ({o['n_images']} frames); bleed "
               f"{s['bleed']:.1f} %, erosion {s['erosion']:.1f} %")
 
 
