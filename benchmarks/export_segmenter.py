@@ -1,6 +1,7 @@
 """Bundles a finished segmenter run: weights + config + its ONNX export + a model card with measured numbers.
 
     python benchmarks/export_segmenter.py --run runs/v2-segmenter [--out src/aispo/checkpoints/segmenter-tiny-synth]
+    python benchmarks/export_segmenter.py --refresh-card   # the bundled card again, after a new evaluation
 
 Reads benchmarks/results/segmentation_eval.json (run `benchmarks/segmentation_eval.py --segmenter RUN/model`
 first) for the card's numbers, so the card quotes what was measured on the bundled weights themselves.
@@ -48,6 +49,8 @@ trained at {config.model.input.size[0]}x{config.model.input.size[1]} on the data
 - Training: {info.get('steps')} steps, batch {info.get('global_batch')}, {info.get('train_frames')} frames of
   `{info.get('data')}` ({info.get('wall_time_s', 0) / 60:.0f} CPU minutes), commit {str(info.get('commit'))[:7]}.
 - Files: `model.safetensors` + `config.json` (PyTorch), `model.onnx` (ONNX Runtime, `--backend onnxruntime`).
+- Mask: a pixel is marked when its larger class probability exceeds {config.model.threshold} (`model.threshold`;
+  chosen for completion on validation frames by `python benchmarks/segmenter_threshold.py --write`).
 
 Measured by `python benchmarks/segmentation_eval.py` (commit {evaluation['commit'][:7]}, {evaluation['date'][:10]}),
 masks at native resolution:
@@ -72,10 +75,14 @@ marked, parts of clear bottles are missed. Give `--mask` (or `--sam2` weights) w
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--run", type=Path, required=True)
+    parser.add_argument("--run", type=Path)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument("--refresh-card", action="store_true",
+                        help="rewrite --out's MODEL_CARD.md from its own files and the last evaluation of it")
     args = parser.parse_args(argv)
-    model = args.run / "model"
+    if args.refresh_card == (args.run is not None):
+        parser.error("give either --run RUN or --refresh-card")
+    model = args.out if args.refresh_card else args.run / "model"
     kind, config, info = read_checkpoint_config(model)
     if kind != "segmenter":
         sys.exit(f"{model}: a '{kind}' checkpoint, not a segmenter")
@@ -83,6 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     if Path(evaluation["segmenter"]).resolve() != model.resolve():
         sys.exit(f"{EVAL} measured {evaluation['segmenter']}, not {model}: run benchmarks/segmentation_eval.py "
                  f"--segmenter {model} first")
+    if args.refresh_card:
+        atomic.write_text(args.out / "MODEL_CARD.md", card(info, config, evaluation))
+        print(f"rewrote {args.out / 'MODEL_CARD.md'}")
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     for name in (WEIGHTS_NAME, CONFIG_NAME):
         with atomic.writing(args.out / name) as tmp:

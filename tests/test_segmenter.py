@@ -92,6 +92,26 @@ def test_the_predictor_returns_masks_at_the_frame_size(segmenter_folder):
     np.testing.assert_array_equal(prediction.mask, np.maximum(prediction.transparent, prediction.specular) > 0.5)
 
 
+def test_the_checkpoint_sets_the_threshold_and_a_wrong_one_is_refused(segmenter_folder, tmp_path):
+    import dataclasses
+
+    from aispo.config import ConfigError, config_from_dict
+
+    config = load_config("segmenter")
+    model = create_model(config.model)
+    model.load_state_dict(MaskPredictor.from_pretrained(segmenter_folder).network.model.state_dict())
+    strict = dataclasses.replace(config, model=dataclasses.replace(config.model, threshold=0.9))
+    predictor = MaskPredictor.from_pretrained(save_model(tmp_path / "strict", model, strict, kind="segmenter"))
+    assert predictor.threshold == 0.9
+    rgb = np.random.default_rng(1).integers(0, 256, (240, 320, 3), dtype=np.uint8)
+    raw = np.full((240, 320), 0.7, np.float32)
+    raw[60:120, 80:200] = 0
+    prediction = predictor.predict(rgb, raw)
+    np.testing.assert_array_equal(prediction.mask, np.maximum(prediction.transparent, prediction.specular) > 0.9)
+    with pytest.raises(ConfigError, match=r"model.threshold.*\(0, 1\), got 1.5"):
+        config_from_dict({"base": "segmenter", "model": {"threshold": 1.5}})
+
+
 def test_a_completion_without_a_mask_uses_the_segmenter_and_a_given_mask_wins(segmenter_folder, testdata_dir):
     from aispo.data import open_dataset
 

@@ -149,6 +149,10 @@ class SegmenterConfig:
     max_depth: float
     channels: tuple[int, ...]
     arch: str = "segmenter"
+    # A pixel is masked when its larger class probability exceeds this. Chosen for completion, not for IoU
+    # (`benchmarks/segmenter_threshold.py`, on a validation split): a missed glass pixel keeps the sensor's
+    # wrong depth, a false alarm on an opaque one is completed from depth the network mostly keeps.
+    threshold: float = 0.5
 
 
 MODEL_CONFIGS: dict[str, type] = {"aispo": AISPOConfig, "unet": UNetConfig, "segmenter": SegmenterConfig}
@@ -387,6 +391,8 @@ def _check_choices(config: Config) -> None:
         raise ConfigError(f"config key 'model.{key}': expected one of {DECODER_OUTPUTS}, got {output!r}")
     if model.arch == "aispo":
         _check_depth_encoder_inputs(model.depth_encoder.inputs)
+    if model.arch == "segmenter" and not 0 < model.threshold < 1:
+        raise ConfigError(f"config key 'model.threshold': expected a probability in (0, 1), got {model.threshold}")
     if model.arch == "aispo" and model.decoder.confidence_resolution not in CONFIDENCE_RESOLUTIONS:
         raise ConfigError(f"config key 'model.decoder.confidence_resolution': expected one of "
                           f"{CONFIDENCE_RESOLUTIONS}, got {model.decoder.confidence_resolution!r}")

@@ -34,7 +34,8 @@ class MaskPredictor:
 
     @classmethod
     def from_pretrained(cls, folder: str | Path, device: str = "cpu", backend: str = "torch") -> MaskPredictor:
-        """A segmenter checkpoint folder; backend "onnxruntime" runs its model.onnx (`aispo export`)."""
+        """A segmenter checkpoint folder; backend "onnxruntime" runs its model.onnx (`aispo export`). The mask's
+        threshold is the checkpoint's `model.threshold`."""
         from .backends import ONNX_NAME, OnnxNetwork, TorchNetwork
         from .checkpoint import CheckpointError, load_model, read_checkpoint_config
 
@@ -43,9 +44,9 @@ class MaskPredictor:
             kind, config, _ = read_checkpoint_config(folder)
             if kind != "segmenter":
                 raise CheckpointError(f"{folder}: a '{kind}' checkpoint, not a segmenter")
-            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input)
+            return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, config.model.threshold)
         model, config = load_model(folder, kind="segmenter")
-        return cls(TorchNetwork(model, device), config.model.input)
+        return cls(TorchNetwork(model, device), config.model.input, config.model.threshold)
 
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray) -> MaskPrediction:
         """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres (checked by the caller: `aispo.inputs`)."""
