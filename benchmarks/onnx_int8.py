@@ -8,8 +8,9 @@ optimisation and shape inference, still float32); dynamic int8 (weights of MatMu
 per call); static int8 in QDQ form (Conv, MatMul, Gemm; activations calibrated on 16 validation frames of
 `--calibration`, per-channel weights). Each is timed at 256² and at 240x320 (batch 1, 2 threads, the variants
 interleaved round by round so that a noisy neighbour hits them alike; each variant's timed call follows an
-untimed one, as ONNX Runtime's threads spin a while after a call and would slow the next variant's first) and run on the real D435 frames through
-`DepthCompleter(backend="onnxruntime")`: object MAE / δ1.05 and the largest depth difference from float32.
+untimed one, as ONNX Runtime's threads spin a while after a call and would slow the next variant's first) and
+run on the real D435 frames through `DepthCompleter(backend="onnxruntime")`: object MAE / δ1.05 and the largest
+depth difference from float32.
 """
 
 from __future__ import annotations

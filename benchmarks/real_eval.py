@@ -51,7 +51,9 @@ def main(argv: list[str] | None = None) -> int:
 
     methods = {"raw depth": get_method("raw"), "OpenCV inpainting": get_method("inpaint"),
                "U-Net baseline": get_method("unet", args.unet), "AISPO": get_method("aispo", args.aispo),
-               "AISPO, flip-averaged": get_method("aispo-flip", args.aispo)}
+               "AISPO, flip-averaged": get_method("aispo-flip", args.aispo),
+               "AISPO, plane-capped": get_method("aispo-plane", args.aispo),
+               "AISPO as aispo complete (flip + plane)": get_method("aispo-complete", args.aispo)}
     results = {}
     for name, (fmt, folder, options) in SETS.items():
         frames = open_dataset(folder, format=fmt, **options)

@@ -272,17 +272,31 @@ def test_flip_average_is_the_mean_of_the_frame_and_its_mirror_and_mirror_equivar
     assert np.allclose(averaged.predict(*mirror)["depth"][:, ::-1], out["depth"], atol=1e-5)
 
 
-def test_cli_complete_flip_averages_by_default_and_one_pass_on_request(checkpoint, frame_files, tmp_path):
-    """`aispo complete` runs the frame and its mirror (a single frame waits for its result); --no-flip-average one
-    pass, as `aispo live` does by default."""
+def test_cli_complete_flip_averages_and_caps_at_the_support_plane_by_default(checkpoint, frame_files, tmp_path):
+    """`aispo complete` runs the frame and its mirror and caps the objects at the table's plane (a single frame
+    waits for its result); --no-flip-average / --no-support-plane turn each off, as `aispo live` has them."""
     rgb, raw, mask = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"]), read_mask(frame_files["mask"])
-    expected = {flip: DepthCompleter.from_pretrained(checkpoint, segmenter=None, flip_average=flip)
-                .complete(rgb, raw, mask).depth for flip in (True, False)}
-    assert np.abs(expected[True] - expected[False]).max() > 1e-4
-    for flag, flip in ((None, True), ("--no-flip-average", False)):
-        out = tmp_path / str(flip)
+    runs = {(True, True): [], (False, True): ["--no-flip-average"], (True, False): ["--no-support-plane"]}
+    expected = {(flip, plane): DepthCompleter.from_pretrained(checkpoint, segmenter=None, flip_average=flip,
+                                                              support_plane=plane).complete(rgb, raw, mask).depth
+                for flip, plane in runs}
+    assert np.abs(expected[True, True] - expected[False, True]).max() > 1e-4
+    for (flip, plane), flags in runs.items():
+        out = tmp_path / f"{flip}-{plane}"
         assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
                     str(frame_files["mask"]), "--checkpoint", str(checkpoint), "--backend", "torch", "--no-preview",
-                    "--out", str(out), *([flag] if flag else [])]) == 0
-        np.testing.assert_allclose(np.load(out / "depth.npy"), expected[flip], atol=1e-6)
-        assert json.loads((out / "summary.json").read_text())["flip_average"] is flip
+                    "--out", str(out), *flags]) == 0
+        np.testing.assert_allclose(np.load(out / "depth.npy"), expected[flip, plane], atol=1e-6)
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["flip_average"] is flip and summary["support_plane"] is plane
+
+
+def test_the_support_plane_option_caps_the_network_depth_as_the_function_does(checkpoint, frame_files):
+    from aispo.support_plane import bound_by_support_plane
+
+    rgb, raw, mask = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"]), read_mask(frame_files["mask"])
+    plain = DepthCompleter.from_pretrained(checkpoint, segmenter=None)
+    capped = DepthCompleter.from_pretrained(checkpoint, segmenter=None, support_plane=True)
+    network = plain.predict(rgb, raw, mask)["depth"]
+    expected = np.where((raw > 0) & ~mask, raw, bound_by_support_plane(network, raw, mask))
+    np.testing.assert_allclose(capped.complete(rgb, raw, mask).depth, expected, atol=1e-6)

@@ -19,6 +19,7 @@ from .checkpoint import CheckpointError, load_model, read_checkpoint_config
 from .config import InputConfig
 from .geometry import backproject
 from .inputs import check_frame
+from .support_plane import bound_by_support_plane
 
 MASK_SOURCES = ("given", "predicted", "none")
 
@@ -84,7 +85,7 @@ class DepthCompleter:
     with. `model` is the PyTorch module when the backend is torch, else None."""
 
     def __init__(self, model, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None,
-                 segmenter=None, flip_average: bool = False, compile: bool = False):
+                 segmenter=None, flip_average: bool = False, compile: bool = False, support_plane: bool = False):
         self.network = model if isinstance(model, OnnxNetwork) else TorchNetwork(model, device, bf16, compile)
         self.model = getattr(self.network, "model", None)
         self.device = device
@@ -93,18 +94,22 @@ class DepthCompleter:
         # Test-time augmentation: also run the mirrored frame and average (twice the time; a left-right mirrored
         # scene is as likely as the scene, so the two errors are partly independent).
         self.flip_average = flip_average
+        # Cap each masked object that touches the dominant plane of the measured depth (the table) at that plane:
+        # objects stand in front of what they stand on (`aispo.support_plane`; benchmarks/test_time_variants.py).
+        self.support_plane = support_plane
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
                         backend: str = "torch", segmenter="bundled", flip_average: bool = False,
-                        compile: bool = False) -> DepthCompleter:
+                        compile: bool = False, support_plane: bool = False) -> DepthCompleter:
         """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
         ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported.
         segmenter: the mask predictor for frames without a mask: "bundled" (the bundled one, if this install
         has it), a segmenter checkpoint folder, a predictor object (`aispo.sam2_adapter.Sam2MaskRefiner`), or
         None (no mask: only the sensor's holes are filled). flip_average: average with the mirrored frame's
         prediction (see `__init__`). compile: the PyTorch backend through `torch.compile` (a minute's compiling
-        on the first frame; `aispo.backends.TorchNetwork`)."""
+        on the first frame; `aispo.backends.TorchNetwork`). support_plane: cap the objects at the plane they
+        stand on (see `__init__`)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
@@ -118,10 +123,10 @@ class DepthCompleter:
             if compile:
                 raise ValueError("compile=True is for the torch backend; ONNX Runtime optimises its graph itself")
             return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", segmenter=masks,
-                       flip_average=flip_average)
+                       flip_average=flip_average, support_plane=support_plane)
         model, config = load_model(folder, kind="aispo")
         return cls(model, config.model.input, device, bf16, segmenter=masks, flip_average=flip_average,
-                   compile=compile)
+                   compile=compile, support_plane=support_plane)
 
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
         """The network's outputs at the input resolution, each (H, W) float32: "depth" in metres and, for a
@@ -151,6 +156,8 @@ class DepthCompleter:
             mask, source = np.zeros(raw.shape, bool), "none"
         outputs = self.predict(rgb, raw, mask)
         network = outputs["depth"]
+        if self.support_plane and mask.any():
+            network = bound_by_support_plane(network, raw, mask)
         depth = np.where((raw > 0) & ~mask, raw, network).astype(np.float32) if keep_measured else network
         result = Completion(depth=depth, mask=mask, mask_source=source, confidence=outputs.get("confidence"))
         if K is not None:

@@ -18,8 +18,11 @@ def test_serve_opens_the_completer_that_complete_opens(tmp_path):
         extra = ["--rgb", "a.png", "--depth", "b.png", "--out", str(tmp_path / "o")] if command == "complete" else []
         args = parser.parse_args([command, "--checkpoint", str(folder), "--segmenter", "none", *extra])
         completer, checkpoint = open_completer(args, segmenter_option(args))
-        assert completer.flip_average and completer.segmenter is None and checkpoint == str(folder)
+        assert completer.flip_average and completer.support_plane and completer.segmenter is None
+        assert checkpoint == str(folder)
         assert isinstance(completer.network, TorchNetwork)  # no model.onnx yet: auto is PyTorch
     args = parser.parse_args(["serve", "--checkpoint", str(folder), "--segmenter", "none", "--no-flip-average"])
     assert not open_completer(args, None)[0].flip_average
+    live = parser.parse_args(["live", "--checkpoint", str(folder), "--segmenter", "none", "--out", str(tmp_path)])
+    assert not open_completer(live, None)[0].support_plane  # a stream keeps its frame rate
     # (auto -> ONNX Runtime for a folder with model.onnx: tests/test_export.py, without a second minute of export)

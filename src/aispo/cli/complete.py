@@ -133,7 +133,8 @@ def _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask) -> di
     return {"rgb": str(rgb_path), "depth": str(depth_path), "mask": str(mask_path) if mask_path else None,
             "intrinsics": str(args.intrinsics) if args.intrinsics else None, "checkpoint": str(checkpoint),
             "size": list(raw.shape), "mask_fraction": float(mask.mean()) if mask is not None else 0.0,
-            "raw_missing_fraction": float((raw == 0).mean()), "flip_average": bool(args.flip_average)}
+            "raw_missing_fraction": float((raw == 0).mean()), "flip_average": bool(args.flip_average),
+            "support_plane": bool(args.support_plane)}
 
 
 def run(args: argparse.Namespace) -> int:

@@ -21,13 +21,17 @@ def add_output_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_inference_arguments(parser: argparse.ArgumentParser, flip_average: bool = False) -> None:
-    """How the network runs: test-time flip averaging (on by default where `flip_average`: `aispo complete`, whose
-    frames wait for the result; off for camera streams, where it would halve the frame rate), and PyTorch's
-    faster paths for streams."""
+    """How the network runs: test-time flip averaging and the support-plane cap (on by default where
+    `flip_average`: `aispo complete`, whose frames wait for the result; off for camera streams, where flipping
+    would halve the frame rate), and PyTorch's faster paths for streams."""
     parser.add_argument("--flip-average", action=argparse.BooleanOptionalAction, default=flip_average,
                         help="also complete the mirrored frame and average the two: twice the network time, "
                              "a lower mean MAE on every real and synthetic set measured (docs/results.md; "
                              "default: %(default)s)")
+    parser.add_argument("--support-plane", action=argparse.BooleanOptionalAction, default=flip_average,
+                        help="cap each object that touches the dominant plane of the measured depth (the table) "
+                             "at that plane; 10-50 ms a frame, lower object MAE on the real and synthetic sets "
+                             "measured (docs/results.md; default: %(default)s)")
     parser.add_argument("--compile", action="store_true",
                         help="PyTorch through torch.compile: about a minute of compiling on the first frame, then "
                              "~25-35 %% faster per frame; for streams of one frame size (implies --backend torch)")
@@ -59,7 +63,7 @@ def open_completer(args: argparse.Namespace, segmenter):
     completer = DepthCompleter.from_pretrained(checkpoint, device=args.device, backend=backend,
                                                bf16=True if args.bf16 else None,
                                                segmenter=segmenter, flip_average=args.flip_average,
-                                               compile=args.compile)
+                                               compile=args.compile, support_plane=args.support_plane)
     return completer, checkpoint
 
 
