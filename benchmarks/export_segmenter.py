@@ -50,7 +50,7 @@ trained at {config.model.input.size[0]}x{config.model.input.size[1]} on the data
   `{info.get('data')}` ({info.get('wall_time_s', 0) / 60:.0f} CPU minutes), commit {str(info.get('commit'))[:7]}.
 - Files: `model.safetensors` + `config.json` (PyTorch), `model.onnx` (ONNX Runtime, `--backend onnxruntime`).
 - Mask: a pixel is marked when its larger class probability exceeds {config.model.threshold} (`model.threshold`;
-  chosen for completion on validation frames by `python benchmarks/segmenter_threshold.py --write`).
+  `python benchmarks/segmenter_threshold.py` measures other thresholds for completion, docs/training-log.md).
 
 Measured by `python benchmarks/segmentation_eval.py` (commit {evaluation['commit'][:7]}, {evaluation['date'][:10]}),
 masks at native resolution:

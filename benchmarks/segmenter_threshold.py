@@ -10,6 +10,11 @@ false alarm alike, completion does not (a missed pixel keeps the sensor's wrong 
 surface is completed from depth the network mostly keeps). The real D435 frames are scored too, for the record:
 they are test frames and take no part in the choice. `--write` sets `model.threshold` in the segmenter folder's
 config.json. Writes benchmarks/results/segmenter_threshold.json.
+
+Depth is not the last word: run the grasp table's `aispo-segmented` row before keeping a new threshold. In session
+26 this chose 0.1 (object MAE down on the validation, real and synthetic test frames) and the grasp table then
+had 0.1 grasping worse than 0.5 (0.32 against 0.35, McNemar p = 0.004: wider masks, more "too wide" grasps), so
+the bundled segmenter keeps 0.5.
 """
 
 from __future__ import annotations
