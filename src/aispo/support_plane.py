@@ -22,11 +22,11 @@ class SupportPlane:
     coefficients: tuple[float, float, float]  # a, b, c of 1/z = a u + b v + c (u right, v down, pixels)
     inlier_share: float  # of the measured pixels outside the mask within the tolerance
 
-    def depth(self, shape: tuple[int, int]) -> np.ndarray:
-        """(H, W) float32 metres at which each pixel's ray meets the plane; inf where it never does (the plane
-        seen edge-on or behind the camera)."""
+    def depth(self, shape: tuple[int, int], origin: tuple[int, int] = (0, 0)) -> np.ndarray:
+        """(h, w) float32 metres at which each pixel's ray meets the plane, for the window of `shape` whose top-left
+        pixel is `origin` (row, column); inf where the ray never does (the plane seen edge-on or behind)."""
         a, b, c = self.coefficients
-        v, u = np.mgrid[: shape[0], : shape[1]]
+        v, u = np.mgrid[origin[0]: origin[0] + shape[0], origin[1]: origin[1] + shape[1]]
         inverse = a * u + b * v + c
         with np.errstate(divide="ignore"):
             return np.where(inverse > 1e-6, 1 / inverse, np.inf).astype(np.float32)
@@ -82,22 +82,23 @@ def bound_by_support_plane(depth: np.ndarray, raw_depth: np.ndarray, mask: np.nd
     plane = plane or fit_support_plane(raw, mask, tolerance)
     if plane is None or not mask.any():
         return depth
-    behind = plane.depth(depth.shape)
-    on_plane = (raw > 0) & ~mask & (np.abs(raw / np.minimum(behind, 1e6) - 1) < tolerance)
-    measured = (raw > 0) & ~mask
     ring_px = ring_px or max(3, round(0.01 * min(depth.shape)))
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ring_px + 1, 2 * ring_px + 1))
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     capped = depth.copy()
     for label in range(1, count):
         x, y, w, h = stats[label, :4]
-        # The object's box grown by the ring, so the dilation works on a crop and not the whole frame.
+        # Each object's box grown by the ring: the plane, the ring and the cap are computed on that crop only.
         y0, x0 = max(0, y - ring_px), max(0, x - ring_px)
         y1, x1 = min(depth.shape[0], y + h + ring_px), min(depth.shape[1], x + w + ring_px)
         inside = labels[y0:y1, x0:x1] == label
-        ring = (cv2.dilate(inside.astype(np.uint8), kernel) > 0) & measured[y0:y1, x0:x1]
-        if ring.sum() == 0 or on_plane[y0:y1, x0:x1][ring].mean() < min_contact:
+        raw_crop = raw[y0:y1, x0:x1]
+        ring = (cv2.dilate(inside.astype(np.uint8), kernel) > 0) & (raw_crop > 0) & ~mask[y0:y1, x0:x1]
+        if not ring.any():
             continue
+        behind = plane.depth(inside.shape, (y0, x0))
+        if (np.abs(raw_crop[ring] / behind[ring] - 1) < tolerance).mean() < min_contact:
+            continue  # its surroundings are not the plane: it does not stand on it
         crop = capped[y0:y1, x0:x1]
-        crop[inside] = np.minimum(crop[inside], behind[y0:y1, x0:x1][inside])
+        crop[inside] = np.minimum(crop[inside], behind[inside])
     return capped
