@@ -33,7 +33,7 @@ from aispo import atomic  # noqa: E402
 from aispo.bundled import bundled  # noqa: E402
 from aispo.data import Frame, io, open_dataset  # noqa: E402
 from aispo.evaluate import evaluate  # noqa: E402
-from aispo.infer import BUNDLED_SEGMENTER  # noqa: E402
+from aispo.infer import BUNDLED_SEGMENTER, DepthCompleter  # noqa: E402
 from aispo.methods import get_method  # noqa: E402
 from aispo.metrics import boundary_f_score, mask_iou  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
@@ -67,11 +67,19 @@ def with_predicted_mask(method, predictor: MaskPredictor):
     return lambda frame: method(replace(frame, mask=predictor.predict(frame.rgb, frame.raw_depth).mask))
 
 
+def widened_where_seen_through(aispo: Path, predictor: MaskPredictor):
+    """AISPO without a mask, its segmenter's mask widened where the sensor saw through (`see_through=True`)."""
+    completer = DepthCompleter.from_pretrained(aispo, segmenter=predictor, see_through=True)
+    return lambda frame: (completer.complete(frame.rgb, frame.raw_depth).depth if (frame.raw_depth > 0).any()
+                          else np.zeros_like(frame.raw_depth))
+
+
 def depth_rows(frames, predictor: MaskPredictor, aispo: Path) -> list[dict]:
     methods = {"raw depth": get_method("raw")}
     for name, method in (("inpainting", get_method("inpaint")), ("AISPO", get_method("aispo", aispo))):
         methods[f"{name}, true mask"] = method
         methods[f"{name}, predicted mask"] = with_predicted_mask(method, predictor)
+    methods["AISPO, predicted mask widened where seen through"] = widened_where_seen_through(aispo, predictor)
     return [evaluate(frames, method, label, "native", progress=False) for label, method in methods.items()]
 
 

@@ -12,7 +12,7 @@ from aispo.config import load_config
 from aispo.infer import DepthCompleter
 from aispo.metrics import boundary_f_score, mask_iou
 from aispo.registry import create_model
-from aispo.segment import MaskPredictor
+from aispo.segment import MaskPrediction, MaskPredictor, widen_where_seen_through
 from aispo.segmenter import MaterialSegmenter, material_targets, segmentation_loss
 
 
@@ -129,3 +129,43 @@ def test_a_completion_without_a_mask_uses_the_segmenter_and_a_given_mask_wins(se
     np.testing.assert_array_equal(given.mask, frame.mask.astype(bool))
     alone = DepthCompleter(completer.model, config.model.input).complete(frame.rgb, frame.raw_depth)
     assert alone.mask_source == "none" and not alone.mask.any()
+
+
+def test_the_mask_widens_only_where_it_is_half_suspected_and_the_sensor_saw_through():
+    shape = (4, 4)
+    transparent = np.zeros(shape, np.float32)
+    transparent[0] = 0.9  # the mask
+    transparent[1] = 0.3  # half-suspected
+    transparent[2] = 0.05  # not suspected
+    prediction = MaskPrediction(mask=transparent > 0.5, transparent=transparent, specular=np.zeros(shape, np.float32))
+    completed = np.full(shape, 0.50, np.float32)
+    raw = np.full(shape, 0.60, np.float32)  # 20 % behind the network everywhere...
+    raw[1, :2] = 0.51  # ...except here: 2 %, within the margin, the sensor's depth agrees
+    raw[1, 3] = 0  # and a hole (filled by the network anyway)
+    wider = widen_where_seen_through(prediction, raw, completed, low=0.1, margin=0.05)
+    expected = np.zeros(shape, bool)
+    expected[0] = True
+    expected[1, 2] = True
+    np.testing.assert_array_equal(wider, expected)
+
+
+def test_a_predicted_mask_is_widened_where_seen_through_and_completed_again(testdata_dir):
+    """On the real D435 frame the bundled segmenter misses parts of the clear bottles, whose raw depth is the
+    table behind them: those pixels join the mask, and the completion runs again with it."""
+    from aispo.bundled import bundled
+    from aispo.data import open_dataset
+
+    frame = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")[0]
+    segmenter = MaskPredictor.from_pretrained(bundled("segmenter-tiny-synth"))
+    plain = DepthCompleter.from_pretrained(bundled("aispo-tiny-synth"), segmenter=segmenter)
+    widened = DepthCompleter.from_pretrained(bundled("aispo-tiny-synth"), segmenter=segmenter, see_through=True)
+    prediction = segmenter.predict(frame.rgb, frame.raw_depth)
+    first = plain.predict(frame.rgb, frame.raw_depth, prediction.mask)["depth"]
+    expected = widen_where_seen_through(prediction, frame.raw_depth, first)
+    assert expected.sum() > prediction.mask.sum()
+    result = widened.complete(frame.rgb, frame.raw_depth)
+    assert result.mask_source == "predicted"
+    np.testing.assert_array_equal(result.mask, expected)
+    np.testing.assert_allclose(result.depth, plain.complete(frame.rgb, frame.raw_depth, expected).depth, atol=1e-6)
+    added = expected & ~prediction.mask & frame.mask
+    assert added.sum() > 0.5 * (expected & ~prediction.mask).sum()  # mostly glass the segmenter had missed

@@ -19,6 +19,7 @@ from .checkpoint import CheckpointError, load_model, read_checkpoint_config
 from .config import InputConfig
 from .geometry import backproject
 from .inputs import check_frame
+from .segment import widen_where_seen_through
 from .support_plane import bound_by_support_plane
 
 MASK_SOURCES = ("given", "predicted", "none")
@@ -85,7 +86,8 @@ class DepthCompleter:
     with. `model` is the PyTorch module when the backend is torch, else None."""
 
     def __init__(self, model, input_spec: InputConfig, device: str = "cpu", bf16: bool | None = None,
-                 segmenter=None, flip_average: bool = False, compile: bool = False, support_plane: bool = False):
+                 segmenter=None, flip_average: bool = False, compile: bool = False, support_plane: bool = False,
+                 see_through: bool = False):
         self.network = model if isinstance(model, OnnxNetwork) else TorchNetwork(model, device, bf16, compile)
         self.model = getattr(self.network, "model", None)
         self.device = device
@@ -97,11 +99,16 @@ class DepthCompleter:
         # Cap each masked object that touches the dominant plane of the measured depth (the table) at that plane:
         # objects stand in front of what they stand on (`aispo.support_plane`; benchmarks/test_time_variants.py).
         self.support_plane = support_plane
+        # With a predicted mask: add the pixels the segmenter half-suspects whose measured depth lies behind the
+        # network's (glass seen through), and complete again (`aispo.segment.widen_where_seen_through`). Off by
+        # default: better depth on the real frames, but no better grasps in simulation (docs/results.md).
+        self.see_through = see_through
 
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
                         backend: str = "torch", segmenter="bundled", flip_average: bool = False,
-                        compile: bool = False, support_plane: bool = False) -> DepthCompleter:
+                        compile: bool = False, support_plane: bool = False,
+                        see_through: bool = False) -> DepthCompleter:
         """A checkpoint folder or Hub id. backend "onnxruntime": the folder's model.onnx (`aispo export`) on
         ONNX Runtime's CPU provider, in float32, fed by the same preprocessing; PyTorch is not imported.
         segmenter: the mask predictor for frames without a mask: "bundled" (the bundled one, if this install
@@ -109,7 +116,7 @@ class DepthCompleter:
         None (no mask: only the sensor's holes are filled). flip_average: average with the mirrored frame's
         prediction (see `__init__`). compile: the PyTorch backend through `torch.compile` (a minute's compiling
         on the first frame; `aispo.backends.TorchNetwork`). support_plane: cap the objects at the plane they
-        stand on (see `__init__`)."""
+        stand on; see_through: widen a predicted mask where the sensor saw through the glass (both: `__init__`)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
@@ -123,10 +130,10 @@ class DepthCompleter:
             if compile:
                 raise ValueError("compile=True is for the torch backend; ONNX Runtime optimises its graph itself")
             return cls(OnnxNetwork(folder / ONNX_NAME), config.model.input, "cpu", segmenter=masks,
-                       flip_average=flip_average, support_plane=support_plane)
+                       flip_average=flip_average, support_plane=support_plane, see_through=see_through)
         model, config = load_model(folder, kind="aispo")
         return cls(model, config.model.input, device, bf16, segmenter=masks, flip_average=flip_average,
-                   compile=compile, support_plane=support_plane)
+                   compile=compile, support_plane=support_plane, see_through=see_through)
 
     def predict(self, rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
         """The network's outputs at the input resolution, each (H, W) float32: "depth" in metres and, for a
@@ -150,11 +157,17 @@ class DepthCompleter:
         `Completion` (with the mask used and where it came from). Bad input raises `aispo.inputs.InputError`."""
         rgb, raw, mask = check_frame(rgb, raw_depth, mask)
         source = "given"
+        prediction = None
         if mask is None and self.segmenter is not None:
-            mask, source = self.segmenter.predict(rgb, raw).mask, "predicted"
+            prediction = self.segmenter.predict(rgb, raw)
+            mask, source = prediction.mask, "predicted"
         elif mask is None:
             mask, source = np.zeros(raw.shape, bool), "none"
         outputs = self.predict(rgb, raw, mask)
+        if prediction is not None and self.see_through and mask.any():
+            wider = widen_where_seen_through(prediction, raw, outputs["depth"])
+            if (wider != mask).any():  # a second pass with the wider mask
+                mask, outputs = wider, self.predict(rgb, raw, wider)
         network = outputs["depth"]
         if self.support_plane and mask.any():
             network = bound_by_support_plane(network, raw, mask)

@@ -85,12 +85,13 @@ def _inpaint(checkpoint: Path | None) -> DepthMethod:
 
 
 def _learned(default: str, predicted_mask: bool = False, flip_average: bool = False,
-             support_plane: bool = False) -> MethodFactory:
+             support_plane: bool = False, see_through: bool = False) -> MethodFactory:
     """A trained network (AISPO or the U-Net baseline) through aispo.infer: the network's depth on the mask and
     the holes, the sensor's where it measured outside the mask. The mask is the frame's own, or with
     `predicted_mask` the bundled segmenter's (what a user without masks gets; the frame's mask is not used);
     `flip_average`: averaged with the mirrored frame's prediction, `support_plane`: objects capped at the plane they
-    stand on (both what `aispo complete` does by default)."""
+    stand on (both what `aispo complete` does by default); `see_through`: the predicted mask widened where the
+    sensor saw through the glass."""
 
     def factory(checkpoint: Path | None) -> DepthMethod:
         from aispo.bundled import bundled
@@ -99,7 +100,8 @@ def _learned(default: str, predicted_mask: bool = False, flip_average: bool = Fa
         folder = checkpoint or bundled(default)
         # Without predicted_mask, no segmenter at all: a table of true-mask rows must not measure a segmenter.
         completer = DepthCompleter.from_pretrained(folder, segmenter="bundled" if predicted_mask else None,
-                                                   flip_average=flip_average, support_plane=support_plane)
+                                                   flip_average=flip_average, support_plane=support_plane,
+                                                   see_through=see_through)
 
         def method(frame: Frame) -> np.ndarray:
             if not (frame.raw_depth > 0).any():  # nothing measured to complete from: no depth, as inpainting
@@ -121,4 +123,5 @@ register("unet", _learned("baseline-unet-synth"))
 register("aispo-segmented", _learned("aispo-tiny-synth", predicted_mask=True))
 register("aispo-flip", _learned("aispo-tiny-synth", flip_average=True))
 register("aispo-plane", _learned("aispo-tiny-synth", support_plane=True))
+register("aispo-see-through", _learned("aispo-tiny-synth", predicted_mask=True, see_through=True))
 register("aispo-complete", _learned("aispo-tiny-synth", flip_average=True, support_plane=True))  # the CLI's defaults

@@ -59,6 +59,17 @@ class MaskPredictor:
         return MaskPrediction(mask=mask, transparent=transparent, specular=specular)
 
 
+def widen_where_seen_through(prediction: MaskPrediction, raw_depth: np.ndarray, completed: np.ndarray,
+                             low: float = 0.1, margin: float = 0.05) -> np.ndarray:
+    """The prediction's mask (H, W) bool plus the pixels it half-suspects (larger class probability above `low`)
+    whose measured depth lies more than `margin` (relative) behind `completed`, the network's depth given that
+    mask: a stereo camera looking through clear plastic measures what is behind it. A lower threshold alone finds
+    those pixels too but also widens every outline, which a grasp planner reads as a wider object; measured
+    depth that agrees with the network stays the sensor's. raw_depth, completed: (H, W) metres."""
+    suspected = np.maximum(prediction.transparent, prediction.specular) > low
+    return prediction.mask | (suspected & (raw_depth > completed * (1 + margin)))
+
+
 class LazyMaskPredictor:
     """A segmenter checkpoint that is loaded on its first `predict`: frames that come with their own mask never
     pay for it (building the network or an ONNX Runtime session costs ~0.15-0.5 s and memory). The folder is
