@@ -1,6 +1,6 @@
 """Time to first depth: `aispo complete` on one 1280x720 RealSense D435 frame, start to finish, and its peak memory.
 
-    python benchmarks/startup.py [--runs 5] [--checkpoint DIR] [--onnx DIR]
+    python benchmarks/startup.py [--runs 5] [--checkpoint DIR] [--onnx DIR] [--complete-args=--no-support-plane]
 
 Each run is a fresh process (`python -m aispo.cli complete ...`: imports, model load, reading the frame,
 completion, writing the whole output set), timed from outside; peak memory is the child's maximum resident
@@ -29,7 +29,8 @@ FRAME = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 RESULTS = REPO / "benchmarks" / "results"
 
 
-def one_run(checkpoint: Path | None, backend: str, preview: bool = True) -> tuple[float, float]:
+def one_run(checkpoint: Path | None, backend: str, preview: bool = True,
+            extra: tuple[str, ...] = ()) -> tuple[float, float]:
     """(seconds, peak MB) of one `aispo complete` process."""
     with tempfile.TemporaryDirectory() as out:
         command = [sys.executable, "-m", "aispo.cli", "complete",
@@ -37,7 +38,8 @@ def one_run(checkpoint: Path | None, backend: str, preview: bool = True) -> tupl
                    "--depth", str(FRAME / "000000080-transparent-depth-img.exr"),
                    "--mask", str(FRAME / "000000080-mask.png"),
                    "--intrinsics", str(FRAME / "camera_intrinsics.yaml"),
-                   "--backend", backend, "--out", str(Path(out) / "set")] + ([] if preview else ["--no-preview"])
+                   "--backend", backend, "--out", str(Path(out) / "set"), *extra]
+        command += [] if preview else ["--no-preview"]
         if checkpoint is not None:
             command += ["--checkpoint", str(checkpoint)]
         start = time.perf_counter()
@@ -49,13 +51,14 @@ def one_run(checkpoint: Path | None, backend: str, preview: bool = True) -> tupl
         return seconds, usage.ru_maxrss / 1024  # kB on Linux
 
 
-def measure(checkpoint: Path | None, backend: str, runs: int, preview: bool = True) -> dict:
-    one_run(checkpoint, backend, preview)  # warm the file cache: a session's first run reads the libraries from disk
-    results = [one_run(checkpoint, backend, preview) for _ in range(runs)]
+def measure(checkpoint: Path | None, backend: str, runs: int, preview: bool = True,
+            extra: tuple[str, ...] = ()) -> dict:
+    one_run(checkpoint, backend, preview, extra)  # warm the file cache: the first run reads the libraries from disk
+    results = [one_run(checkpoint, backend, preview, extra) for _ in range(runs)]
     seconds = [s for s, _ in results]
     row = {"backend": backend, "checkpoint": str(checkpoint or "bundled"), "runs": runs, "preview": preview,
            "median_s": round(statistics.median(seconds), 3), "min_s": round(min(seconds), 3),
-           "peak_mb": round(max(m for _, m in results), 1)}
+           "peak_mb": round(max(m for _, m in results), 1), "complete_args": list(extra)}
     print(f"{backend} (preview {preview}): median {row['median_s']:.2f} s, peak {row['peak_mb']:.0f} MB over {runs} "
           "runs", flush=True)
     return row
@@ -68,22 +71,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--onnx", type=Path, default=None, help="an `aispo export` folder to time as well")
     parser.add_argument("--json", type=Path, default=RESULTS / "startup.json")
     parser.add_argument("--no-doc", action="store_true")
+    parser.add_argument("--complete-args", default="", help="more options for every `aispo complete` run")
     args = parser.parse_args(argv)
+    extra = tuple(args.complete_args.split())
     load_before = os.getloadavg()
     # "auto" is what a user gets (ONNX Runtime when the checkpoint has a model.onnx, as the bundled one does);
     # preview.png is the slowest output; without it the run ends right after the depth and cloud are written.
-    rows = [measure(args.checkpoint, backend, args.runs, preview) for backend in ("auto", "torch")
+    rows = [measure(args.checkpoint, backend, args.runs, preview, extra) for backend in ("auto", "torch")
             for preview in (True, False)]
     if args.onnx is not None:
-        rows += [measure(args.onnx, "onnxruntime", args.runs, preview) for preview in (True, False)]
+        rows += [measure(args.onnx, "onnxruntime", args.runs, preview, extra) for preview in (True, False)]
     # Imported only now: it imports PyTorch (machine facts), and a child forked from a process that holds PyTorch
     # reports that process's resident set as its own peak (Linux keeps ru_maxrss across fork and exec).
     from doc_sections import publish, record
 
     result = record("startup", load_before, frame="ClearGrasp D435 000000080, 1280x720", rows=rows)
     lines = [f"`aispo complete` on a 1280x720 D435 frame, fresh process each run, "
-             f"`python benchmarks/startup.py` (load average {load_before[0]:.2f} before, commit "
-             f"{result['commit'][:7]}, {result['date'][:10]}):", "",
+             f"`python benchmarks/startup.py` on {result['machine'].get('cpu', 'this machine')} (load average "
+             f"{load_before[0]:.2f} before, commit {result['commit'][:7]}, {result['date'][:10]}):", "",
              "| backend | checkpoint | preview.png | median s | peak MB |", "|---|---|---|---|---|"]
     lines += [f"| {r['backend']} | {Path(r['checkpoint']).name} | {'yes' if r.get('preview', True) else 'no'} | "
               f"{r['median_s']:.2f} | {r['peak_mb']:.0f} |" for r in rows]
