@@ -88,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     result = record("startup", load_before, frame="ClearGrasp D435 000000080, 1280x720", rows=rows)
     lines = [f"`aispo complete` on a 1280x720 D435 frame, fresh process each run, "
              f"`python benchmarks/startup.py` on {result['machine'].get('cpu', 'this machine')} (load average "
-             f"{load_before[0]:.2f} before, commit {result['commit'][:7]}, {result['date'][:10]}):", "",
+             f"{load_before[0]:.2f} before, commit {result['commit'][:7]}, {result['date'][:10]}"
+             + (f"; every run with `{' '.join(extra)}`" if extra else "") + "):", "",
              "| backend | checkpoint | preview.png | median s | peak MB |", "|---|---|---|---|---|"]
     lines += [f"| {r['backend']} | {Path(r['checkpoint']).name} | {'yes' if r.get('preview', True) else 'no'} | "
               f"{r['median_s']:.2f} | {r['peak_mb']:.0f} |" for r in rows]

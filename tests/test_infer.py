@@ -281,6 +281,7 @@ def test_cli_complete_flip_averages_and_caps_at_the_support_plane_by_default(che
                                                               support_plane=plane).complete(rgb, raw, mask).depth
                 for flip, plane in runs}
     assert np.abs(expected[True, True] - expected[False, True]).max() > 1e-4
+    assert np.abs(expected[True, True] - expected[True, False]).max() > 1e-4  # the cap changes this frame
     for (flip, plane), flags in runs.items():
         out = tmp_path / f"{flip}-{plane}"
         assert cli(["complete", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]), "--mask",
@@ -299,4 +300,5 @@ def test_the_support_plane_option_caps_the_network_depth_as_the_function_does(ch
     capped = DepthCompleter.from_pretrained(checkpoint, segmenter=None, support_plane=True)
     network = plain.predict(rgb, raw, mask)["depth"]
     expected = np.where((raw > 0) & ~mask, raw, bound_by_support_plane(network, raw, mask))
+    assert (expected < plain.complete(rgb, raw, mask).depth - 1e-4).any()  # some object was capped
     np.testing.assert_allclose(capped.complete(rgb, raw, mask).depth, expected, atol=1e-6)

@@ -65,3 +65,19 @@ def test_without_a_plane_nothing_changes_and_wrong_shapes_are_named():
         bound_by_support_plane(network, raw, mask[:-1])
     with pytest.raises(ValueError, match="raw_depth: expected"):
         fit_support_plane(raw[None], mask)
+
+
+def test_an_object_beyond_the_planes_edge_is_left_alone_though_it_borders_the_plane():
+    """A cup on the floor seen past the table's far edge: the table borders its lower outline (half its ring on
+    the plane), the floor behind the table's extended plane the rest; capping it would pull it forward."""
+    table = TABLE.depth((H, W))
+    raw = table.copy()
+    cup = _disk(40, 80, 10)
+    around = _disk(40, 80, 22) & ~cup
+    v = np.mgrid[:H, :W][0]
+    raw[around & (v < 40)] = table[around & (v < 40)] * 1.3  # floor beyond the edge: behind the plane
+    raw[cup] = 0
+    network = table.copy()
+    network[cup] = table[cup] * 1.25
+    np.testing.assert_array_equal(bound_by_support_plane(network, raw, cup), network)
+    assert not np.array_equal(bound_by_support_plane(network, raw, cup, max_behind=1.0), network)  # the check

@@ -97,7 +97,7 @@ class DepthCompleter:
         # scene is as likely as the scene, so the two errors are partly independent).
         self.flip_average = flip_average
         # Cap each masked object that touches the dominant plane of the measured depth (the table) at that plane:
-        # objects stand in front of what they stand on (`aispo.support_plane`; benchmarks/test_time_variants.py).
+        # objects stand in front of what they stand on (`aispo.support_plane`; docs/training-log.md, session 26).
         self.support_plane = support_plane
         # With a predicted mask: add the pixels the segmenter half-suspects whose measured depth lies behind the
         # network's (glass seen through), and complete again (`aispo.segment.widen_where_seen_through`). Off by
@@ -164,7 +164,7 @@ class DepthCompleter:
         elif mask is None:
             mask, source = np.zeros(raw.shape, bool), "none"
         outputs = self.predict(rgb, raw, mask)
-        if prediction is not None and self.see_through and mask.any():
+        if prediction is not None and self.see_through:  # an empty mask too: the widening may find the glass
             wider = widen_where_seen_through(prediction, raw, outputs["depth"])
             if (wider != mask).any():  # a second pass with the wider mask
                 mask, outputs = wider, self.predict(rgb, raw, wider)

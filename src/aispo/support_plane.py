@@ -5,8 +5,10 @@
 
 For a pinhole camera a plane's inverse depth is affine in the pixel coordinates (1/z = a u + b v + c: from
 n·X + d = 0 with X = z K⁻¹ (u, v, 1)), so the plane is found without intrinsics, by RANSAC on the measured
-pixels outside the mask. An object is capped only where its surroundings lie on that plane: one that does not
-touch it (a cup on the floor seen past the table's edge, an object held up) is left as the network made it.
+pixels outside the mask. An object is capped only where its surroundings lie on that plane and none of them lie
+behind it: one that does not touch it (an object held up) or that stands beyond the plane's edge (a cup on the
+floor seen past the table, whose surroundings include floor behind the table's extended plane) is left as the
+network made it.
 """
 
 from __future__ import annotations
@@ -71,11 +73,11 @@ def fit_support_plane(raw_depth: np.ndarray, mask: np.ndarray, tolerance: float 
 
 def bound_by_support_plane(depth: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray,
                            plane: SupportPlane | None = None, tolerance: float = 0.01, min_contact: float = 0.3,
-                           ring_px: int | None = None) -> np.ndarray:
+                           max_behind: float = 0.1, ring_px: int | None = None) -> np.ndarray:
     """depth (H, W) metres completed by a network, raw_depth (H, W), mask (H, W) bool -> depth with each
     connected object of the mask capped at the plane's depth, when at least `min_contact` of the measured pixels
-    in a ring `ring_px` wide around it (default 1 % of the short side) lie on the plane. `plane`: fitted here
-    when not given; without one the depth is returned unchanged."""
+    in a ring `ring_px` wide around it (default 1 % of the short side) lie on the plane and at most `max_behind`
+    lie behind it. `plane`: fitted here when not given; without one the depth is returned unchanged."""
     depth = _checked("depth", depth)
     raw = _checked("raw_depth", raw_depth, depth.shape)
     mask = _checked("mask", mask, depth.shape).astype(bool)
@@ -97,8 +99,9 @@ def bound_by_support_plane(depth: np.ndarray, raw_depth: np.ndarray, mask: np.nd
         if not ring.any():
             continue
         behind = plane.depth(inside.shape, (y0, x0))
-        if (np.abs(raw_crop[ring] / behind[ring] - 1) < tolerance).mean() < min_contact:
-            continue  # its surroundings are not the plane: it does not stand on it
+        relative = raw_crop[ring] / behind[ring] - 1  # > 0: the measured pixel lies behind the plane
+        if (np.abs(relative) < tolerance).mean() < min_contact or (relative > tolerance).mean() > max_behind:
+            continue  # it does not stand on the plane, or it stands beyond the plane's edge
         crop = capped[y0:y1, x0:x1]
         crop[inside] = np.minimum(crop[inside], behind[inside])
     return capped
