@@ -83,13 +83,17 @@ def depth_rows(frames, predictor: MaskPredictor, aispo: Path) -> list[dict]:
     return [evaluate(frames, method, label, "native", progress=False) for label, method in methods.items()]
 
 
+def kept_share(inpainting_true: float, aispo_true: float, aispo_predicted: float) -> float | None:
+    """(MAE inpainting true - MAE AISPO predicted) / (MAE inpainting true - MAE AISPO true); None when AISPO
+    has no advantage to keep."""
+    gain = inpainting_true - aispo_true
+    return (inpainting_true - aispo_predicted) / gain if gain > 0 else None
+
+
 def kept_advantage(rows: list[dict]) -> float | None:
-    """(MAE inpainting true - MAE AISPO predicted) / (MAE inpainting true - MAE AISPO true)."""
+    """`kept_share` of the rows' object MAEs."""
     mae = {r["method"]: r["object"]["mae"] for r in rows if r["object"] is not None}
-    gain = mae["inpainting, true mask"] - mae["AISPO, true mask"]
-    if gain <= 0:
-        return None  # AISPO has no advantage to keep
-    return (mae["inpainting, true mask"] - mae["AISPO, predicted mask"]) / gain
+    return kept_share(mae["inpainting, true mask"], mae["AISPO, true mask"], mae["AISPO, predicted mask"])
 
 
 def d415_frame() -> Frame | None:

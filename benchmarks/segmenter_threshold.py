@@ -20,6 +20,8 @@ the bundled segmenter keeps 0.5.
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -30,6 +32,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import record  # noqa: E402
+from segmentation_eval import kept_share  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.bundled import bundled  # noqa: E402
@@ -48,12 +51,7 @@ DEFAULT_DATA = "synthetic:data/varied2,synthetic:data/petg,synthetic:data/vivid"
 
 def probabilities(frames, predictor: MaskPredictor) -> list[np.ndarray]:
     """Per frame, the larger of the two class probabilities (H, W)."""
-    out = []
-    for i in range(len(frames)):
-        frame = frames[i]
-        p = predictor.predict(frame.rgb, frame.raw_depth)
-        out.append(np.maximum(p.transparent, p.specular))
-    return out
+    return [predictor.predict(frames[i].rgb, frames[i].raw_depth).probability for i in range(len(frames))]
 
 
 def sweep(frames, probs: list[np.ndarray], thresholds: list[float], aispo: Path) -> list[dict]:
@@ -82,14 +80,11 @@ def references(frames, aispo: Path) -> dict:
 
 def kept(rows: list[dict], refs: dict) -> list[dict]:
     """Each row with the share of AISPO's MAE advantage over inpainting that its mask keeps."""
-    gain = refs["inpainting, true mask"]["mae"] - refs["AISPO, true mask"]["mae"]
-    return [{**r, "kept": (refs["inpainting, true mask"]["mae"] - r["mae"]) / gain if gain > 0 else None}
-            for r in rows]
+    inpainting, aispo = refs["inpainting, true mask"]["mae"], refs["AISPO, true mask"]["mae"]
+    return [{**r, "kept": kept_share(inpainting, aispo, r["mae"])} for r in rows]
 
 
 def write_threshold(folder: Path, threshold: float) -> None:
-    import json
-
     path = folder / CONFIG_NAME
     config = json.loads(path.read_text())
     config["config"]["model"]["threshold"] = threshold
@@ -106,8 +101,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, default=RESULT)
     parser.add_argument("--write", action="store_true", help="set the chosen threshold in the segmenter's config")
     args = parser.parse_args(argv)
-    import os
-
     load_before = os.getloadavg()
     segmenter = args.segmenter or bundled(BUNDLED_SEGMENTER)
     aispo = args.aispo or bundled("aispo-tiny-synth")

@@ -9,8 +9,8 @@ evenly spaced frames of the synthetic test split, object pixels of the true mask
 - `short side N`: the frame scaled to another short side than the one it was trained at (test-time scale);
 - `raw depth removed in the mask`: what the sensor measured on the objects withheld (on real glass it is mostly
   the background seen through it, on which the network leans);
-- `support-plane clamp`: the dominant plane of the measured depth outside the mask (RANSAC, the table or a
-  wall) bounds the objects' depth, since they stand in front of it;
+- `support-plane clamp`: each object that stands on the dominant plane of the measured depth (the table) is
+  capped at it (`DepthCompleter(support_plane=True)`, what `aispo complete` does);
 - `ensemble with DIR`: the mean of this model's completion and another checkpoint's (`--ensemble`).
 """
 
@@ -39,46 +39,8 @@ from aispo.infer import DepthCompleter  # noqa: E402
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 
 
-def support_plane(raw_depth: np.ndarray, mask: np.ndarray, K: np.ndarray, rng: np.random.Generator,
-                  iterations: int = 300, tolerance_m: float = 0.008) -> tuple[np.ndarray, float] | None:
-    """(n, d) of the plane n·X + d = 0 holding most measured points outside the mask, camera on its positive side."""
-    v, u = np.nonzero((raw_depth > 0) & ~mask)
-    if len(u) < 100:
-        return None
-    pick = rng.choice(len(u), min(6000, len(u)), replace=False)
-    z = raw_depth[v[pick], u[pick]]
-    points = np.stack([(u[pick] - K[0, 2]) / K[0, 0] * z, (v[pick] - K[1, 2]) / K[1, 1] * z, z], axis=1)
-    best = None
-    for _ in range(iterations):
-        a, b, c = points[rng.choice(len(points), 3, replace=False)]
-        n = np.cross(b - a, c - a)
-        if np.linalg.norm(n) < 1e-12:
-            continue
-        n /= np.linalg.norm(n)
-        inliers = np.abs(points @ n - n @ a) < tolerance_m
-        if best is None or inliers.sum() > best.sum():
-            best = inliers
-    centre = points[best].mean(axis=0)
-    n = np.linalg.svd(points[best] - centre)[2][2]  # least-squares refit on the inliers
-    d = -n @ centre
-    return (-n, -d) if d < 0 else (n, d)
-
-
-def clamp_to_plane(depth: np.ndarray, frame: Frame, rng: np.random.Generator) -> np.ndarray:
-    plane = support_plane(frame.raw_depth, frame.mask, frame.K, rng)
-    if plane is None:
-        return depth
-    n, d = plane
-    h, w = depth.shape
-    u, v = np.meshgrid(np.arange(w), np.arange(h))
-    along = n[0] * (u - frame.K[0, 2]) / frame.K[0, 0] + n[1] * (v - frame.K[1, 2]) / frame.K[1, 1] + n[2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        meets = np.where(along < -1e-6, -d / along, np.inf)  # the depth at which each ray meets the plane
-    return np.where(frame.mask, np.minimum(depth, meets), depth).astype(np.float32)
-
-
-def completers(folder: Path, flip: bool, short_side: int | None = None) -> DepthCompleter:
-    completer = DepthCompleter.from_pretrained(folder, segmenter=None, flip_average=flip)
+def completers(folder: Path, flip: bool, short_side: int | None = None, plane: bool = False) -> DepthCompleter:
+    completer = DepthCompleter.from_pretrained(folder, segmenter=None, flip_average=flip, support_plane=plane)
     if short_side is not None:
         h, w = completer.input_spec.size
         completer.input_spec = dataclasses.replace(completer.input_spec,
@@ -94,8 +56,8 @@ def variant_methods(aispo: Path, ensemble: Path | None, flip: bool) -> dict[str,
         methods[f"short side {side}"] = lambda f, c=other: c.complete(f.rgb, f.raw_depth, f.mask).depth
     methods["raw depth removed in the mask"] = lambda f: base.complete(
         f.rgb, np.where(f.mask, 0, f.raw_depth).astype(np.float32), f.mask).depth
-    rng = np.random.default_rng(0)
-    methods["support-plane clamp"] = lambda f: clamp_to_plane(base.complete(f.rgb, f.raw_depth, f.mask).depth, f, rng)
+    capped = completers(aispo, flip, plane=True)
+    methods["support-plane clamp"] = lambda f: capped.complete(f.rgb, f.raw_depth, f.mask).depth
     if ensemble is not None:
         second = completers(ensemble, flip)
         label = ensemble.parent.name if ensemble.name == "model" else ensemble.name  # a run's model/ folder

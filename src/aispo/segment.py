@@ -23,6 +23,11 @@ class MaskPrediction:
     transparent: np.ndarray  # (H, W) float32 probability
     specular: np.ndarray  # (H, W) float32 probability
 
+    @property
+    def probability(self) -> np.ndarray:
+        """(H, W) float32: the larger of the two class probabilities, the one the threshold cuts."""
+        return np.maximum(self.transparent, self.specular)
+
 
 class MaskPredictor:
     """A trained `MaterialSegmenter` and the input spec it was trained with, on numpy frames."""
@@ -66,7 +71,7 @@ def widen_where_seen_through(prediction: MaskPrediction, raw_depth: np.ndarray, 
     mask: a stereo camera looking through clear plastic measures what is behind it. A lower threshold alone finds
     those pixels too but also widens every outline, which a grasp planner reads as a wider object; measured
     depth that agrees with the network stays the sensor's. raw_depth, completed: (H, W) metres."""
-    suspected = np.maximum(prediction.transparent, prediction.specular) > low
+    suspected = prediction.probability > low
     return prediction.mask | (suspected & (raw_depth > completed * (1 + margin)))
 
 
