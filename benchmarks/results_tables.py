@@ -1,14 +1,17 @@
 """Regenerates the depth tables of docs/results.md: the paper's comparison and ablation tables on our data.
 
-    python benchmarks/results_tables.py [--data data/synth] [--runs runs] [--limit N]
+    python benchmarks/results_tables.py [--data data/synth] [--runs runs] [--limit N] [--only main|ablation]
 
-Main table: raw depth, OpenCV inpainting, the learned U-Net baseline and AISPO (tiny), on the engine's
-`test` split (object shapes never seen in training) and zero-shot on the real ClearGrasp D435 frames.
-Ablation tables (synthetic test split and the real frames): the tiny AISPO and its three ablations, each
-trained from scratch on the same data for the same steps (their own runs, not the bundled model); each row's
-data, steps and wall time are read from its run folder.
-A learned row whose run has not finished is listed as missing, never filled in. The grasp table in the same
-file belongs to benchmarks/grasp_table.py and is left as it is.
+Main table (section `depth-tables`, benchmarks/results/tables.json): raw depth, OpenCV inpainting, the learned
+U-Net baseline and AISPO (tiny), on the engine's `test` split (object shapes never seen in training) and
+zero-shot on the real ClearGrasp D435 frames; a run folder (`runs/baseline-unet`, `runs/tiny-aispo`) when it
+exists, else the bundled checkpoint. Ablation tables (section `ablation-tables`,
+benchmarks/results/ablation_tables.json; synthetic test split and the real frames): the tiny AISPO and its three
+ablations, each trained from scratch on the same data for the same steps (their own runs, not the bundled
+model); each row's data, steps and wall time are read from its run folder. A learned row whose run has not
+finished is listed as missing, never filled in; when none of the four runs exists (a fresh machine), the
+ablation section and its JSON are left as they were, with the date and commit they were measured at. The grasp
+table in the same file belongs to benchmarks/grasp_table.py and is left as it is.
 """
 
 from __future__ import annotations
@@ -26,12 +29,15 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import replace_section  # noqa: E402
 
+from aispo import atomic  # noqa: E402
+from aispo.bundled import bundled  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
 from aispo.evaluate import evaluate, markdown_table  # noqa: E402
 from aispo.methods import get_method  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
+RESULTS = REPO / "benchmarks" / "results"
 ABLATIONS = {
     "full (tiny)": "ablation-full",
     "w/o RGB encoder": "ablation-no-rgb",
@@ -40,9 +46,9 @@ ABLATIONS = {
 }
 
 
-def learned(runs: Path, name: str, bundled: Path | None = None) -> Path | None:
+def learned(runs: Path, name: str, fallback: Path | None = None) -> Path | None:
     """The finished model of a run (or the bundled copy), None when it does not exist yet."""
-    for folder in (runs / name / "model", bundled):
+    for folder in (runs / name / "model", fallback):
         if folder is not None and (folder / "config.json").is_file():
             return folder
     return None
@@ -72,72 +78,92 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data", type=Path, default=REPO / "data" / "synth")
     parser.add_argument("--runs", type=Path, default=REPO / "runs")
     parser.add_argument("--limit", type=int, default=None, help="first N test frames only")
+    parser.add_argument("--only", choices=("main", "ablation"), default=None, help="one of the two sections")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "results.md")
-    parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "tables.json")
+    parser.add_argument("--json", type=Path, default=RESULTS / "tables.json", help="the main tables' JSON")
+    parser.add_argument("--ablation-json", type=Path, default=RESULTS / "ablation_tables.json")
     args = parser.parse_args(argv)
 
     test = open_dataset(args.data, format="synthetic", split="test")
     real = open_dataset(REAL, format="cleargrasp")
+    if args.only != "ablation":
+        tables, missing = main_tables(test, real, args.runs, args.limit)
+        write(args, "depth-tables", args.json, tables, stamp(args.data, test, missing))
+    if args.only != "main":
+        runs_exist = any(learned(args.runs, run) for run in ABLATIONS.values())
+        if runs_exist or args.only == "ablation":
+            tables, missing, budgets = ablation_tables(test, real, args.runs, args.limit)
+            write(args, "ablation-tables", args.ablation_json, tables,
+                  stamp(args.data, test, missing, ablation_budgets=budgets))
+        else:
+            print(f"no ablation run in {args.runs}: {args.ablation_json.name} and its section left as they were")
+    return 0
+
+
+def main_tables(test, real, runs: Path, limit: int | None) -> tuple[dict, list[str]]:
     rows = {
         "raw depth": ("raw", None),
         "OpenCV inpainting": ("inpaint", None),
-        "U-Net baseline (DFNet-style)": ("unet", learned(args.runs, "baseline-unet",
-                                                         REPO / "checkpoints" / "baseline-unet-synth")),
-        "AISPO (tiny)": ("aispo", learned(args.runs, "tiny-aispo", REPO / "checkpoints" / "aispo-tiny-synth")),
+        "U-Net baseline (DFNet-style)": ("unet", learned(runs, "baseline-unet", bundled("baseline-unet-synth"))),
+        "AISPO (tiny)": ("aispo", learned(runs, "tiny-aispo", bundled("aispo-tiny-synth"))),
     }
-    tables = {"synthetic_test": [], "real_cleargrasp": [], "ablation": [], "ablation_real": []}
-    missing, budgets = [], {}
+    tables, missing = {"synthetic_test": [], "real_cleargrasp": []}, []
     for name, (method, ckpt) in rows.items():
         if method in ("unet", "aispo") and ckpt is None:
             missing.append(name)
             continue
-        tables["synthetic_test"].append(score(test, name, method, ckpt, "native", args.limit))
+        tables["synthetic_test"].append(score(test, name, method, ckpt, "native", limit))
         tables["real_cleargrasp"].append(score(real, name, method, ckpt, "cleargrasp", None))
+    return tables, missing
+
+
+def ablation_tables(test, real, runs: Path, limit: int | None) -> tuple[dict, list[str], dict[str, str]]:
+    tables, missing, budgets = {"ablation": [], "ablation_real": []}, [], {}
     for name, run in ABLATIONS.items():
-        ckpt = learned(args.runs, run)
+        ckpt = learned(runs, run)
         if ckpt is None:
             missing.append(f"ablation: {name}")
             continue
-        tables["ablation"].append(score(test, name, "aispo", ckpt, "native", args.limit))
+        tables["ablation"].append(score(test, name, "aispo", ckpt, "native", limit))
         tables["ablation_real"].append(score(real, name, "aispo", ckpt, "cleargrasp", None))
         budgets[name] = training_budget(ckpt)
+    return tables, missing, budgets
 
-    stamp = {"machine": machine_info(), "commit": git_commit(),
-             "date": datetime.now(UTC).isoformat(timespec="seconds"),
-             "data": str(args.data), "n_test_frames": len(test), "missing": missing,
-             "ablation_budgets": budgets}
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({**stamp, "tables": tables}, indent=2) + "\n")
-    replace_section(args.out, "depth-tables", render(tables, stamp), header=HEADER)
-    print(f"wrote {args.out} and {args.json}" + (f"; not trained yet: {missing}" if missing else ""))
-    return 0
+
+def stamp(data: Path, test, missing: list[str], **extra) -> dict:
+    return {"machine": machine_info(), "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds"),
+            "data": str(data), "n_test_frames": len(test), "missing": missing, **extra}
+
+
+def write(args, section: str, json_path: Path, tables: dict, stamp: dict) -> None:
+    atomic.write_json(json_path, {**stamp, "tables": tables}, indent=2)
+    replace_section(args.out, section, render(tables, stamp), header=HEADER)
+    print(f"wrote the {section} of {args.out} and {json_path}"
+          + (f"; not trained yet: {stamp['missing']}" if stamp["missing"] else ""))
 
 
 HEADER = "# Results on this project's data\n"
+
+SECTIONS = {
+    "synthetic_test": "Main comparison, synthetic test split (protocol `native`: each frame's own resolution)",
+    "real_cleargrasp": "Main comparison, real ClearGrasp D435 frames, zero-shot (protocol `cleargrasp`, 256×144)",
+    "ablation": "Ablation (paper Table \"ablation\"), synthetic test split, tiny preset, same data and budget",
+    "ablation_real": "Ablation, real ClearGrasp D435 frames, zero-shot (protocol `cleargrasp`)",
+}
 
 
 def render(tables: dict, stamp: dict) -> str:
     m = stamp["machine"]
     lines = [
         f"Regenerated by `python benchmarks/results_tables.py` on {stamp['date']} (commit {stamp['commit']}, "
-        f"{m['cpu']}, {m['cores']} cores). Per-image metrics, then the mean over images; RMSE/MAE in metres, "
-        "δ in percent. The synthetic test split uses object shapes that never occur in training "
-        "(like DREDS-CatNovel); the real frames are ClearGrasp's D435 captures of clear plastic, never seen "
-        "in training (zero-shot).",
+        f"{m['cpu']}, {m['cores']} cores, test split of `{stamp['data']}`). Per-image metrics, then the mean "
+        "over images; RMSE/MAE in metres, δ in percent. The synthetic test split uses object shapes that never "
+        "occur in training (like DREDS-CatNovel); the real frames are ClearGrasp's D435 captures of clear plastic, "
+        "never seen in training (zero-shot).",
         "",
     ]
-    sections = [
-        ("synthetic_test", "Main comparison, synthetic test split (protocol `native`: each frame's own "
-                           "resolution)"),
-        ("real_cleargrasp", "Main comparison, real ClearGrasp D435 frames, zero-shot (protocol `cleargrasp`, "
-                            "256×144)"),
-        ("ablation", "Ablation (paper Table \"ablation\"), synthetic test split, tiny preset, same data and "
-                     "budget"),
-        ("ablation_real", "Ablation, real ClearGrasp D435 frames, zero-shot (protocol `cleargrasp`)"),
-    ]
-    for key, title in sections:
-        results = tables[key]
-        lines += [f"## {title}", ""]
+    for key, results in tables.items():
+        lines += [f"## {SECTIONS[key]}", ""]
         if not results:
             lines += ["No finished runs yet.", ""]
             continue

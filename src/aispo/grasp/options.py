@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
+
+from ..cache import cache_root
 
 MODES = ("auto", "coacd", "hull")  # collision geometry
 PROPOSERS = ("top-down", "antipodal", "6dof")  # 6dof: aispo.grasp.planner, with retries
@@ -12,4 +13,4 @@ APPROACH_POLICIES = ("stop-and-close", "abort")  # what the hand does on contact
 
 def default_cache_dir() -> Path:
     """Where convex decompositions are cached."""
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "aispo" / "coacd"
+    return cache_root() / "coacd"

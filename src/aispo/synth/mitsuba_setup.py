@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+from ..cache import cache_root
+
 VARIANT = "llvm_ad_rgb"
 LLVM_FIX = ("install LLVM >= 15 that Dr.Jit can load: `apt-get install -y libllvm19` (the project's "
             "`make setup` does this), or point DRJIT_LIBLLVM_PATH at a libLLVM.so")
@@ -25,10 +27,7 @@ def drjit_cache_dir() -> Path:
     """Where Dr.Jit keeps its kernel cache for AISPO (DRJIT_CACHE_DIR wins when already set)."""
     if os.environ.get("DRJIT_CACHE_DIR"):
         return Path(os.environ["DRJIT_CACHE_DIR"])
-    if os.environ.get("AISPO_CACHE_DIR"):
-        return Path(os.environ["AISPO_CACHE_DIR"]) / "drjit"
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "aispo" / "drjit"
+    return cache_root() / "drjit"
 
 
 def load_mitsuba(threads: int | None = None) -> ModuleType:
