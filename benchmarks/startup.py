@@ -4,8 +4,12 @@
 
 Each run is a fresh process (`python -m aispo.cli complete ...`: imports, model load, reading the frame,
 completion, writing the whole output set), timed from outside; peak memory is the child's maximum resident
-set size. Rows: `--backend auto` (the default: ONNX Runtime for a checkpoint with a model.onnx) and `--backend
-torch`, each with and without preview.png. With --onnx, the same for `--backend onnxruntime` on that export.
+set size. The children run as an installed package does: Python caches bytecode (PYTHONDONTWRITEBYTECODE, set
+on some build machines, is removed for them) and AISPO its ONNX Runtime graphs, in a fresh AISPO_CACHE_DIR per
+row; the row's first run, with that cache empty, is reported as `first_s` (the file cache warm), the median
+over the next `--runs`. Rows: `--backend auto` (the default: ONNX Runtime for a checkpoint with a
+model.onnx) and `--backend torch`, each with and without preview.png. With --onnx, the same for `--backend
+onnxruntime` on that export.
 Records the load average, machine and commit; writes benchmarks/results/startup.json and the `startup` section
 of docs/status.md.
 """
@@ -30,7 +34,7 @@ RESULTS = REPO / "benchmarks" / "results"
 
 
 def one_run(checkpoint: Path | None, backend: str, preview: bool = True,
-            extra: tuple[str, ...] = ()) -> tuple[float, float]:
+            extra: tuple[str, ...] = (), env: dict | None = None) -> tuple[float, float]:
     """(seconds, peak MB) of one `aispo complete` process."""
     with tempfile.TemporaryDirectory() as out:
         command = [sys.executable, "-m", "aispo.cli", "complete",
@@ -43,7 +47,7 @@ def one_run(checkpoint: Path | None, backend: str, preview: bool = True,
         if checkpoint is not None:
             command += ["--checkpoint", str(checkpoint)]
         start = time.perf_counter()
-        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
         _, _, usage = os.wait4(process.pid, 0)
         seconds = time.perf_counter() - start
         if process.stderr.read().strip() and not (Path(out) / "set" / "depth.png").is_file():
@@ -53,14 +57,20 @@ def one_run(checkpoint: Path | None, backend: str, preview: bool = True,
 
 def measure(checkpoint: Path | None, backend: str, runs: int, preview: bool = True,
             extra: tuple[str, ...] = ()) -> dict:
-    one_run(checkpoint, backend, preview, extra)  # warm the file cache: the first run reads the libraries from disk
-    results = [one_run(checkpoint, backend, preview, extra) for _ in range(runs)]
+    installed = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    with tempfile.TemporaryDirectory() as warm_up, tempfile.TemporaryDirectory() as cache:
+        # the first run reads the libraries from disk and writes the bytecode; its AISPO cache is thrown away
+        one_run(checkpoint, backend, preview, extra, installed | {"AISPO_CACHE_DIR": warm_up})
+        env = installed | {"AISPO_CACHE_DIR": cache}
+        first, _ = one_run(checkpoint, backend, preview, extra, env)
+        results = [one_run(checkpoint, backend, preview, extra, env) for _ in range(runs)]
     seconds = [s for s, _ in results]
     row = {"backend": backend, "checkpoint": str(checkpoint or "bundled"), "runs": runs, "preview": preview,
-           "median_s": round(statistics.median(seconds), 3), "min_s": round(min(seconds), 3),
+           "first_s": round(first, 3), "median_s": round(statistics.median(seconds), 3),
+           "min_s": round(min(seconds), 3),
            "peak_mb": round(max(m for _, m in results), 1), "complete_args": list(extra)}
-    print(f"{backend} (preview {preview}): median {row['median_s']:.2f} s, peak {row['peak_mb']:.0f} MB over {runs} "
-          "runs", flush=True)
+    print(f"{backend} (preview {preview}): first {first:.2f} s, median {row['median_s']:.2f} s, "
+          f"peak {row['peak_mb']:.0f} MB over {runs} runs", flush=True)
     return row
 
 
@@ -90,9 +100,10 @@ def main(argv: list[str] | None = None) -> int:
              f"`python benchmarks/startup.py` on {result['machine'].get('cpu', 'this machine')} (load average "
              f"{load_before[0]:.2f} before, commit {result['commit'][:7]}, {result['date'][:10]}"
              + (f"; every run with `{' '.join(extra)}`" if extra else "") + "):", "",
-             "| backend | checkpoint | preview.png | median s | peak MB |", "|---|---|---|---|---|"]
+             "| backend | checkpoint | preview.png | first run s (empty cache) | median s | peak MB |",
+             "|---|---|---|---|---|---|"]
     lines += [f"| {r['backend']} | {Path(r['checkpoint']).name} | {'yes' if r.get('preview', True) else 'no'} | "
-              f"{r['median_s']:.2f} | {r['peak_mb']:.0f} |" for r in rows]
+              f"{r['first_s']:.2f} | {r['median_s']:.2f} | {r['peak_mb']:.0f} |" for r in rows]
     publish(result, args.json, None if args.no_doc else "startup", "\n".join(lines))
     return 0
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 import torch
@@ -63,6 +65,42 @@ def test_the_onnxruntime_backend_completes_a_real_frame_as_pytorch_does(exported
     assert np.abs(by_onnx.depth - by_torch.depth).max() < 1e-4
     assert by_onnx.confidence.shape == frame.raw_depth.shape
     assert np.abs(by_onnx.confidence - by_torch.confidence).max() < 1e-4
+
+
+def test_the_optimised_graph_is_cached_once_per_model_file_and_rebuilt_when_broken(exported, tmp_path, monkeypatch):
+    _, out = exported
+    model = tmp_path / "export" / ONNX_NAME
+    model.parent.mkdir()
+    model.write_bytes((out / ONNX_NAME).read_bytes())
+    monkeypatch.setenv("AISPO_CACHE_DIR", str(tmp_path / "cache"))
+    g = torch.Generator().manual_seed(2)
+    raw = 0.4 + 0.6 * torch.rand(1, 1, 64, 96, generator=g)
+    arrays = {"rgb": torch.rand(1, 3, 64, 96, generator=g).numpy(), "raw_depth": raw.numpy(),
+              "mask": (raw > 0.7).float().numpy(), "fill": (raw * 0.98).numpy()}
+    expected = OnnxNetwork(model, cache=False)(arrays)["depth"]
+    folder = tmp_path / "cache" / "onnxruntime"
+    assert not folder.exists()  # cache=False writes nothing
+
+    built = OnnxNetwork(model)
+    entries = sorted(folder.iterdir())
+    assert [p.suffix for p in entries] == [".onnx"]  # one whole file, no .partial left behind
+    loaded = OnnxNetwork(model)
+    assert sorted(folder.iterdir()) == entries  # the second session read it, built nothing
+    for network in (built, loaded):
+        np.testing.assert_allclose(network(arrays)["depth"], expected, atol=1e-5)
+
+    entries[0].write_bytes(entries[0].read_bytes()[:2000])  # a truncated entry is deleted and rebuilt
+    np.testing.assert_allclose(OnnxNetwork(model)(arrays)["depth"], expected, atol=1e-5)
+    assert entries[0].stat().st_size > 100_000
+
+    os.utime(model, ns=(1, 1))  # another model file under the same name: its own entry
+    OnnxNetwork(model)
+    assert len(list(folder.iterdir())) == 2
+
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    monkeypatch.setenv("AISPO_CACHE_DIR", str(blocker))  # a cache that cannot be made: run uncached
+    np.testing.assert_allclose(OnnxNetwork(model)(arrays)["depth"], expected, atol=1e-5)
 
 
 def test_missing_corrupt_or_misused_onnx_models_are_clear_errors(exported, tmp_path):
