@@ -4,6 +4,7 @@ screenshot for the docs."""
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import socket
@@ -54,8 +55,9 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def completer():
-    # The bundled model, so the page (and the docs' screenshot) shows what a user gets.
-    return DepthCompleter.from_pretrained(bundled("aispo-tiny-synth"), segmenter=None)
+    # The bundled model run as `aispo serve` runs it, so the page (and the docs' screenshot) shows what a user gets.
+    return DepthCompleter.from_pretrained(bundled("aispo-tiny-synth"), segmenter=None, flip_average=True,
+                                          support_plane=True)
 
 
 @pytest.fixture(scope="module")
@@ -73,6 +75,9 @@ def test_the_request_function_writes_an_output_set_and_a_cloud(completer):
     names = {Path(p).name for p in shown["files"]}
     assert {"depth.png", "depth.npy", "preview.png", "cloud.ply", "camera_info.yaml", "summary.json"} <= names
     assert Path(shown["cloud"]).stat().st_size > 100_000 and "1280x720" in shown["summary"]
+    assert "mirrored frame" in shown["summary"] and "capped at the plane" in shown["summary"]
+    recorded = json.loads(next(Path(p) for p in shown["files"] if p.endswith("summary.json")).read_text())
+    assert recorded["flip_average"] is True and recorded["support_plane"] is True
 
 
 def test_the_page_completes_the_example_in_a_real_browser(server, tmp_path):

@@ -61,7 +61,8 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
     result = completer.complete(rgb, raw, mask)  # the output set back-projects, once
     out = Path(tempfile.mkdtemp(prefix="aispo-web-")) / "outputs"
     summary = {"rgb": Path(rgb_file).name, "depth": Path(depth_file).name, "size": list(raw.shape),
-               "mask_fraction": float(result.mask.mean())}
+               "mask_fraction": float(result.mask.mean()), "flip_average": bool(completer.flip_average),
+               "support_plane": bool(completer.support_plane)}
     write_completion(out, rgb, raw, result, K, summary)
     shown = {"preview": str(out / "preview.png"), "files": sorted(str(p) for p in out.iterdir()), "cloud": None}
     if (out / "cloud.ply").is_file():
@@ -70,8 +71,16 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
     mask_text = {"given": "your mask", "predicted": "the segmenter's mask", "none": "no mask (holes only)"}
     shown["summary"] = "\n".join([f"**{raw.shape[1]}x{raw.shape[0]}**, completed with "
                                   f"{mask_text[result.mask_source]} ({result.mask.mean():.1%} of the frame); "
-                                  f"{changed:.1%} of the pixels filled or corrected.", *notes.lines])
+                                  f"{changed:.1%} of the pixels filled or corrected{_how(completer)}.",
+                                  *notes.lines])
     return shown
+
+
+def _how(completer) -> str:
+    """How the network ran, as `aispo complete` records it in summary.json."""
+    ways = [text for on, text in ((completer.flip_average, "averaged with the mirrored frame"),
+                                  (completer.support_plane, "objects capped at the plane they stand on")) if on]
+    return f" ({'; '.join(ways)})" if ways else ""
 
 
 def build_app(completer, title: str = "AISPO: depth for transparent and shiny objects"):

@@ -62,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="onnxruntime: the checkpoint folder's model.onnx (aispo export), CPU, float32; auto "
                              "(default): onnxruntime on the CPU when the folder has a model.onnx (faster per frame "
                              "than PyTorch's float32, and a start-up of ~1 s instead of ~4 s), else torch")
-    add_inference_arguments(parser, flip_average=True)
+    add_inference_arguments(parser, single_frames=True)
     parser.add_argument("--out", required=True, type=Path, help="output folder (new, empty, or a previous output)")
 
 

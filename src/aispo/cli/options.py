@@ -20,15 +20,15 @@ def add_output_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip preview.png (the slowest output, ~0.4 s a frame): for long batches")
 
 
-def add_inference_arguments(parser: argparse.ArgumentParser, flip_average: bool = False) -> None:
-    """How the network runs: test-time flip averaging and the support-plane cap (on by default where
-    `flip_average`: `aispo complete`, whose frames wait for the result; off for camera streams, where flipping
-    would halve the frame rate), and PyTorch's faster paths for streams."""
-    parser.add_argument("--flip-average", action=argparse.BooleanOptionalAction, default=flip_average,
+def add_inference_arguments(parser: argparse.ArgumentParser, single_frames: bool = False) -> None:
+    """How the network runs: test-time flip averaging and the support-plane cap, and PyTorch's faster paths for
+    streams. `single_frames`: a command whose user waits for each frame's result (`aispo complete`, `aispo
+    serve`), where both are on by default; off for camera streams, where flipping would halve the frame rate."""
+    parser.add_argument("--flip-average", action=argparse.BooleanOptionalAction, default=single_frames,
                         help="also complete the mirrored frame and average the two: twice the network time, "
                              "a lower mean MAE on every real and synthetic set measured (docs/results.md; "
                              "default: %(default)s)")
-    parser.add_argument("--support-plane", action=argparse.BooleanOptionalAction, default=flip_average,
+    parser.add_argument("--support-plane", action=argparse.BooleanOptionalAction, default=single_frames,
                         help="cap each object that touches the dominant plane of the measured depth (the table) "
                              "at that plane; 10-50 ms a frame, lower object MAE on the real and synthetic sets "
                              "measured (docs/results.md; default: %(default)s)")

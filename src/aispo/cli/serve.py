@@ -2,8 +2,8 @@
 
     aispo serve [--port 7860] [--host 127.0.0.1] [--checkpoint DIR] [--backend onnxruntime]
 
-The model runs as `aispo complete` runs it (the same --backend, --flip-average, --compile and --bf16 options and
-defaults), so a frame gives the page the depth the command line gives it.
+The model runs as `aispo complete` runs it (the same --backend, --flip-average, --support-plane, --compile and
+--bf16 options and defaults), so a frame gives the page the depth the command line gives it.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="as for aispo complete: auto is onnxruntime on the CPU when the folder has model.onnx")
     parser.add_argument("--segmenter", default="bundled", help="bundled, a segmenter folder, or none")
     parser.add_argument("--device", default="cpu")
-    add_inference_arguments(parser, flip_average=True)
+    add_inference_arguments(parser, single_frames=True)
 
 
 def make_app(args: argparse.Namespace):

@@ -386,8 +386,9 @@ def validate(stage: str, model: nn.Module, dataset, config: Config, device: torc
             scores = frame_metrics(out["pred"].float()[0, 0], batch["gt_depth"][0, 0], batch["mask"][0, 0] > 0)
             objects.append(scores["object"])
             alls.append(scores["all"])
-        if stage == "segmentation":
-            objects.append(mask_iou((out["pred"][0].amax(dim=0) > 0).cpu(), (batch["mask"][0, 0] > 0).cpu()))
+        if stage == "segmentation":  # the mask `aispo.segment` cuts: larger class probability > model.threshold
+            marked = torch.sigmoid(out["pred"][0].float()).amax(dim=0) > config.model.threshold
+            objects.append(mask_iou(marked.cpu(), (batch["mask"][0, 0] > 0).cpu()))
     model.train()
     result: dict[str, Any] = {"loss": float(np.mean(losses)), "n_frames": n}
     if stage == "completion":
