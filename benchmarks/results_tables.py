@@ -6,12 +6,12 @@ Main table (section `depth-tables`, benchmarks/results/tables.json): raw depth, 
 U-Net baseline and AISPO (tiny), on the engine's `test` split (object shapes never seen in training) and
 zero-shot on the real ClearGrasp D435 frames; a run folder (`runs/baseline-unet`, `runs/tiny-aispo`) when it
 exists, else the bundled checkpoint. Ablation tables (section `ablation-tables`,
-benchmarks/results/ablation_tables.json; synthetic test split and the real frames): the tiny AISPO and its three
-ablations, each trained from scratch on the same data for the same steps (their own runs, not the bundled
-model); each row's data, steps and wall time are read from its run folder. A learned row whose run has not
-finished is listed as missing, never filled in; when none of the four runs exists (a fresh machine), the
-ablation section and its JSON are left as they were, with the date and commit they were measured at. The grasp
-table in the same file belongs to benchmarks/grasp_table.py and is left as it is.
+benchmarks/results/ablation_tables.json; synthetic test split and the real frames): the tiny AISPO, its three
+ablations and the U-Net baseline, each trained from scratch on the same data for the same steps (their own runs
+`runs/ablation-*`, not the bundled models); each row's data, steps and wall time are read from its run folder.
+A learned row whose run has not finished is listed as missing, never filled in; when none of those runs exists (a
+fresh machine), the ablation section and its JSON are left as they were, with the date and commit they were
+measured at. The grasp table in the same file belongs to benchmarks/grasp_table.py and is left as it is.
 """
 
 from __future__ import annotations
@@ -38,11 +38,12 @@ from aispo.runtime import git_commit, machine_info  # noqa: E402
 
 REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 RESULTS = REPO / "benchmarks" / "results"
-ABLATIONS = {
-    "full (tiny)": "ablation-full",
-    "w/o RGB encoder": "ablation-no-rgb",
-    "w/o shape-prior encoder": "ablation-no-shape-prior",
-    "raw-depth encoder only": "ablation-depth-only",
+ABLATIONS = {  # row: (method, run folder under --runs)
+    "full (tiny)": ("aispo", "ablation-full"),
+    "w/o RGB encoder": ("aispo", "ablation-no-rgb"),
+    "w/o shape-prior encoder": ("aispo", "ablation-no-shape-prior"),
+    "raw-depth encoder only": ("aispo", "ablation-depth-only"),
+    "U-Net baseline (DFNet-style)": ("unet", "ablation-unet"),  # the learned baseline on the same terms
 }
 
 
@@ -90,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         tables, missing = main_tables(test, real, args.runs, args.limit)
         write(args, "depth-tables", args.json, tables, stamp(args.data, test, missing))
     if args.only != "main":
-        runs_exist = any(learned(args.runs, run) for run in ABLATIONS.values())
+        runs_exist = any(learned(args.runs, run) for _, run in ABLATIONS.values())
         if runs_exist or args.only == "ablation":
             tables, missing, budgets = ablation_tables(test, real, args.runs, args.limit)
             write(args, "ablation-tables", args.ablation_json, tables,
@@ -119,13 +120,13 @@ def main_tables(test, real, runs: Path, limit: int | None) -> tuple[dict, list[s
 
 def ablation_tables(test, real, runs: Path, limit: int | None) -> tuple[dict, list[str], dict[str, str]]:
     tables, missing, budgets = {"ablation": [], "ablation_real": []}, [], {}
-    for name, run in ABLATIONS.items():
+    for name, (method, run) in ABLATIONS.items():
         ckpt = learned(runs, run)
         if ckpt is None:
             missing.append(f"ablation: {name}")
             continue
-        tables["ablation"].append(score(test, name, "aispo", ckpt, "native", limit))
-        tables["ablation_real"].append(score(real, name, "aispo", ckpt, "cleargrasp", None))
+        tables["ablation"].append(score(test, name, method, ckpt, "native", limit))
+        tables["ablation_real"].append(score(real, name, method, ckpt, "cleargrasp", None))
         budgets[name] = training_budget(ckpt)
     return tables, missing, budgets
 
@@ -169,7 +170,8 @@ def render(tables: dict, stamp: dict) -> str:
             continue
         n = results[0]["n_images_with_objects"]
         if key == "ablation":
-            lines += ["Each row trained from scratch (stage 2 on the frozen prior where it has one):", "",
+            lines += ["Each row trained from scratch (stage 2 on the frozen prior where it has one; the U-Net, "
+                      "where there is one, by the same loop, loss, data and budget):", "",
                       *[f"- {name}: {budget}" for name, budget in stamp["ablation_budgets"].items()], ""]
         lines += [f"Object pixels ({n} images):", "", markdown_table(results, "object"), "",
                   "Whole image:", "", markdown_table(results, "all"), ""]

@@ -12,8 +12,11 @@ import argparse
 import importlib
 import sys
 
-COMMAND_MODULES = ("demo", "complete", "segment", "live", "serve", "evaluate", "synth", "data", "train", "grasp",
-                   "export")
+# command -> the module that registers it (a test checks this against what the modules register)
+COMMANDS = {"demo": "demo", "complete": "complete", "segment": "segment", "live": "live", "serve": "serve",
+            "eval": "evaluate", "synth": "synth", "data": "data", "train-prior": "train", "train": "train",
+            "train-segmenter": "train", "grasp-bench": "grasp", "export": "export"}
+COMMAND_MODULES = tuple(dict.fromkeys(COMMANDS.values()))
 
 
 def user_errors() -> tuple[type[BaseException], ...]:
@@ -55,18 +58,23 @@ def add_command(commands, common: argparse.ArgumentParser, name: str, help_text:
     return parser
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The whole parser; given the command line `argv`, only the module of the command it names is imported
+    (the others' options pull in the data engine and the grasp benchmark: ~40 ms of `aispo complete`'s
+    start-up). `aispo --help`, or an unknown command, gets every module."""
     parser = argparse.ArgumentParser(prog="aispo", description="AISPO: depth completion for transparent and "
                                      "specular objects", parents=[common_options()])
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMAND_MODULES:
+    named = next((word for word in argv or () if not word.startswith("-")), None)
+    for name in (COMMANDS[named],) if named in COMMANDS else COMMAND_MODULES:
         importlib.import_module(f"{__name__}.{name}").register(commands, common_options())
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(argv)
+    args = parser.parse_args(argv)
     prog = f"aispo {args.command}"
     try:
         return int(args.run(args) or 0)
