@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -22,3 +23,15 @@ def shared_dir() -> Path:
 @pytest.fixture(scope="session")
 def testdata_dir() -> Path:
     return TESTDATA
+
+
+@pytest.fixture(scope="session", autouse=True)
+def private_cache(tmp_path_factory) -> Path:
+    """AISPO's cache (ONNX Runtime graphs, convex decompositions) in a folder of the test session, so tests leave
+    the user's ~/.cache/aispo alone; Mitsuba's compiled kernels stay where they were, which only saves time."""
+    from aispo.synth.mitsuba_setup import drjit_cache_dir
+
+    os.environ.setdefault("DRJIT_CACHE_DIR", str(drjit_cache_dir()))
+    folder = tmp_path_factory.mktemp("aispo-cache")
+    os.environ["AISPO_CACHE_DIR"] = str(folder)
+    return folder

@@ -9,9 +9,11 @@ networks; "logits" `(1, 2, h, w)` for the segmenter. Each imports its library wh
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
-import platform
+import time
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -73,11 +75,15 @@ class OnnxNetwork:
         if not path.is_file():
             raise CheckpointError(f"{path.parent}: no {ONNX_NAME}; export one with `aispo export --checkpoint "
                                   f"DIR --out {path.parent}`")
-        options = ort.SessionOptions()
-        if threads:
-            options.intra_op_num_threads = threads
+        def make_options():
+            options = ort.SessionOptions()
+            if threads:
+                options.intra_op_num_threads = threads
+            return options
+
         try:
-            self.session = cached_session(ort, path, options) if cache else open_session(ort, path, options)
+            self.session = (cached_session(ort, path, make_options) if cache
+                            else open_session(ort, path, make_options()))
         except Exception as err:  # onnxruntime raises its own untyped errors for a corrupt file
             raise CheckpointError(f"{path}: not a loadable ONNX model (truncated or corrupt?): {err}") from None
         self.input_names = [i.name for i in self.session.get_inputs()]
@@ -95,69 +101,90 @@ def open_session(ort, path: Path, options):
     return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
 
 
-def cached_session(ort, path: Path, options):
-    """A session of `path` whose graph optimisation (~0.15 s of a 0.25 s load for the tiny model on a 2-core
-    CPU, in every new process) runs once per model file, ONNX Runtime version and CPU: the optimised graph is
-    saved under `aispo.cache.cache_root()/onnxruntime` and later loaded with the optimiser off. The graph is
-    specific to the CPU it was optimised on (ONNX Runtime's blocked layouts), so the CPU is part of the key and
-    a home folder shared by different machines keeps one graph for each. Any failure to use the cache falls
-    back to an uncached session; a cached file that does not load is deleted and rebuilt."""
-    cached = _cache_path(ort, path)
+def cached_session(ort, path: Path, make_options):
+    """A session of `path` whose graph optimisation (~0.15 s of a ~0.25 s load of the tiny model on a 2-core CPU,
+    in every new process) runs once per model file, ONNX Runtime version and CPU. The optimised graph is saved
+    under `aispo.cache.cache_root()/onnxruntime` and loaded with the optimiser off. A fully optimised graph holds
+    layouts for the CPU it was made on, so where the CPU can be identified (Linux: its model and instruction-set
+    flags) that is part of the key, and a home folder shared by different machines keeps one graph for each;
+    elsewhere the graph is saved after the CPU-independent rewrites only and the layout pass runs at each load.
+    `make_options()` gives fresh `SessionOptions`. Whatever goes wrong with the cache (no home folder, a read-only
+    or full disk, a broken entry) ends in an uncached session, never in an error of its own; an entry that does
+    not load is deleted and rebuilt."""
+    levels = ort.GraphOptimizationLevel
+    cpu = _cpu_fingerprint()
+    saved, at_load = ((levels.ORT_ENABLE_ALL, levels.ORT_DISABLE_ALL) if cpu
+                      else (levels.ORT_ENABLE_EXTENDED, levels.ORT_ENABLE_ALL))
+
+    def load_cached():
+        options = make_options()
+        options.graph_optimization_level = at_load
+        return open_session(ort, cached, options)
+
+    cached = _cache_path(ort, path, cpu or "portable")
     if cached is not None and cached.is_file():
-        options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_DISABLE_ALL
         try:
-            session = open_session(ort, cached, options)
-            os.utime(cached)  # the pruning below keeps the most recently used
+            session = load_cached()
+        except Exception:  # noqa: BLE001 - a truncated or stale entry: rebuilt below
+            with contextlib.suppress(OSError):
+                cached.unlink()
+        else:
+            with contextlib.suppress(OSError):
+                os.utime(cached)  # pruning keeps the most recently used
             return session
-        except Exception:  # noqa: BLE001 - a truncated or stale cache entry: rebuild it below
-            cached.unlink(missing_ok=True)
-        options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     if cached is None:
-        return open_session(ort, path, options)
-    partial = cached.with_name(f"{cached.stem}.{os.getpid()}.partial")
+        return open_session(ort, path, make_options())
+    partial = cached.with_name(f"{cached.stem}.{uuid.uuid4().hex[:12]}.partial")
+    options = make_options()
+    options.graph_optimization_level = saved
     options.optimized_model_filepath = str(partial)
-    options.log_severity_level = 3  # ONNX Runtime warns that the saved graph is hardware specific: it is keyed so
+    options.log_severity_level = 3  # its warning that the graph is for this CPU: the key says which CPU
     try:
         session = open_session(ort, path, options)
-    except Exception:
-        partial.unlink(missing_ok=True)
-        raise
-    try:
         os.replace(partial, cached)  # a whole file or none: a killed process leaves only a .partial behind
         _prune(cached.parent)
-    except OSError:
-        partial.unlink(missing_ok=True)
-    return session
+    except Exception:  # noqa: BLE001 - the model itself is checked by the uncached load below
+        with contextlib.suppress(OSError):
+            partial.unlink()
+        return open_session(ort, path, make_options())
+    return session if cpu else load_cached()  # the portable graph still wants its layout pass
 
 
 CACHE_ENTRIES = 8  # optimised graphs kept (the tiny model's is 17 MB); older ones are rebuilt when needed
+STALE_PARTIAL_S = 3600  # a .partial this old belongs to a process that was killed
 
 
 def _prune(folder: Path) -> None:
     entries = sorted(folder.glob("*.onnx"), key=lambda p: p.stat().st_mtime, reverse=True)
-    for old in entries[CACHE_ENTRIES:]:
+    stale = [p for p in folder.glob("*.partial") if time.time() - p.stat().st_mtime > STALE_PARTIAL_S]
+    for old in entries[CACHE_ENTRIES:] + stale:
         old.unlink(missing_ok=True)
 
 
-def _cache_path(ort, path: Path) -> Path | None:
-    """The cache file of `path` (None when the cache folder cannot be made)."""
-    stat = path.stat()
-    key = f"{path.resolve()}|{stat.st_size}|{stat.st_mtime_ns}|{ort.__version__}|{_cpu_fingerprint()}"
-    folder = cache_root() / "onnxruntime"
+def _cache_path(ort, path: Path, cpu: str) -> Path | None:
+    """The cache file of `path`, None when there can be none (no home folder, a folder that cannot be written).
+    The key is the file's identity: a model retrained to the same size and copied with its old modification time
+    (`cp -p`, `rsync -a`) still has a new inode change time, which no copying tool sets."""
     try:
+        stat = path.stat()
+        key = (f"{path.resolve()}|{stat.st_size}|{stat.st_mtime_ns}|{stat.st_ino}|{stat.st_ctime_ns}|"
+               f"{ort.__version__}|{cpu}")
+        folder = cache_root() / "onnxruntime"
         folder.mkdir(parents=True, exist_ok=True)
-    except OSError:
+    except (OSError, RuntimeError):  # RuntimeError: Path.home() without HOME or a passwd entry
         return None
     if not os.access(folder, os.W_OK):
         return None
     return folder / f"{path.parent.name}-{hashlib.sha256(key.encode()).hexdigest()[:16]}.onnx"
 
 
-def _cpu_fingerprint() -> str:
-    """The CPU's model name and instruction-set flags (Linux), else what `platform` knows."""
+def _cpu_fingerprint() -> str | None:
+    """The CPU's model and instruction-set lines of /proc/cpuinfo (x86: model name, flags; Arm: CPU part,
+    Features); None where there is no such file or it names neither."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
-        return f"{platform.machine()}|{platform.processor()}"
-    wanted = [line for line in lines if line.startswith(("model name", "flags"))][:2]
-    return "|".join(wanted) or platform.machine()
+        return None
+    keys = ("model name", "flags", "cpu part", "features")
+    wanted = {line.split(":")[0].strip().lower(): line for line in lines if line.lower().startswith(keys)}
+    return "|".join(wanted[k] for k in sorted(wanted)) if {"flags", "features"} & set(wanted) else None
