@@ -9,9 +9,10 @@ exists, else the bundled checkpoint. Ablation tables (section `ablation-tables`,
 benchmarks/results/ablation_tables.json; synthetic test split and the real frames): the tiny AISPO, its three
 ablations and the U-Net baseline, each trained from scratch on the same data for the same steps (their own runs
 `runs/ablation-*`, not the bundled models); each row's data, steps and wall time are read from its run folder.
-A learned row whose run has not finished is listed as missing, never filled in; when none of those runs exists (a
-fresh machine), the ablation section and its JSON are left as they were, with the date and commit they were
-measured at. The grasp table in the same file belongs to benchmarks/grasp_table.py and is left as it is.
+A learned row whose run has not finished is listed as missing, never filled in; unless every one of those runs
+exists (or `--only ablation` is given), the ablation section and its JSON are left as they were, with the date
+and commit they were measured at. The grasp table in the same file belongs to benchmarks/grasp_table.py and is
+left as it is.
 """
 
 from __future__ import annotations
@@ -91,13 +92,14 @@ def main(argv: list[str] | None = None) -> int:
         tables, missing = main_tables(test, real, args.runs, args.limit)
         write(args, "depth-tables", args.json, tables, stamp(args.data, test, missing))
     if args.only != "main":
-        runs_exist = any(learned(args.runs, run) for _, run in ABLATIONS.values())
-        if runs_exist or args.only == "ablation":
+        absent = [run for _, run in ABLATIONS.values() if learned(args.runs, run) is None]
+        if not absent or args.only == "ablation":
             tables, missing, budgets = ablation_tables(test, real, args.runs, args.limit)
             write(args, "ablation-tables", args.ablation_json, tables,
                   stamp(args.data, test, missing, ablation_budgets=budgets))
         else:
-            print(f"no ablation run in {args.runs}: {args.ablation_json.name} and its section left as they were")
+            print(f"not every ablation run is in {args.runs} (missing {absent}): {args.ablation_json.name} and its "
+                  "section left as they were (--only ablation writes the rows that exist)")
     return 0
 
 

@@ -75,7 +75,7 @@ def test_the_request_function_writes_an_output_set_and_a_cloud(completer):
     names = {Path(p).name for p in shown["files"]}
     assert {"depth.png", "depth.npy", "preview.png", "cloud.ply", "camera_info.yaml", "summary.json"} <= names
     assert Path(shown["cloud"]).stat().st_size > 100_000 and "1280x720" in shown["summary"]
-    assert "mirrored frame" in shown["summary"] and "capped at the plane" in shown["summary"]
+    assert "mirrored frame" in shown["summary"] and "support-plane cap on" in shown["summary"]
     recorded = json.loads(next(Path(p) for p in shown["files"] if p.endswith("summary.json")).read_text())
     assert recorded["flip_average"] is True and recorded["support_plane"] is True
 

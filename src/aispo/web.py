@@ -79,7 +79,7 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
 def _how(completer) -> str:
     """How the network ran, as `aispo complete` records it in summary.json."""
     ways = [text for on, text in ((completer.flip_average, "averaged with the mirrored frame"),
-                                  (completer.support_plane, "objects capped at the plane they stand on")) if on]
+                                  (completer.support_plane, "support-plane cap on")) if on]
     return f" ({'; '.join(ways)})" if ways else ""
 
 
