@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     result = record("startup", load_before, frame="ClearGrasp D435 000000080, 1280x720", rows=rows)
     lines = [f"`aispo complete` on a 1280x720 D435 frame, fresh process each run, "
              f"`python benchmarks/startup.py` on {result['machine'].get('cpu', 'this machine')} (load average "
-             f"{load_before[0]:.2f} before, commit {result['commit'][:7]}, {result['date'][:10]}"
+             f"{load_before[0]:.2f} before, commit {result['commit']}, {result['date'][:10]}"
              + (f"; every run with `{' '.join(extra)}`" if extra else "") + "):", "",
              "| backend | checkpoint | preview.png | first run s (empty cache) | median s | peak MB |",
              "|---|---|---|---|---|---|"]
