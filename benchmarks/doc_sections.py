@@ -40,9 +40,11 @@ def record(benchmark: str, load_before: tuple[float, ...], **fields) -> dict:
             "machine": machine_info(), "commit": git_commit(), "date": datetime.now(UTC).isoformat(timespec="seconds")}
 
 
-def publish(result: dict, json_path: Path, section: str | None = None, text: str = "", doc: Path = STATUS) -> None:
-    """Write `result` to `json_path` and, when `section` is named, `text` into that section of `doc`."""
+def publish(result: dict, json_path: Path, section: str | None = None, text: str = "", doc: Path = STATUS,
+            header: str = "") -> None:
+    """Write `result` to `json_path` and, when `section` is named, `text` into that section of `doc` (created
+    with `header` first when it does not exist)."""
     atomic.write_json(json_path, result, indent=2)
     if section is not None:
-        replace_section(doc, section, text)
+        replace_section(doc, section, text, header=header)
     print(f"-> {json_path}")

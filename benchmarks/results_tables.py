@@ -28,9 +28,8 @@ sys.path.insert(0, str(REPO / "src"))
 
 sys.path.insert(0, str(REPO / "benchmarks"))
 
-from doc_sections import replace_section  # noqa: E402
+from doc_sections import publish  # noqa: E402
 
-from aispo import atomic  # noqa: E402
 from aispo.bundled import bundled  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
 from aispo.evaluate import evaluate, markdown_table  # noqa: E402
@@ -139,10 +138,9 @@ def stamp(data: Path, test, missing: list[str], **extra) -> dict:
 
 
 def write(args, section: str, json_path: Path, tables: dict, stamp: dict) -> None:
-    atomic.write_json(json_path, {**stamp, "tables": tables}, indent=2)
-    replace_section(args.out, section, render(tables, stamp), header=HEADER)
-    print(f"wrote the {section} of {args.out} and {json_path}"
-          + (f"; not trained yet: {stamp['missing']}" if stamp["missing"] else ""))
+    publish({**stamp, "tables": tables}, json_path, section, render(tables, stamp), doc=args.out, header=HEADER)
+    if stamp["missing"]:
+        print(f"not trained yet: {stamp['missing']}")
 
 
 HEADER = "# Results on this project's data\n"
