@@ -27,6 +27,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
+from frames import KINECT_GLASSES  # noqa: E402
 
 from aispo.data import open_dataset  # noqa: E402
 
@@ -34,7 +35,7 @@ RESULTS = REPO / "benchmarks" / "results"
 
 
 def write_frames(folder: Path, n: int) -> tuple[Path, Path]:
-    frame = open_dataset(REPO / "tests" / "testdata" / "kinect-glasses", format="transparent_objects")[0]
+    frame = open_dataset(KINECT_GLASSES, format="transparent_objects")[0]
     colour, depth = folder / "color", folder / "depth"
     colour.mkdir(parents=True)
     depth.mkdir(parents=True)

@@ -26,6 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import replace_section  # noqa: E402
+from frames import REAL_D435  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.checkpoint import CONFIG_NAME, read_checkpoint_config  # noqa: E402
@@ -34,7 +35,6 @@ from aispo.infer import DepthCompleter  # noqa: E402
 from aispo.losses import DELTA_CONFIDENT  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
-REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 RESULTS = REPO / "benchmarks" / "results"
 BINS = 10
 EPS = 1e-6
@@ -158,7 +158,7 @@ def calibrate(checkpoint: Path, data: Path, max_frames: int = 120, write: bool =
     splits = {"synthetic val (fit)": report(fit, temperature)}
     test = open_dataset(data, format="synthetic", split="test")
     splits["synthetic test"] = report(pixel_pairs(completer, test, max_frames), temperature)
-    real = open_dataset(REAL, format="cleargrasp")
+    real = open_dataset(REAL_D435, format="cleargrasp")
     splits["real D435 (ClearGrasp)"] = report(pixel_pairs(completer, real, len(real), stride=1), temperature)
     shown = checkpoint.resolve().relative_to(REPO) if checkpoint.resolve().is_relative_to(REPO) else checkpoint
     result = {"checkpoint": str(shown), "temperature": temperature, "val_frames": min(max_frames, len(val)),

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from frames import KINECT_GLASSES, REAL_D435
 
 from aispo import atomic
 from aispo.data import io, open_dataset
@@ -27,9 +28,9 @@ from aispo.visualize import colour_depth, depth_range
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared" / "realdata"
-REAL_COLOUR = [REPO / "tests/testdata/cleargrasp-real-d435/000000080-transparent-rgb-img.jpg",
-               REPO / "tests/testdata/cleargrasp-real-d435/000000123-transparent-rgb-img.jpg",
-               REPO / "tests/testdata/kinect-glasses/image.png",
+REAL_COLOUR = [REAL_D435 / "000000080-transparent-rgb-img.jpg",
+               REAL_D435 / "000000123-transparent-rgb-img.jpg",
+               KINECT_GLASSES / "image.png",
                SHARED / "d3roma-d415/0000_rgb.png"]
 
 

@@ -23,6 +23,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
+from frames import REAL_D435  # noqa: E402
+
 from aispo import atomic  # noqa: E402
 from aispo.checkpoint import read_checkpoint_config  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
@@ -31,7 +33,6 @@ from aispo.methods import get_method  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 from aispo.synth.generate import SCATTER_RANGES  # noqa: E402
 
-REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 BUNDLED = REPO / "checkpoints" / "aispo-tiny-synth"
 BUNDLED_RECORD = REPO / "benchmarks" / "results" / "bundled_model.json"  # describes the model in BUNDLED
 TARGET = {"mae": 0.015, "delta_105": 80.0}  # synthetic novel-shape test split, object pixels
@@ -45,7 +46,7 @@ REAL_PASSES = {"one pass": "aispo", "flip-averaged": "aispo-flip"}
 def real_scores(checkpoint: Path) -> dict[str, dict]:
     """Object-pixel scores on the real ClearGrasp D435 frames at native resolution, per frame and mean, for each
     of `REAL_PASSES`."""
-    real = open_dataset(REAL, format="cleargrasp")
+    real = open_dataset(REAL_D435, format="cleargrasp")
     return {name: evaluate(real, get_method(method, checkpoint), str(checkpoint), "native", progress=False)
             for name, method in REAL_PASSES.items()}
 
@@ -72,7 +73,7 @@ def compare(data: Path, models: dict[str, Path], info: dict, prior_info: dict, m
     """Raw depth, inpainting and each model (`aispo.methods` name `method`) on the synthetic test split and the
     real D435 frames."""
     test = open_dataset(data, format="synthetic", split="test")
-    real = open_dataset(REAL, format="cleargrasp")
+    real = open_dataset(REAL_D435, format="cleargrasp")
     methods = {"raw depth": ("raw", None), "OpenCV inpainting": ("inpaint", None),
                **{name: (method, folder) for name, folder in models.items()}}
     results = {"synthetic_test": [], "real_cleargrasp": []}

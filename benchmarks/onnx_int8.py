@@ -30,6 +30,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import record  # noqa: E402
+from frames import REAL_D435  # noqa: E402
 
 from aispo import atomic, preprocess  # noqa: E402
 from aispo.backends import ONNX_NAME, OnnxNetwork  # noqa: E402
@@ -39,7 +40,6 @@ from aispo.data import open_data_spec, open_dataset  # noqa: E402
 from aispo.evaluate import evaluate  # noqa: E402
 from aispo.infer import DepthCompleter  # noqa: E402
 
-REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 SIZES = ((256, 256), (240, 320))
 
 
@@ -114,7 +114,7 @@ def timings(folders: dict[str, Path], runs: int, with_fill: bool) -> dict[str, d
 
 
 def real_scores(folders: dict[str, Path]) -> dict[str, dict]:
-    frames = open_dataset(REAL, format="cleargrasp")
+    frames = open_dataset(REAL_D435, format="cleargrasp")
     depth, scores = {}, {}
     for name, folder in folders.items():
         completer = DepthCompleter.from_pretrained(folder, backend="onnxruntime", segmenter=None)

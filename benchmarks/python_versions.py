@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 import tomllib
+from frames import REAL_D435 as EXAMPLE
 
 REPO = Path(__file__).resolve().parents[1]
-EXAMPLE = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 WITHOUT = ("torch", "torchvision", "timm")  # what the ONNX Runtime path does not import
 DEFAULT = ("3.10", "3.11", "3.12", "3.13")
 

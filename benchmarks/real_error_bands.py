@@ -22,6 +22,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from frames import REAL_D435 as FRAMES
 
 from aispo import atomic
 from aispo.config import GlassReturnsConfig, load_config
@@ -31,7 +32,6 @@ from aispo.methods import get_method
 from aispo.runtime import git_commit, machine_info
 
 REPO = Path(__file__).resolve().parents[1]
-FRAMES = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 MIN_PIXELS = 500
 UPRIGHT_VESSELS = ("bottle", "jar", "cup", "tumbler", "wine_glass")  # the kinds of the real frames' objects
 

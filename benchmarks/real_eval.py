@@ -24,6 +24,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import replace_section  # noqa: E402
+from frames import CLEARGRASP_SYNTHETIC, KINECT_GLASSES, REAL_D435  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
@@ -33,10 +34,9 @@ from aispo.runtime import git_commit, machine_info  # noqa: E402
 from aispo.visualize import preview  # noqa: E402
 
 SHARED = REPO.parent / "shared" / "realdata"
-TESTDATA = REPO / "tests" / "testdata"
 SETS = {  # name -> (format, folder, option)
-    "ClearGrasp real D435": ("cleargrasp", TESTDATA / "cleargrasp-real-d435", {"kind": "real"}),
-    "ClearGrasp synthetic": ("cleargrasp", TESTDATA / "cleargrasp-synthetic", {"kind": "synthetic"}),
+    "ClearGrasp real D435": ("cleargrasp", REAL_D435, {"kind": "real"}),
+    "ClearGrasp synthetic": ("cleargrasp", CLEARGRASP_SYNTHETIC, {"kind": "synthetic"}),
 }
 
 
@@ -60,8 +60,8 @@ def main(argv: list[str] | None = None) -> int:
         results[name] = [evaluate(frames, method, label, "native", progress=False) | {"frames": len(frames)}
                          for label, method in methods.items()]
     figure_rows = []
-    for frame in [open_dataset(TESTDATA / "cleargrasp-real-d435", format="cleargrasp")[0],
-                  open_dataset(TESTDATA / "kinect-glasses", format="transparent_objects")[0]]:
+    for frame in [open_dataset(REAL_D435, format="cleargrasp")[0],
+                  open_dataset(KINECT_GLASSES, format="transparent_objects")[0]]:
         panels = {label: method(frame) for label, method in methods.items()
                   if label not in ("raw depth", "AISPO, flip-averaged")}
         panels = {"raw": frame.raw_depth, **panels}

@@ -29,6 +29,7 @@ sys.path.insert(0, str(REPO / "src"))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish  # noqa: E402
+from frames import REAL_D435  # noqa: E402
 
 from aispo.bundled import bundled  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
@@ -36,7 +37,6 @@ from aispo.evaluate import evaluate, markdown_table  # noqa: E402
 from aispo.methods import get_method  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 
-REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 RESULTS = REPO / "benchmarks" / "results"
 ABLATIONS = {  # row: (method, run folder under --runs)
     "full (tiny)": ("aispo", "ablation-full"),
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     test = open_dataset(args.data, format="synthetic", split="test")
-    real = open_dataset(REAL, format="cleargrasp")
+    real = open_dataset(REAL_D435, format="cleargrasp")
     if args.only != "ablation":
         tables, missing = main_tables(test, real, args.runs, args.limit)
         write(args, "depth-tables", args.json, tables, stamp(args.data, test, missing))

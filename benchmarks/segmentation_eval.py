@@ -28,6 +28,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import replace_section  # noqa: E402
+from frames import KINECT_GLASSES, REAL_D435  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.bundled import bundled  # noqa: E402
@@ -39,7 +40,6 @@ from aispo.metrics import boundary_f_score, mask_iou  # noqa: E402
 from aispo.runtime import git_commit, machine_info  # noqa: E402
 from aispo.segment import MaskPredictor  # noqa: E402
 
-TESTDATA = REPO / "tests" / "testdata"
 SHARED = REPO.parent / "shared" / "realdata"
 OVERLAY = (255, 60, 200)
 
@@ -158,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     aispo = args.aispo or bundled("aispo-tiny-synth")
     predictor = MaskPredictor.from_pretrained(segmenter)
 
-    real = open_dataset(TESTDATA / "cleargrasp-real-d435", format="cleargrasp")
+    real = open_dataset(REAL_D435, format="cleargrasp")
     sets = {"ClearGrasp real D435": real}
     if (args.data / "test").is_dir():
         sets["engine test split"] = open_dataset(args.data, format="synthetic", split="test")
@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
               "machine": machine_info(), "commit": git_commit(),
               "date": datetime.now(UTC).isoformat(timespec="seconds")}
 
-    shown = [real[0], real[1], open_dataset(TESTDATA / "kinect-glasses", format="transparent_objects")[0], d415_frame()]
+    shown = [real[0], real[1], open_dataset(KINECT_GLASSES, format="transparent_objects")[0], d415_frame()]
     tiles = [overlay(f, predictor.predict(f.rgb, f.raw_depth).mask) for f in shown if f is not None]
     figure = np.concatenate(tiles, axis=1)
     args.figure.parent.mkdir(parents=True, exist_ok=True)

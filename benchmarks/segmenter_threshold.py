@@ -32,6 +32,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import record  # noqa: E402
+from frames import REAL_D435  # noqa: E402
 from segmentation_eval import kept_share  # noqa: E402
 
 from aispo import atomic  # noqa: E402
@@ -44,7 +45,6 @@ from aispo.methods import get_method  # noqa: E402
 from aispo.metrics import mask_iou  # noqa: E402
 from aispo.segment import MaskPredictor  # noqa: E402
 
-REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 RESULT = REPO / "benchmarks" / "results" / "segmenter_threshold.json"
 DEFAULT_DATA = "synthetic:data/varied2,synthetic:data/petg,synthetic:data/vivid"
 
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     chosen = min(val_rows, key=lambda r: (r["mae"], abs(r["threshold"] - 0.5)))["threshold"]
     print(f"chosen on the {args.split} frames: {chosen}", flush=True)
 
-    real = open_dataset(REAL, format="cleargrasp")
+    real = open_dataset(REAL_D435, format="cleargrasp")
     print("real D435 frames (test frames, not used for the choice):", flush=True)
     real_rows = kept(sweep(real, probabilities(real, predictor), thresholds, aispo), references(real, aispo))
 

@@ -29,7 +29,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 
-FRAME = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
+from frames import REAL_D435 as FRAME  # noqa: E402
+
 RESULTS = REPO / "benchmarks" / "results"
 
 

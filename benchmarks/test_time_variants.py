@@ -29,14 +29,13 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import record  # noqa: E402
+from frames import REAL_D435  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.bundled import bundled  # noqa: E402
 from aispo.data import Frame, open_data_spec, open_dataset  # noqa: E402
 from aispo.evaluate import evaluate  # noqa: E402
 from aispo.infer import DepthCompleter  # noqa: E402
-
-REAL = REPO / "tests" / "testdata" / "cleargrasp-real-d435"
 
 
 def completers(folder: Path, flip: bool, short_side: int | None = None, plane: bool = False) -> DepthCompleter:
@@ -76,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     load_before = os.getloadavg()
     aispo = args.aispo or bundled("aispo-tiny-synth")
-    real = open_dataset(REAL, format="cleargrasp")
+    real = open_dataset(REAL_D435, format="cleargrasp")
     sets = {"ClearGrasp real D435": [real[i] for i in range(len(real))]}
     if args.synthetic_frames:
         test = open_data_spec(args.synthetic, split="test")
