@@ -289,7 +289,9 @@ def test_cli_complete_flip_averages_and_caps_at_the_support_plane_by_default(che
                     "--out", str(out), *flags]) == 0
         np.testing.assert_allclose(np.load(out / "depth.npy"), expected[flip, plane], atol=1e-6)
         summary = json.loads((out / "summary.json").read_text())
-        assert summary["flip_average"] is flip and summary["support_plane"] is plane
+        assert summary["flip_average"] is flip and summary["support_plane"] is plane and summary["see_through"] is False
+        assert summary["mask_fraction"] == pytest.approx(mask.mean())
+        assert summary["raw_missing_fraction"] == pytest.approx((raw == 0).mean())
 
 
 def test_the_support_plane_option_caps_the_network_depth_as_the_function_does(checkpoint, frame_files):

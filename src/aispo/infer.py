@@ -104,6 +104,11 @@ class DepthCompleter:
         # default: better depth on the real frames, but no better grasps in simulation (docs/results.md).
         self.see_through = see_through
 
+    def settings(self) -> dict[str, bool]:
+        """How this completer runs the network beyond one plain pass, as summary.json records it."""
+        return {"flip_average": bool(self.flip_average), "support_plane": bool(self.support_plane),
+                "see_through": bool(self.see_through)}
+
     @classmethod
     def from_pretrained(cls, dir_or_hub_id: str | Path, device: str = "cpu", bf16: bool | None = None,
                         backend: str = "torch", segmenter="bundled", flip_average: bool = False,

@@ -112,6 +112,8 @@ def write_output_set(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, depth
 
 def write_completion(folder: str | Path, rgb: np.ndarray, raw: np.ndarray, result, K: np.ndarray | None,
                      summary: dict[str, Any], **options: Any) -> list[str]:
-    """`write_output_set` for an `aispo.infer.Completion`: its depth, mask, the mask's source and confidence."""
+    """`write_output_set` for an `aispo.infer.Completion`: its depth, mask, the mask's source and confidence.
+    summary.json also gets the share of the frame the mask covers and the share the sensor left empty."""
+    summary = {**summary, "mask_fraction": float(result.mask.mean()), "raw_missing_fraction": float((raw == 0).mean())}
     return write_output_set(folder, rgb, raw, result.depth, result.mask, K, summary, mask_source=result.mask_source,
                             confidence=result.confidence, **options)

@@ -61,8 +61,7 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
     result = completer.complete(rgb, raw, mask)  # the output set back-projects, once
     out = Path(tempfile.mkdtemp(prefix="aispo-web-")) / "outputs"
     summary = {"rgb": Path(rgb_file).name, "depth": Path(depth_file).name, "size": list(raw.shape),
-               "mask_fraction": float(result.mask.mean()), "flip_average": bool(completer.flip_average),
-               "support_plane": bool(completer.support_plane)}
+               **completer.settings()}
     write_completion(out, rgb, raw, result, K, summary)
     shown = {"preview": str(out / "preview.png"), "files": sorted(str(p) for p in out.iterdir()), "cloud": None}
     if (out / "cloud.ply").is_file():
@@ -78,8 +77,10 @@ def complete_files(completer, rgb_file: str, depth_file: str, mask_file: str | N
 
 def _how(completer) -> str:
     """How the network ran, as `aispo complete` records it in summary.json."""
-    ways = [text for on, text in ((completer.flip_average, "averaged with the mirrored frame"),
-                                  (completer.support_plane, "support-plane cap on")) if on]
+    settings = completer.settings()
+    ways = [text for name, text in (("flip_average", "averaged with the mirrored frame"),
+                                    ("support_plane", "support-plane cap on"),
+                                    ("see_through", "mask widened where the sensor saw through")) if settings[name]]
     return f" ({'; '.join(ways)})" if ways else ""
 
 

@@ -129,12 +129,10 @@ def _no_mask_note(completer) -> str:
             "table's depth is not corrected)")
 
 
-def _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, mask) -> dict:
+def _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, completer) -> dict:
     return {"rgb": str(rgb_path), "depth": str(depth_path), "mask": str(mask_path) if mask_path else None,
             "intrinsics": str(args.intrinsics) if args.intrinsics else None, "checkpoint": str(checkpoint),
-            "size": list(raw.shape), "mask_fraction": float(mask.mean()) if mask is not None else 0.0,
-            "raw_missing_fraction": float((raw == 0).mean()), "flip_average": bool(args.flip_average),
-            "support_plane": bool(args.support_plane)}
+            "size": list(raw.shape), **completer.settings()}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -167,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
     for line in notes.lines:
         print(line, file=sys.stderr)
     result = completer.complete(rgb, raw, mask)  # the output set back-projects its own (filtered) cloud
-    summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, result.mask)
+    summary = _summary(args, args.rgb, args.depth, args.mask, checkpoint, raw, completer)
     written = write_completion(out, rgb, raw, result, K, summary, **output_options(args))
     print(f"wrote {out}: " + ", ".join(written))
     return 0
@@ -197,7 +195,7 @@ def run_batch(args: argparse.Namespace) -> int:
             failed.append({"frame": name, "error": str(err)})
             continue
         result = completer.complete(rgb, raw, mask)
-        summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, result.mask)
+        summary = _summary(args, rgb_path, depth_path, mask_path, checkpoint, raw, completer)
         write_completion(out / name, rgb, raw, result, K, summary, **output_options(args))
         done.append(name)
     atomic.write_json(out / BATCH, {"checkpoint": str(checkpoint), "frames": done, "failed": failed}, indent=2)

@@ -63,7 +63,7 @@ def complete_stream(source, args: argparse.Namespace, every: int = 1, name: str 
             summary = {"source": name or str(getattr(args, "playback", None) or getattr(args, "bag", None)
                                              or "camera"),
                        "frame": frame.index, "timestamp_ms": frame.timestamp_ms, "depth_scale": source.depth_scale,
-                       "checkpoint": str(checkpoint), "size": list(frame.depth.shape)}
+                       "checkpoint": str(checkpoint), "size": list(frame.depth.shape), **completer.settings()}
             write_completion(out / name, frame.rgb, frame.depth, result, frame.K, summary, **output_options(args))
             saved.append(name)
     except KeyboardInterrupt:
