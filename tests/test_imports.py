@@ -90,3 +90,32 @@ def test_every_name_a_benchmark_script_imports_from_the_package_exists():
                             if not hasattr(module, a.name) and importlib.util.find_spec(
                                 f"{node.module}.{a.name}") is None]
     assert not missing, missing
+
+
+def test_every_name_a_benchmark_script_imports_from_a_sibling_script_exists():
+    """The scripts share helpers (doc_sections, frames, ...) by plain imports from benchmarks/: a renamed helper
+    must not break a script that the suite never runs."""
+    benchmarks = PACKAGE.parents[1] / "benchmarks"
+    scripts = {path.stem: path for path in benchmarks.glob("*.py")}
+    assert {"doc_sections", "frames"} <= set(scripts)
+    missing = []
+    for script in sorted(scripts.values()):
+        for node in ast.walk(ast.parse(script.read_text())):
+            if isinstance(node, ast.ImportFrom) and not node.level and node.module in scripts:
+                defined = _top_level_names(scripts[node.module])
+                missing += [f"{script.name}: {node.module}.{a.name}" for a in node.names if a.name not in defined]
+    assert not missing, missing
+
+
+def _top_level_names(path: Path) -> set[str]:
+    """The names a module defines at its top level: functions, classes, assignments and imports."""
+    names = set()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            names |= {t.id for t in targets if isinstance(t, ast.Name)}
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            names |= {(a.asname or a.name).split(".")[0] for a in node.names}
+    return names
