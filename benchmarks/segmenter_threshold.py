@@ -4,15 +4,17 @@
         [--data synthetic:data/varied2,synthetic:data/petg,...] [--split val] [--thresholds 0.1,0.2,...] [--write]
 
 For each threshold the segmenter's mask (larger class probability above it) goes to AISPO in place of the true
-mask, and the completion is scored on the true mask's pixels (object MAE, δ1.05), next to the mask's IoU. The
-threshold with the lowest object MAE on the validation frames is chosen: IoU weighs a missed glass pixel and a
-false alarm alike, completion does not (a missed pixel keeps the sensor's wrong depth; a false alarm on an opaque
-surface is completed from depth the network mostly keeps). The real D435 frames are scored too, for the record:
+mask, and the completion is scored on the true mask's pixels (object MAE, δ1.05) and on the whole image, next to
+the mask's IoU. The threshold with the lowest whole-image MAE on the validation frames is chosen: IoU weighs a
+missed glass pixel and a false alarm alike, completion does not (a missed pixel keeps the sensor's wrong depth; a
+false alarm on an opaque surface is completed from depth the network mostly keeps), and the object pixels alone
+would not see what a false alarm costs outside the objects, so they favour low thresholds (wide masks). The real
+D435 frames are scored too, for the record:
 they are test frames and take no part in the choice. `--write` sets `model.threshold` in the segmenter folder's
 config.json. Writes benchmarks/results/segmenter_threshold.json.
 
 Depth is not the last word: run the grasp table's `aispo-segmented` row before keeping a new threshold. In session
-26 this chose 0.1 (object MAE down on the validation, real and synthetic test frames) and the grasp table then
+26 this chose 0.1 by object MAE (down on the validation, real and synthetic test frames) and the grasp table then
 had 0.1 grasping worse than 0.5 (0.32 against 0.35, McNemar p = 0.004: wider masks, more "too wide" grasps), so
 the bundled segmenter keeps 0.5.
 """
@@ -55,19 +57,22 @@ def probabilities(frames, predictor: MaskPredictor) -> list[np.ndarray]:
 
 
 def sweep(frames, probs: list[np.ndarray], thresholds: list[float], aispo: Path) -> list[dict]:
-    """One row per threshold: mask IoU, and AISPO's depth on the true mask's pixels given the predicted mask."""
+    """One row per threshold: mask IoU, and AISPO's depth given the predicted mask, on the true mask's pixels and
+    on the whole image."""
     method = get_method("aispo", aispo)
     listed = [frames[i] for i in range(len(frames))]
     rows = []
     for t in thresholds:
         given = [replace(f, mask=p > t) for f, p in zip(listed, probs)]
         depth = {id(f): method(g) for f, g in zip(listed, given)}
-        scores = evaluate(listed, lambda f, known=depth: known[id(f)], f"threshold {t}", "native",
-                          progress=False)["object"]
+        scored = evaluate(listed, lambda f, known=depth: known[id(f)], f"threshold {t}", "native", progress=False)
+        scores, whole = scored["object"], scored["all"]
         iou = float(np.mean([mask_iou(g.mask, f.mask) for f, g in zip(listed, given)]))
-        rows.append({"threshold": t, "iou": iou, "mae": scores["mae"], "delta_105": scores["delta_105"]})
+        rows.append({"threshold": t, "iou": iou, "mae": scores["mae"], "delta_105": scores["delta_105"],
+                     "whole_mae": whole["mae"], "whole_delta_105": whole["delta_105"]})
         print(f"  threshold {t:.2f}: IoU {iou:.3f}, AISPO with this mask {1000 * scores['mae']:.1f} mm / "
-              f"{scores['delta_105']:.1f} %", flush=True)
+              f"{scores['delta_105']:.1f} % on the objects, {1000 * whole['mae']:.1f} mm on the whole image",
+              flush=True)
     return rows
 
 
@@ -111,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     frames = [choosing[i] for i in range(len(choosing))]
     print(f"{len(frames)} {args.split} frames from {args.data}", flush=True)
     val_rows = kept(sweep(frames, probabilities(frames, predictor), thresholds, aispo), references(frames, aispo))
-    chosen = min(val_rows, key=lambda r: (r["mae"], abs(r["threshold"] - 0.5)))["threshold"]
+    chosen = min(val_rows, key=lambda r: (r["whole_mae"], abs(r["threshold"] - 0.5)))["threshold"]
     print(f"chosen on the {args.split} frames: {chosen}", flush=True)
 
     real = open_dataset(REAL_D435, format="cleargrasp")
