@@ -25,6 +25,16 @@ DEFAULT_OUT = REPO / "src" / "aispo" / "checkpoints" / "segmenter-tiny-synth"
 EVAL = REPO / "benchmarks" / "results" / "segmentation_eval.json"
 
 
+def started(info: dict) -> str:
+    """Where the run's weights started: a fine-tune names the model it started from."""
+    init = info.get("init")
+    if not init:
+        return "trained from scratch"
+    if Path(init).name == DEFAULT_OUT.name:
+        return f"fine-tuned from the segmenter bundled before it (`{init}` at that commit)"
+    return f"fine-tuned from `{init}`"
+
+
 def card(info: dict, config, evaluation: dict) -> str:
     masks = evaluation["masks"]
     rows = "\n".join(f"| {name} | {m['n']} | {m['iou']:.3f} | {m['boundary_f']:.3f} |" for name, m in masks.items())
@@ -47,7 +57,8 @@ pixel, transparent and specular, from RGB, the per-frame normalised raw depth an
 trained at {config.model.input.size[0]}x{config.model.input.size[1]} on the data engine's instance materials.
 
 - Training: {info.get('steps')} steps, batch {info.get('global_batch')}, {info.get('train_frames')} frames of
-  `{info.get('data')}` ({info.get('wall_time_s', 0) / 60:.0f} CPU minutes), commit {str(info.get('commit'))[:7]}.
+  `{info.get('data')}` ({info.get('wall_time_s', 0) / 60:.0f} CPU minutes, lr {info.get('lr')}), commit
+  {str(info.get('commit'))[:7]}; {started(info)}.
 - Files: `model.safetensors` + `config.json` (PyTorch), `model.onnx` (ONNX Runtime, `--backend onnxruntime`).
 - Mask: a pixel is marked when its larger class probability exceeds {config.model.threshold} (`model.threshold`;
   `python benchmarks/segmenter_threshold.py` measures other thresholds for completion, docs/training-log.md).
@@ -60,7 +71,7 @@ masks at native resolution:
 {rows}
 
 Share of AISPO's object-MAE advantage over inpainting kept when AISPO gets this segmenter's mask instead of the
-true one:
+true one (above 100 %: AISPO's object MAE was lower with the predicted mask than with the true one):
 {kept_lines}
 
 Whole-image depth error (MAE over every pixel with ground truth) of AISPO given this mask, which also counts
