@@ -33,7 +33,10 @@ def test_gt_succeeds_glass_fails_holes_give_no_proposal(glass_root, grasp_cache)
         assert r["outcome"] == "no_proposal" and r["reason"].startswith("no_proposal: only 0 valid depth points")
     summary = summarize(records, reference="gt")
     assert summary["table"]["gt"]["total"]["rate"] == 1.0 and summary["table"]["raw"]["total"]["rate"] == 0.0
-    assert summary["mcnemar"]["raw"] == {"pairs": 4, "only_method": 0, "only_reference": 4, "p_value": 0.125}
+    # Two objects, each failing both its trials: McNemar counts four independent losses (p = 2 / 2**4), the
+    # by-object test two (p = 2 / 2**2).
+    assert summary["mcnemar"]["raw"] == {"pairs": 4, "only_method": 0, "only_reference": 4, "p_value": 0.125,
+                                         "objects": 2, "p_by_object": 0.5}
 
 
 def test_same_seed_same_outcomes_in_process_and_pool(glass_root, grasp_cache):

@@ -37,11 +37,14 @@ from .gripper import MAX_OPENING_M, hand_urdf
 from .planner import plan_grasps
 from .proposer import MIN_POINTS, PROPOSERS, Grasp, NoProposal, antipodal, top_down
 from .scene import decompose_meshes, narrowest_top_width, prepare_assets, world_mesh
-from .stats import mcnemar_exact, p_text, wilson_interval
+from .stats import clustered_paired_p, mcnemar_exact, p_text, wilson_interval
 from .trial import PhysicsParams, TrialSpec, run_trial, settle_shifts, trial_seed
 
 KEY_FIELDS = ("method", "proposer", "frame", "object_id", "friction", "trial")
 PAIR_FIELDS = ("proposer", "frame", "object_id", "friction", "trial")
+# One object's trials (its friction grid and seeds) share the method's depth map and mostly its grasp: the unit
+# of the clustered test (`aispo.grasp.stats.clustered_paired_p`).
+CLUSTER_FIELDS = PAIR_FIELDS[:3]
 NON_LAMBERTIAN = ("transparent", "specular")
 # A target is judged only if its true top width leaves this much room per side in the open gripper: execution
 # noise (up to 6 mm at 3 sigma) and ~1 mm collision margins put a fingertip on the rim of anything wider.
@@ -276,7 +279,9 @@ def execute_trials(specs: list[TrialSpec], workers: int) -> Iterable[dict]:
 
 
 def summarize(records: list[dict], reference: str | None = None) -> dict:
-    """Success per method x material, Wilson 95 % intervals, exact McNemar vs `reference` (all trials paired).
+    """Success per method x material, Wilson 95 % intervals, exact McNemar vs `reference` (all trials paired) and
+    the same comparison with each object's trials as one cluster (`p_by_object`, the honest one when an object's
+    trials fail together).
 
     'total' pools the transparent and specular targets (the paper's objects); diffuse ones have their own
     column only.
@@ -305,8 +310,15 @@ def summarize(records: list[dict], reference: str | None = None) -> dict:
             shared = mine.keys() & ref.keys()
             only_m = sum(mine[k] and not ref[k] for k in shared)
             only_r = sum(ref[k] and not mine[k] for k in shared)
+            clusters: dict[tuple, list[int]] = defaultdict(lambda: [0, 0])
+            for k in shared:
+                counts = clusters[k[:len(CLUSTER_FIELDS)]]
+                counts[0] += mine[k]
+                counts[1] += ref[k]
+            by_object = list(zip(*clusters.values())) or [(), ()]
             tests[method] = {"pairs": len(shared), "only_method": only_m, "only_reference": only_r,
-                             "p_value": mcnemar_exact(only_m, only_r)}
+                             "p_value": mcnemar_exact(only_m, only_r), "objects": len(clusters),
+                             "p_by_object": clustered_paired_p(*by_object)}
     return {"table": table, "mcnemar": tests, "reference": reference, "skipped": dict(skipped)}
 
 
@@ -314,7 +326,8 @@ def format_summary(summary: dict) -> str:
     """A Markdown table: one row per method, success rate [95 % CI] (n) per material."""
     groups = sorted({g for row in summary["table"].values() for g in row}, key=lambda g: (g == "total", g))
     ref = summary["reference"]
-    header = "| method | " + " | ".join(groups) + (f" | McNemar vs {ref} (p) |" if summary["mcnemar"] else " |")
+    header = "| method | " + " | ".join(groups) + (f" | vs {ref}: McNemar p (won/lost); p by object |"
+                                                   if summary["mcnemar"] else " |")
     lines = [header, "|" + "---|" * (len(groups) + 1 + bool(summary["mcnemar"]))]
     for method, row in summary["table"].items():
         cells = []
@@ -326,7 +339,8 @@ def format_summary(summary: dict) -> str:
                 cells.append("–")
         if summary["mcnemar"]:
             test = summary["mcnemar"].get(method)
-            cells.append(f"{p_text(test['p_value'])} ({test['only_method']}/{test['only_reference']})" if test else "–")
+            cells.append(f"{p_text(test['p_value'])} ({test['only_method']}/{test['only_reference']}); "
+                         f"{p_text(test['p_by_object'])}" if test else "–")
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     for why, count in sorted(summary["skipped"].items()):
         lines.append(f"\n{count} trial(s) skipped, {why.replace('_', ' ')} (not counted above).")

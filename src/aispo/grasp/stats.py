@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from scipy.stats import binomtest
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.stats import binomtest, permutation_test
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -23,6 +26,29 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
     if only_a + only_b == 0:
         return 1.0
     return float(binomtest(only_a, only_a + only_b, 0.5).pvalue)
+
+
+def clustered_paired_p(method: Sequence[int], reference: Sequence[int], n_resamples: int = 20_000,
+                       seed: int = 0) -> float:
+    """Two-sided paired randomisation test of two methods' successes summed per cluster of correlated trials.
+
+    The trials of one object share its depth map and so mostly its grasp: they succeed or fail together, and
+    McNemar's test, which counts each trial as independent, overstates the evidence. Under the null hypothesis
+    the two methods' counts may be swapped within each cluster; the statistic is the difference of the totals.
+    Exact when 2 ** clusters <= n_resamples, else `n_resamples` random swaps from `seed` (reproducible)."""
+    method, reference = np.asarray(method, dtype=float), np.asarray(reference, dtype=float)
+    if method.shape != reference.shape or method.ndim != 1:
+        raise ValueError(f"need one count per cluster for both methods, got shapes {method.shape} and "
+                         f"{reference.shape}")
+    if not (method != reference).any():
+        return 1.0
+
+    def total_difference(a, b, axis=-1):
+        return np.sum(a, axis=axis) - np.sum(b, axis=axis)
+
+    result = permutation_test((method, reference), total_difference, permutation_type="samples", vectorized=True,
+                              n_resamples=n_resamples, random_state=seed)
+    return float(min(1.0, result.pvalue))
 
 
 def p_text(p: float) -> str:
