@@ -5,7 +5,8 @@
 
 For each threshold the segmenter's mask (larger class probability above it) goes to AISPO in place of the true
 mask, and the completion is scored on the true mask's pixels (object MAE, δ1.05) and on the whole image, next to
-the mask's IoU. The threshold with the lowest whole-image MAE on the validation frames is chosen: IoU weighs a
+the mask's IoU. The threshold with the lowest whole-image MAE on the validation frames is chosen (within 0.1 mm
+the one nearest the current threshold): IoU weighs a
 missed glass pixel and a false alarm alike, completion does not (a missed pixel keeps the sensor's wrong depth; a
 false alarm on an opaque surface is completed from depth the network mostly keeps), and the object pixels alone
 would not see what a false alarm costs outside the objects, so they favour low thresholds (wide masks). The real
@@ -48,6 +49,7 @@ from aispo.metrics import mask_iou  # noqa: E402
 from aispo.segment import MaskPredictor  # noqa: E402
 
 RESULT = REPO / "benchmarks" / "results" / "segmenter_threshold.json"
+TIE_M = 0.0001  # 0.1 mm, 0.3 % of the validation frames' whole-image MAE: a tie
 DEFAULT_DATA = "synthetic:data/varied2,synthetic:data/petg,synthetic:data/vivid"
 
 
@@ -89,6 +91,14 @@ def kept(rows: list[dict], refs: dict) -> list[dict]:
     return [{**r, "kept": kept_share(inpainting, aispo, r["mae"])} for r in rows]
 
 
+def choose(rows: list[dict], previous: float, tie_m: float = TIE_M) -> float:
+    """The threshold of lowest whole-image MAE; thresholds within `tie_m` of it are ties, won by the one nearest
+    `previous` (a difference the frames cannot tell apart is no reason to change the mask)."""
+    best = min(r["whole_mae"] for r in rows)
+    tied = [r["threshold"] for r in rows if r["whole_mae"] <= best + tie_m]
+    return min(tied, key=lambda t: (abs(t - previous), t))
+
+
 def write_threshold(folder: Path, threshold: float) -> None:
     path = folder / CONFIG_NAME
     config = json.loads(path.read_text())
@@ -116,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     frames = [choosing[i] for i in range(len(choosing))]
     print(f"{len(frames)} {args.split} frames from {args.data}", flush=True)
     val_rows = kept(sweep(frames, probabilities(frames, predictor), thresholds, aispo), references(frames, aispo))
-    chosen = min(val_rows, key=lambda r: (r["whole_mae"], abs(r["threshold"] - 0.5)))["threshold"]
+    chosen = choose(val_rows, previous=predictor.threshold)
     print(f"chosen on the {args.split} frames: {chosen}", flush=True)
 
     real = open_dataset(REAL_D435, format="cleargrasp")
