@@ -30,7 +30,8 @@ def started(info: dict) -> str:
     init = info.get("init")
     if not init:
         return "trained from scratch"
-    if Path(init).name == DEFAULT_OUT.name:
+    path = Path(init) if Path(init).is_absolute() else REPO / init
+    if path.resolve() == DEFAULT_OUT.resolve():
         return f"fine-tuned from the segmenter bundled before it (`{init}` at that commit)"
     return f"fine-tuned from `{init}`"
 

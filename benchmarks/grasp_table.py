@@ -111,8 +111,9 @@ def describe(records, summary, config, root, info) -> list[str]:
         f"- generated {info['date']} at commit {info['git_commit']} on {info['cpu']} ({info['cores']} cores)",
         ("- cells: success rate [95 % Wilson interval] (n trials); last column: exact McNemar p against "
          f"`{reference}` (trials only the method won / only the reference won), then the p of the same comparison "
-         "with each object's trials as one cluster (paired randomisation test, 20,000 swaps: 1e-4 at the least), "
-         "the one to read: an object's trials share its depth and fail together"), "",
+         "with each object's trials as one cluster (paired randomisation test, 20,000 swaps: 1e-4 at the least, "
+         "printed 0.0001), the one to read: an object's trials share its depth and fail together; both columns "
+         "pair every judged target, diffuse ones included"), "",
     ]
     short = [m for m in ("specular", "transparent") if scenes[m] < SCENES_NEEDED]
     if short:

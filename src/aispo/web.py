@@ -80,7 +80,7 @@ def _how(completer) -> str:
     settings = completer.settings()
     ways = [text for name, text in (("flip_average", "averaged with the mirrored frame"),
                                     ("support_plane", "support-plane cap on"),
-                                    ("see_through", "mask widened where the sensor saw through")) if settings[name]]
+                                    ("see_through", "see-through widening of a predicted mask on")) if settings[name]]
     return f" ({'; '.join(ways)})" if ways else ""
 
 
