@@ -30,8 +30,7 @@ def started(info: dict) -> str:
     init = info.get("init")
     if not init:
         return "trained from scratch"
-    path = Path(init) if Path(init).is_absolute() else REPO / init
-    if path.resolve() == DEFAULT_OUT.resolve():
+    if (REPO / init).resolve() == DEFAULT_OUT.resolve():  # an absolute init replaces REPO in the join
         return f"fine-tuned from the segmenter bundled before it (`{init}` at that commit)"
     return f"fine-tuned from `{init}`"
 

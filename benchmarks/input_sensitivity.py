@@ -26,7 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
-from real_error_bands import FRAMES, _named_path, object_bands  # noqa: E402
+from frames import REAL_D435  # noqa: E402
+from real_error_bands import _named_path, object_bands  # noqa: E402
 
 from aispo import preprocess  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
@@ -69,7 +70,7 @@ def predict(completer: DepthCompleter, rgb, raw, mask, mirrored: bool = False, f
 
 
 def measure(models: list[tuple[str, Path]]) -> dict:
-    frames = open_dataset(FRAMES, format="cleargrasp", kind="real")
+    frames = open_dataset(REAL_D435, format="cleargrasp", kind="real")
     rows = []
     for name, folder in models:
         completer = DepthCompleter.from_pretrained(folder, segmenter=None, backend="torch")

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import tomllib
-from frames import REAL_D435 as EXAMPLE
+from frames import REAL_D435
 
 REPO = Path(__file__).resolve().parents[1]
 WITHOUT = ("torch", "torchvision", "timm")  # what the ONNX Runtime path does not import
@@ -55,9 +55,9 @@ def requirements() -> list[str]:
 
 
 def complete_command(aispo: str, out: Path) -> list[str]:
-    return [aispo, "complete", "--rgb", str(EXAMPLE / "000000080-transparent-rgb-img.jpg"),
-            "--depth", str(EXAMPLE / "000000080-transparent-depth-img.exr"),
-            "--mask", str(EXAMPLE / "000000080-mask.png"), "--intrinsics", str(EXAMPLE / "camera_intrinsics.yaml"),
+    return [aispo, "complete", "--rgb", str(REAL_D435 / "000000080-transparent-rgb-img.jpg"),
+            "--depth", str(REAL_D435 / "000000080-transparent-depth-img.exr"),
+            "--mask", str(REAL_D435 / "000000080-mask.png"), "--intrinsics", str(REAL_D435 / "camera_intrinsics.yaml"),
             "--backend", "onnxruntime", "--segmenter", "none", "--no-preview", "--out", str(out)]
 
 

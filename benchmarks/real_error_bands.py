@@ -22,7 +22,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from frames import REAL_D435 as FRAMES
+from frames import REAL_D435
 
 from aispo import atomic
 from aispo.config import GlassReturnsConfig, load_config
@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     models = args.model or [("bundled", REPO / "checkpoints" / "aispo-tiny-synth")]
     methods = {"inpainting": get_method("inpaint")} | {name: get_method("aispo", path) for name, path in models}
 
-    frames = open_dataset(FRAMES, format="cleargrasp", kind="real")
+    frames = open_dataset(REAL_D435, format="cleargrasp", kind="real")
     result = {"benchmark": "real_error_bands", "models": {n: str(p) for n, p in models}, "bands": args.bands,
               "frames": {}, "machine": machine_info(), "commit": git_commit(),
               "date": datetime.now(UTC).isoformat(timespec="seconds")}

@@ -6,11 +6,10 @@
 For each threshold the segmenter's mask (larger class probability above it) goes to AISPO in place of the true
 mask, and the completion is scored on the true mask's pixels (object MAE, δ1.05) and on the whole image, next to
 the mask's IoU. The threshold with the lowest whole-image MAE on the validation frames is chosen (within 0.1 mm
-the one nearest the current threshold): IoU weighs a
-missed glass pixel and a false alarm alike, completion does not (a missed pixel keeps the sensor's wrong depth; a
-false alarm on an opaque surface is completed from depth the network mostly keeps), and the object pixels alone
-would not see what a false alarm costs outside the objects, so they favour low thresholds (wide masks). The real
-D435 frames are scored too, for the record:
+the one nearest the current threshold): IoU weighs a missed glass pixel and a false alarm alike, completion does
+not (a missed pixel keeps the sensor's wrong depth; a false alarm on an opaque surface is completed from depth the
+network mostly keeps), and the object pixels alone would not see what a false alarm costs outside the objects, so
+they favour low thresholds (wide masks). The real D435 frames are scored too, for the record:
 they are test frames and take no part in the choice. `--write` sets `model.threshold` in the segmenter folder's
 config.json. Writes benchmarks/results/segmenter_threshold.json.
 

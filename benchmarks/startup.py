@@ -29,7 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 
-from frames import REAL_D435 as FRAME  # noqa: E402
+from frames import REAL_D435  # noqa: E402
 
 RESULTS = REPO / "benchmarks" / "results"
 
@@ -39,10 +39,10 @@ def one_run(checkpoint: Path | None, backend: str, preview: bool = True,
     """(seconds, peak MB) of one `aispo complete` process."""
     with tempfile.TemporaryDirectory() as out:
         command = [sys.executable, "-m", "aispo.cli", "complete",
-                   "--rgb", str(FRAME / "000000080-transparent-rgb-img.jpg"),
-                   "--depth", str(FRAME / "000000080-transparent-depth-img.exr"),
-                   "--mask", str(FRAME / "000000080-mask.png"),
-                   "--intrinsics", str(FRAME / "camera_intrinsics.yaml"),
+                   "--rgb", str(REAL_D435 / "000000080-transparent-rgb-img.jpg"),
+                   "--depth", str(REAL_D435 / "000000080-transparent-depth-img.exr"),
+                   "--mask", str(REAL_D435 / "000000080-mask.png"),
+                   "--intrinsics", str(REAL_D435 / "camera_intrinsics.yaml"),
                    "--backend", backend, "--out", str(Path(out) / "set"), *extra]
         command += [] if preview else ["--no-preview"]
         if checkpoint is not None:
