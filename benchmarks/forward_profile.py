@@ -42,7 +42,7 @@ def profiled(preset: str, dtype: str, size: int, forwards: int):
     model = create_model(preset).eval()
     if dtype == "bf16":
         cast_for_bf16(model)
-    named = inputs_for(model, (size, size), "cpu", load_config(preset).model.input.fill == "inpaint")
+    named = inputs_for(model, (size, size), "cpu", load_config(preset).model.input.takes_fill)
     with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=dtype == "bf16"):
         for _ in range(5):
             model.inference(**named)

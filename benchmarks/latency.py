@@ -91,7 +91,7 @@ def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int
                compile_: bool = False, dtypes: tuple[str, ...] = ("fp32", "bf16")) -> list[dict]:
     torch.manual_seed(0)
     model = create_model(preset).eval().to(device)
-    with_fill = load_config(preset).model.input.fill == "inpaint"
+    with_fill = load_config(preset).model.input.takes_fill
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
     rows = []
     for dtype in dtypes:
@@ -123,7 +123,7 @@ def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> lis
         export_onnx(checkpoint, Path(tmp) / "onnx")
         export_s = time.perf_counter() - start
         network = OnnxNetwork(Path(tmp) / "onnx" / ONNX_NAME)
-        arrays = {name: t.numpy() for name, t in inputs(size, "cpu", config.model.input.fill == "inpaint").items()}
+        arrays = {name: t.numpy() for name, t in inputs(size, "cpu", config.model.input.takes_fill).items()}
         med, best = median_ms(partial(network, arrays), runs, warmup, lambda: None)
     print(f"{preset:>14} onnxruntime fp32 {size[0]}x{size[1]}: {med:7.1f} ms (export {export_s:.0f} s)", flush=True)
     return [{"preset": preset, "backend": "onnxruntime", "device": "cpu", "dtype": "fp32", "size": list(size),

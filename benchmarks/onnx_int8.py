@@ -139,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folders = variants(source, Path(tmp), args.calibration, config.model.input)
         sizes = {name: (folder / ONNX_NAME).stat().st_size for name, folder in folders.items()}
-        timed = timings(folders, args.runs, config.model.input.fill == "inpaint")
+        timed = timings(folders, args.runs, config.model.input.takes_fill)
         scored = real_scores(folders)
     rows = [{"variant": name, "file_mb": round(sizes[name] / 1e6, 1), **timed[name], **scored[name]}
             for name in folders]

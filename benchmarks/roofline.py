@@ -49,7 +49,7 @@ def forward_gflop(preset: str, size: int) -> tuple[float, dict[str, float]]:
     """One batch-1 forward's GFLOP at size x size, and its share per operator (the largest first)."""
     torch.manual_seed(0)
     model = create_model(preset).eval()
-    named = inputs_for(model, (size, size), "cpu", load_config(preset).model.input.fill == "inpaint")
+    named = inputs_for(model, (size, size), "cpu", load_config(preset).model.input.takes_fill)
     counter = FlopCounterMode(display=False)
     with torch.inference_mode(), counter:
         model.inference(**named)

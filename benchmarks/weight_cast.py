@@ -38,7 +38,7 @@ def interleaved_ms(preset: str, size: tuple[int, int], runs: int) -> dict[str, f
     torch.manual_seed(0)
     autocast_only = create_model(preset).eval()
     cast_once = cast_for_bf16(copy.deepcopy(autocast_only))
-    named = inputs_for(autocast_only, size, "cpu", load_config(preset).model.input.fill == "inpaint")
+    named = inputs_for(autocast_only, size, "cpu", load_config(preset).model.input.takes_fill)
     times: dict[str, list[float]] = {"autocast": [], "cast_once": []}
     with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
         for model in (autocast_only, cast_once):

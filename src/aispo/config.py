@@ -88,8 +88,11 @@ INPUT_FITS = ("aspect", "squeeze")
 # (`model.hole_fill`, plain tensor code). "inpaint": the input pipeline hands it OpenCV's Navier-Stokes
 # inpainting of the holes and the mask (`baselines.inpaint_depth`), computed on the network-size frame: on
 # real frames that fill is the stronger start (ClearGrasp D435 frame 123 at 240x320, object pixels: MAE 43 mm,
-# delta1.05 57 %, against 50 mm, 40 % for push-pull; it costs 13-30 ms there).
-INPUT_FILLS = ("push_pull", "inpaint")
+# delta1.05 57 %, against 50 mm, 40 % for push-pull; it costs 13-30 ms there). "inpaint_near": the same, each
+# object filled only from the near side of what surrounds it (`baselines.inpaint_near_side`): the wall behind a
+# bottle's neck no longer pulls the fill metres back (on 80 synthetic val frames, object pixels: 37 mm against
+# 44 mm for "inpaint").
+INPUT_FILLS = ("push_pull", "inpaint", "inpaint_near")
 
 
 @dataclass
@@ -105,6 +108,11 @@ class InputConfig:
     fit: str = "aspect"
     multiple: int = 16  # input sides are padded to this (the ViT patch; Swin pads its own windows)
     fill: str = "push_pull"  # INPUT_FILLS: the hole fill a fill_residual output corrects
+
+    @property
+    def takes_fill(self) -> bool:
+        """Whether the input pipeline computes the fill and hands it to the network (its `fill` argument)."""
+        return self.fill != "push_pull"
 
 
 @dataclass

@@ -4,7 +4,7 @@
     DepthCompleter.from_pretrained(ONNX_DIR, backend="onnxruntime")   # aispo.backends.OnnxNetwork
 
 The graph takes the network's own inputs (`rgb`, `raw_depth`, `mask`, and `fill` for a model whose
-`input.fill` is "inpaint") at any height and width that are multiples of `input.multiple` (dynamic axes), so
+`input.takes_fill`) at any height and width that are multiples of `input.multiple` (dynamic axes), so
 `aispo.preprocess` feeds it exactly as it feeds the PyTorch model; batch 1. The folder keeps the checkpoint's
 `config.json`, so an exported model is run the way it was trained. Needs the `onnx` extra.
 """
@@ -73,7 +73,7 @@ def export_onnx(checkpoint: str | Path, out: str | Path, opset: int = 18) -> Pat
     model.eval()
     spec = config.model.input
     names = ("rgb", "raw_depth") if kind == "segmenter" else \
-        ("rgb", "raw_depth", "mask") + (("fill",) if spec.fill == "inpaint" else ())
+        ("rgb", "raw_depth", "mask") + (("fill",) if spec.takes_fill else ())
     side = torch.export.Dim
     h = spec.multiple * side("h_blocks", min=2, max=4096 // spec.multiple)
     w = spec.multiple * side("w_blocks", min=2, max=4096 // spec.multiple)

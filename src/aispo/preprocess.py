@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .baselines.inpaint import inpaint_depth
+from .baselines.inpaint import pipeline_fill
 from .config import InputConfig
 from .data.transforms import resize_colour, resize_nearest
 
@@ -42,7 +42,7 @@ class NetworkInputs:
     raw_depth: np.ndarray  # (1, 1, h, w) float32 metres, 0 = missing
     mask: np.ndarray  # (1, 1, h, w) float32 {0, 1}
     layout: Layout
-    fill: np.ndarray | None = None  # (1, 1, h, w) float32 metres, for `spec.fill == "inpaint"`
+    fill: np.ndarray | None = None  # (1, 1, h, w) float32 metres, where `spec.takes_fill`
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The network's inputs by argument name (`fill` only when the model takes one)."""
@@ -77,13 +77,13 @@ def _as_input(image: np.ndarray) -> np.ndarray:
 
 def to_network(rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray, spec: InputConfig) -> NetworkInputs:
     """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres, mask (H, W) bool, already checked
-    (`aispo.inputs`) -> the network's batch-1 arrays and the layout to undo. The hole fill of an "inpaint"
-    model is computed on the scaled frame, as the training loader computes it on the training-size frame."""
+    (`aispo.inputs`) -> the network's batch-1 arrays and the layout to undo. The hole fill of a model
+    that takes one (`spec.takes_fill`) is computed on the scaled frame, as the training loader computes it on the training-size frame."""
     layout = plan(raw_depth.shape, spec)
     raw, mask = resize_nearest(raw_depth, layout.scaled), resize_nearest(mask, layout.scaled)
     fill = None
-    if spec.fill == "inpaint":
-        fill = _as_input(_pad(inpaint_depth(raw, mask), layout.padded, "edge"))
+    if spec.takes_fill:
+        fill = _as_input(_pad(pipeline_fill(spec.fill, raw, mask), layout.padded, "edge"))
     rgb = _pad(resize_colour(rgb, layout.scaled), layout.padded, "edge")
     return NetworkInputs(
         rgb=_as_input(rgb) / np.float32(255),

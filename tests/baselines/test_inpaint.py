@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from aispo.baselines import inpaint_depth
+from aispo.baselines.inpaint import inpaint_near_side, pipeline_fill
 from aispo.data.io import read_depth, read_mask
 from aispo.metrics import frame_metrics
 
@@ -41,6 +42,52 @@ def test_bad_inputs():
     assert (inpaint_depth(np.zeros((4, 4), np.float32)) == 0).all()
 
 
+def _bottle_against_a_wall():
+    """A table at 0.6 m with a wall at 2.5 m above row 20, and a tall object from row 10 to 50 whose pixels the
+    sensor read as the table or the wall behind it."""
+    raw = np.full((64, 64), 0.6, np.float32)
+    raw[:20] = 2.5
+    mask = np.zeros((64, 64), bool)
+    mask[10:50, 28:36] = True
+    return raw, mask
+
+
+def test_near_side_fill_keeps_the_wall_out_of_the_object():
+    raw, mask = _bottle_against_a_wall()
+    plain, near = inpaint_depth(raw, mask), inpaint_near_side(raw, mask)
+    top = mask & (np.arange(64)[:, None] < 20)  # the rows seen against the wall
+    assert plain[top].max() > 2.0  # plain inpainting carries the wall 1.9 m into the object
+    assert np.abs(near[mask] - 0.6).max() < 0.02  # the near side's depth, the table it stands on
+    assert np.array_equal(near[~mask], plain[~mask])  # outside the mask it is inpainting's
+
+
+def test_near_side_fill_treats_each_object_on_its_own():
+    raw = np.full((64, 96), 0.6, np.float32)
+    raw[:, 48:] = 1.2  # the right half a farther surface
+    mask = np.zeros((64, 96), bool)
+    mask[20:40, 10:20] = mask[20:40, 70:80] = True
+    near = inpaint_near_side(raw, mask)
+    assert np.allclose(near[20:40, 10:20], 0.6, atol=1e-3) and np.allclose(near[20:40, 70:80], 1.2, atol=1e-3)
+
+
+def test_near_side_fill_without_surroundings_is_plain_inpainting():
+    raw, mask = _bottle_against_a_wall()
+    assert np.array_equal(inpaint_near_side(raw, None), inpaint_depth(raw))
+    assert np.array_equal(inpaint_near_side(raw, np.zeros_like(mask)), inpaint_depth(raw))
+    raw[:] = 0  # nothing measured anywhere
+    assert (inpaint_near_side(raw, mask) == 0).all()
+    with pytest.raises(ValueError, match="mask: shape"):
+        inpaint_near_side(raw, mask[:, :10])
+
+
+def test_pipeline_fill_names_the_fills_it_computes():
+    raw, mask = _bottle_against_a_wall()
+    assert np.array_equal(pipeline_fill("inpaint_near", raw, mask), inpaint_near_side(raw, mask))
+    assert np.array_equal(pipeline_fill("inpaint", raw, mask), inpaint_depth(raw, mask))
+    with pytest.raises(ValueError, match="push_pull"):
+        pipeline_fill("push_pull", raw, mask)
+
+
 def test_real_cleargrasp_frames_improve_on_raw(shared_dir):
     root = shared_dir / "realdata" / "cleargrasp-real-d435"
     for frame in ("000000080", "000000123"):
@@ -52,3 +99,7 @@ def test_real_cleargrasp_frames_improve_on_raw(shared_dir):
         raw_mae = frame_metrics(raw, gt, mask, "cleargrasp")["object"]["mae"]
         fill_mae = frame_metrics(filled, gt, mask, "cleargrasp")["object"]["mae"]
         assert fill_mae < raw_mae
+        # The bottles stand in front of the table seen through them: the near side's fill is closer to the truth
+        # (object MAE 113 -> 59 mm on frame 080, 34 -> 23 mm on 123 at 1280x720).
+        near_mae = frame_metrics(inpaint_near_side(raw, mask), gt, mask, "cleargrasp")["object"]["mae"]
+        assert near_mae < 0.8 * fill_mae

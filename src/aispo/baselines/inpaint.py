@@ -36,6 +36,59 @@ def inpaint_depth(raw_depth: np.ndarray, mask: np.ndarray | None = None, radius:
         return np.zeros_like(raw)
     if not holes.any():
         return raw.copy()
+    return _inpaint(raw, holes, radius, methods[method])
+
+
+def pipeline_fill(kind: str, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The hole fill that the input pipeline hands a network whose `model.input.fill` is `kind` (one of
+    `config.INPUT_FILLS` other than "push_pull", which the network computes itself)."""
+    fills = {"inpaint": inpaint_depth, "inpaint_near": inpaint_near_side}
+    if kind not in fills:
+        raise ValueError(f"fill: the input pipeline computes one of {sorted(fills)}, got {kind!r}")
+    return fills[kind](raw_depth, mask)
+
+
+def _inpaint(raw: np.ndarray, holes: np.ndarray, radius: int, method: int) -> np.ndarray:
     units = np.round(np.clip(np.where(holes, 0, raw), 0, 65535 / _UNITS_PER_M) * _UNITS_PER_M).astype(np.uint16)
-    filled = cv2.inpaint(units, holes.astype(np.uint8), radius, methods[method])
+    filled = cv2.inpaint(units, holes.astype(np.uint8), radius, method)
     return (filled.astype(np.float32) / np.float32(_UNITS_PER_M)).astype(np.float32)
+
+
+def inpaint_near_side(raw_depth: np.ndarray, mask: np.ndarray | None, near_percentile: float = 30.0,
+                      behind: float = 0.08, ring_px: int | None = None) -> np.ndarray:
+    """`inpaint_depth`, except that each object of `mask` is filled from the near side of its surroundings.
+
+    An object stands in front of what is seen around its outline: the wall beyond a bottle's neck, or the far
+    end of the table, can be metres behind it, and plain inpainting carries that depth into the object (a
+    synthetic bottle against a wall 2 m behind it got 2.6 m at its neck). Here each object (a connected
+    component of `mask`) is inpainted on its own, from the measured pixels near it that lie no more than
+    `behind` (relative) beyond the `near_percentile` of the measured depth on a ring of `ring_px` pixels
+    around it (default 1/60 of the image's short side); sources are taken from three rings out. Everything
+    outside the mask is `inpaint_depth`'s. raw_depth (H, W) float32 metres, mask (H, W) bool -> (H, W) float32.
+    """
+    plain = inpaint_depth(raw_depth, mask)
+    if mask is None or not np.any(mask):
+        return plain
+    raw, mask = np.asarray(raw_depth, dtype=np.float32), np.asarray(mask, dtype=bool)
+    ring_px = ring_px or max(2, round(min(raw.shape) / 60))
+    ring_kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ring_px + 1,) * 2)
+    count, labels, boxes, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    out = plain.copy()
+    for i in range(1, count):
+        window = _around(boxes[i], 3 * ring_px, raw.shape)
+        obj = labels[window] == i
+        measured = (raw[window] > 0) & ~mask[window]
+        ring = measured & (cv2.dilate(obj.astype(np.uint8), ring_kernel) > 0)
+        if ring.sum() < 5:  # nothing measured around it: the plain fill it is
+            continue
+        limit = np.percentile(raw[window][ring], near_percentile) * (1 + behind)
+        sources = measured & (raw[window] <= limit)
+        out[window][obj] = _inpaint(raw[window], ~sources, 5, cv2.INPAINT_NS)[obj]
+    return out
+
+
+def _around(box: np.ndarray, margin: int, shape: tuple[int, int]) -> tuple[slice, slice]:
+    """The slices of a connected component's box (x, y, w, h, area) grown by `margin`, inside the image."""
+    x, y, w, h = (int(v) for v in box[:4])
+    return (slice(max(0, y - margin), min(shape[0], y + h + margin)),
+            slice(max(0, x - margin), min(shape[1], x + w + margin)))

@@ -44,8 +44,8 @@ class DepthUNet(nn.Module):
 
     def forward(self, rgb: torch.Tensor, raw_depth: torch.Tensor, mask: torch.Tensor | None = None,
                 fill: torch.Tensor | None = None) -> torch.Tensor:
-        """(B, 3, H, W) RGB in [0, 1], (B, 1, H, W) metres, (B, 1, H, W) mask [, (B, 1, H, W) hole fill for
-        fill="inpaint"] -> (B, 1, H, W) metres."""
+        """(B, 3, H, W) RGB in [0, 1], (B, 1, H, W) metres, (B, 1, H, W) mask [, (B, 1, H, W) hole fill where
+        the input pipeline computes it] -> (B, 1, H, W) metres."""
         check_image("rgb", rgb, channels=3)
         check_image("raw_depth", raw_depth, channels=1, size=rgb.shape[-2:], batch=rgb.shape[0])
         check_metric_depth("raw_depth", raw_depth)

@@ -8,8 +8,8 @@ Each item is a dict:
   instances  (1, H, W) int64, 0 = background (all 0 when the format has none)
   valid      (1, H, W) float32 {0, 1}, gt_depth > 0
   K          (3, 3) float32 at (H, W)
-  fill       (1, H, W) float32 metres: OpenCV inpainting of the holes and the mask, only for `fill="inpaint"`
-             (the input of a model whose `model.input.fill` is "inpaint")
+  fill       (1, H, W) float32 metres: the hole fill of the holes and the mask, only for a `fill` the input
+             pipeline computes ("inpaint", "inpaint_near": a model's `model.input.fill`)
   materials  (MAX_INSTANCES + 1,) int64: the material code (DREDS's: 1 diffuse, 2 transparent, 3 specular,
              0 none) of each instance id, for the segmenter's targets; ids above MAX_INSTANCES count as none
   index      () int64, the frame's position in the dataset
@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset, Sampler
 
-from ..baselines.inpaint import inpaint_depth
+from ..baselines.inpaint import pipeline_fill
 from .record import MATERIALS, Frame
 from .transforms import FrameTransform
 
@@ -46,11 +46,12 @@ def material_codes(frame: Frame) -> np.ndarray:
 
 def frame_to_tensors(frame: Frame, fill: str = "push_pull") -> dict[str, torch.Tensor]:
     """One Frame as the dict of tensors described in the module docstring (without `index`); with
-    fill="inpaint" also the hole fill that such a model corrects, computed on the frame as it is here."""
+    a fill other than "push_pull" also the hole fill that such a model corrects, computed on the frame as it is
+    here."""
     h, w = frame.size
     extra = {}
-    if fill == "inpaint":
-        extra["fill"] = torch.from_numpy(inpaint_depth(frame.raw_depth, frame.mask))[None]
+    if fill != "push_pull":
+        extra["fill"] = torch.from_numpy(pipeline_fill(fill, frame.raw_depth, frame.mask))[None]
     gt = frame.gt_depth if frame.gt_depth is not None else np.zeros((h, w), np.float32)
     instances = frame.instances if frame.instances is not None else np.zeros((h, w), np.int64)
     return {

@@ -119,7 +119,7 @@ class AISPO(nn.Module):
                 fill: torch.Tensor | None = None,
                 with_confidence: bool = False) -> torch.Tensor | tuple[torch.Tensor, torch.Tensor]:
         """RGB `(B, 3, H, W)` in [0, 1], raw depth `(B, 1, H, W)` metres (0 = missing), mask `(B, 1, H, W)`,
-        and for `input.fill: inpaint` the hole fill `(B, 1, H, W)` metres -> completed depth `(B, 1, H, W)`
+        and where `input.takes_fill` the hole fill `(B, 1, H, W)` metres -> completed depth `(B, 1, H, W)`
         in metres, in [0, max_depth]; with `with_confidence` (a model with `decoder.confidence`) also the
         `(B, 1, H, W)` confidence logits (training uses them; `inference` turns them into probabilities)."""
         if self.cfg.decoder.output == "fill_residual" or "fill" in self.depth_encoder.inputs:

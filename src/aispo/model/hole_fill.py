@@ -46,13 +46,14 @@ def fill_of_raw_depth(raw_depth: torch.Tensor, mask: torch.Tensor | None) -> tor
 def base_of_correction(raw_depth: torch.Tensor, mask: torch.Tensor | None, fill: torch.Tensor | None,
                        kind: str) -> torch.Tensor:
     """What a `fill_residual` output adds its correction to: the given `fill` `(B, 1, H, W)` (a model whose
-    `input.fill` is "inpaint" gets it from the input pipeline), or for "push_pull" the fill computed here."""
+    `input.fill` is "inpaint" or "inpaint_near" gets it from the input pipeline), or for "push_pull" the fill
+    computed here."""
     if fill is not None:
         if fill.shape != raw_depth.shape:
             raise ValueError(f"fill: expected the raw depth's shape {tuple(raw_depth.shape)}, got {tuple(fill.shape)}")
         return fill
-    if kind == "inpaint":
-        raise ValueError("fill: this model corrects an inpainting of the raw depth (model.input.fill: inpaint); "
+    if kind != "push_pull":
+        raise ValueError(f"fill: this model corrects an inpainting of the raw depth (model.input.fill: {kind}); "
                          "pass fill= as aispo.preprocess.to_network or the data loader computes it")
     return fill_of_raw_depth(raw_depth, mask)
 
