@@ -77,8 +77,9 @@ def _as_input(image: np.ndarray) -> np.ndarray:
 
 def to_network(rgb: np.ndarray, raw_depth: np.ndarray, mask: np.ndarray, spec: InputConfig) -> NetworkInputs:
     """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres, mask (H, W) bool, already checked
-    (`aispo.inputs`) -> the network's batch-1 arrays and the layout to undo. The hole fill of a model
-    that takes one (`spec.takes_fill`) is computed on the scaled frame, as the training loader computes it on the training-size frame."""
+    (`aispo.inputs`) -> the network's batch-1 arrays and the layout to undo. The hole fill of a model that takes
+    one (`spec.takes_fill`) is computed on the scaled frame, as the training loader computes it on the
+    training-size frame."""
     layout = plan(raw_depth.shape, spec)
     raw, mask = resize_nearest(raw_depth, layout.scaled), resize_nearest(mask, layout.scaled)
     fill = None
