@@ -45,11 +45,14 @@ def test_eval_json_matches_per_image_metrics(real, tmp_path, method):
 
 def test_inpainting_beats_raw_on_real_glass(real, tmp_path):
     scores = {}
-    for method in ("raw", "inpaint"):
+    for method in ("raw", "inpaint", "inpaint-near"):
         cli(["eval", "--data", f"cleargrasp:{real}", "--method", method, "--protocol", "cleargrasp",
              "--json", str(tmp_path / f"{method}.json")])
         scores[method] = json.loads((tmp_path / f"{method}.json").read_text())["object"]
     assert scores["inpaint"]["mae"] < scores["raw"]["mae"]
+    # Filled from the table the bottles stand on, not the far table seen past their tops.
+    assert scores["inpaint-near"]["mae"] < scores["inpaint"]["mae"]
+    assert scores["inpaint-near"]["delta_105"] > scores["inpaint"]["delta_105"]
 
 
 def test_eval_of_a_learned_checkpoint_prints_the_table(real, tmp_path, capsys):

@@ -84,6 +84,13 @@ def _inpaint(checkpoint: Path | None) -> DepthMethod:
     return lambda frame: inpaint_depth(frame.raw_depth, frame.mask)
 
 
+def _inpaint_near(checkpoint: Path | None) -> DepthMethod:
+    """Inpainting with each object filled from the near side of its surroundings (`inpaint_near_side`)."""
+    from aispo.baselines.inpaint import inpaint_near_side
+
+    return lambda frame: inpaint_near_side(frame.raw_depth, frame.mask)
+
+
 def _learned(default: str, predicted_mask: bool = False, flip_average: bool = False,
              support_plane: bool = False, see_through: bool = False) -> MethodFactory:
     """A trained network (AISPO or the U-Net baseline) through aispo.infer: the network's depth on the mask and
@@ -118,6 +125,7 @@ def _learned(default: str, predicted_mask: bool = False, flip_average: bool = Fa
 register("gt", _gt)
 register("raw", _raw)
 register("inpaint", _inpaint)
+register("inpaint-near", _inpaint_near)
 register("aispo", _learned("aispo-tiny-synth"))
 register("unet", _learned("baseline-unet-synth"))
 register("aispo-segmented", _learned("aispo-tiny-synth", predicted_mask=True))
