@@ -90,8 +90,8 @@ INPUT_FITS = ("aspect", "squeeze")
 # real frames that fill is the stronger start (ClearGrasp D435 frame 123 at 240x320, object pixels: MAE 43 mm,
 # delta1.05 57 %, against 50 mm, 40 % for push-pull; it costs 13-30 ms there). "inpaint_near": the same, each
 # object filled only from the near side of what surrounds it (`baselines.inpaint_near_side`): the wall behind a
-# bottle's neck no longer pulls the fill metres back (on 80 synthetic val frames, object pixels: 37 mm against
-# 44 mm for "inpaint").
+# bottle's neck no longer pulls the fill metres back (object pixels of the engine's splits, as a method of its
+# own: val 42 mm against 52, test 47 against 56; benchmarks/results/session29/fill_*.json).
 INPUT_FILLS = ("push_pull", "inpaint", "inpaint_near")
 
 
