@@ -104,7 +104,7 @@ def report(name: str, result: dict) -> None:
               f"{s['bleed']:.1f} %, erosion {s['erosion']:.1f} %")
 
 
-def _method_spec(text: str) -> tuple[str, str, Path | None]:
+def method_spec(text: str) -> tuple[str, str, Path | None]:
     name, sep, rest = text.partition("=")
     method, _, checkpoint = rest.partition(":")
     if not sep or not name or not method:
@@ -117,7 +117,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/grasp")
     parser.add_argument("--split", default="test")
-    parser.add_argument("--method", type=_method_spec, action="append", required=True,
+    parser.add_argument("--method", type=method_spec, action="append", required=True,
                         help="NAME=METHOD[:CHECKPOINT] (repeatable): METHOD as `aispo eval --method` takes it")
     parser.add_argument("--width", type=int, default=2, help="outline width in pixels (default 2)")
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "outline_eval.json")

@@ -1,0 +1,110 @@
+"""Object by object: which kinds of object a completion gets wrong, by category and by silhouette shape.
+
+    python benchmarks/object_errors.py --data synthetic:data/varied2 --split test \
+        --method v16=aispo:runs/v16/model --method inpaint=inpaint [--json benchmarks/results/object_errors.json]
+
+The depth tables average pixels, so a few large objects decide them; a robot grasps objects. Here every labelled
+transparent or specular instance with at least `--min-pixels` pixels of valid ground truth is one row: its
+category, material, whether its silhouette is tall (box at least 1.6x as high as wide: standing bottles, glasses,
+whose tops are seen against whatever lies far behind them) and its MAE over its own pixels (native resolution).
+Per method the rows are summarised by category and by shape: count, mean and median of the object MAEs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from doc_sections import publish, record  # noqa: E402
+from outline_eval import NATIVE, method_spec  # noqa: E402
+
+from aispo.data import open_data_spec  # noqa: E402
+from aispo.methods import checked_depth, get_method  # noqa: E402
+
+TALL = 1.6  # box height over width from which a silhouette counts as tall
+
+
+def objects_of(frame, min_pixels: int):
+    """(instance id, category, material, shape, pixels) of each non-Lambertian instance worth scoring."""
+    gt = frame.gt_depth
+    valid = np.isfinite(gt) & (gt >= NATIVE["min_depth"]) & (gt <= NATIVE["max_depth"])
+    for inst, material in sorted(frame.material.items()):
+        if material not in ("transparent", "specular"):
+            continue
+        pixels = (frame.instances == inst) & valid
+        if pixels.sum() < min_pixels:
+            continue
+        ys, xs = np.nonzero(pixels)
+        tall = np.ptp(ys) + 1 >= TALL * (np.ptp(xs) + 1)
+        yield inst, frame.category.get(inst, "?"), material, "tall" if tall else "other", pixels
+
+
+def stats(maes: list[float]) -> dict:
+    return {"n": len(maes), "mean_mae_m": float(np.mean(maes)), "median_mae_m": float(np.median(maes))}
+
+
+def summary(rows: list[dict], key: str) -> dict[str, dict]:
+    """The rows' object MAEs grouped by `key` ("shape", "category")."""
+    groups: dict[str, list[float]] = {}
+    for row in rows:
+        groups.setdefault(row[key], []).append(row["mae_m"])
+    return {name: stats(maes) for name, maes in sorted(groups.items())}
+
+
+def measure(frames, method, name: str, min_pixels: int) -> dict:
+    rows = []
+    for i in tqdm(range(len(frames)), desc=f"objects {name}", unit="frame"):
+        frame = frames[i]
+        if frame.gt_depth is None or frame.instances is None or not frame.mask.any():
+            continue
+        depth = None
+        for inst, category, material, shape, pixels in objects_of(frame, min_pixels):
+            depth = checked_depth(name, method(frame), frame) if depth is None else depth
+            rows.append({"frame": frame.source.get("id"), "instance": int(inst), "category": category,
+                         "material": material, "shape": shape, "pixels": int(pixels.sum()),
+                         "mae_m": float(np.abs(depth[pixels] - frame.gt_depth[pixels]).mean())})
+    return {"all": stats([r["mae_m"] for r in rows]) if rows else None, "by_shape": summary(rows, "shape"),
+            "by_category": summary(rows, "category"), "rows": rows}
+
+
+def report(name: str, result: dict) -> None:
+    for part in ("all", "by_shape", "by_category"):
+        groups = {"all": result["all"]} if part == "all" else result[part]
+        for group, s in groups.items():
+            if s is None:
+                print(f"{name}: no object to score")
+                continue
+            print(f"{name} {group:12s} n {s['n']:4d}  mean {s['mean_mae_m'] * 1000:6.1f} mm  median "
+                  f"{s['median_mae_m'] * 1000:6.1f} mm")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/varied2")
+    parser.add_argument("--split", default="test")
+    parser.add_argument("--method", type=method_spec, action="append", required=True,
+                        help="NAME=METHOD[:CHECKPOINT] (repeatable): METHOD as `aispo eval --method` takes it")
+    parser.add_argument("--min-pixels", type=int, default=100)
+    parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "object_errors.json")
+    args = parser.parse_args()
+    load_before = os.getloadavg()
+    frames = open_data_spec(args.data, split=args.split)
+    results = {}
+    for name, method, checkpoint in args.method:
+        results[name] = {"method": method, "checkpoint": str(checkpoint) if checkpoint else "bundled",
+                         **measure(frames, get_method(method, checkpoint), name, args.min_pixels)}
+        report(name, results[name])
+    publish(record("object_errors", load_before, data=args.data, split=args.split, min_pixels=args.min_pixels,
+                   tall_ratio=TALL, methods=results), args.json)
+
+
+if __name__ == "__main__":
+    main()
