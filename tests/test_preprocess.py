@@ -7,6 +7,7 @@ import pytest
 
 from aispo import preprocess
 from aispo.baselines import inpaint_depth
+from aispo.baselines.inpaint import inpaint_near_side
 from aispo.config import InputConfig, load_config
 
 TINY = load_config("tiny").model.input
@@ -86,3 +87,5 @@ def test_an_inpaint_model_gets_the_inpainting_of_the_scaled_frame_padded_by_its_
     assert list(x.arrays()) == ["rgb", "raw_depth", "mask", "fill"] and x.arrays()["fill"] is x.fill
     push_pull = preprocess.to_network(rgb, raw, mask, InputConfig(size=(240, 320)))
     assert push_pull.fill is None and list(push_pull.arrays()) == ["rgb", "raw_depth", "mask"]
+    near = preprocess.to_network(rgb, raw, mask, InputConfig(size=(240, 320), fill="inpaint_near"))
+    np.testing.assert_array_equal(near.fill[0, 0, :, :427], inpaint_near_side(scaled_raw, scaled_mask))

@@ -8,6 +8,7 @@ import torch
 from torch.utils.data import DataLoader
 
 from aispo.baselines import inpaint_depth
+from aispo.baselines.inpaint import inpaint_near_side
 from aispo.data import open_dataset
 from aispo.data.loader import FrameTensorDataset, ShardSampler, frame_to_tensors
 from aispo.data.transforms import FrameTransform
@@ -71,6 +72,8 @@ def test_an_inpaint_model_gets_the_inpainting_of_the_frame_it_sees(dreds):
     # computed after the augmentation, on the very frame the network gets
     np.testing.assert_array_equal(item["fill"][0].numpy(), inpaint_depth(raw, mask))
     assert float(item["fill"].min()) > 0  # every hole and object pixel filled
+    near = FrameTensorDataset(dreds, FrameTransform(size=(32, 32), train=True), seed=1, fill="inpaint_near")
+    np.testing.assert_array_equal(near[(0, 2)]["fill"][0].numpy(), inpaint_near_side(raw, mask))
 
 
 def test_shard_sampler_splits_one_global_order():
