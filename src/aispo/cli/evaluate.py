@@ -10,7 +10,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True,
                         help="FORMAT:PATH, e.g. cleargrasp:tests/testdata/cleargrasp-real-d435")
     parser.add_argument("--split", default=None, help="split of the format (e.g. test); default: everything")
-    parser.add_argument("--method", default="aispo", help="gt, raw, inpaint, aispo, unet or module:factory")
+    parser.add_argument("--method", default="aispo",
+                        help="a registered method (gt, raw, inpaint, inpaint-near, aispo, aispo-flip, unet, ...: "
+                             "aispo.methods.available()) or module:factory")
     parser.add_argument("--checkpoint", type=Path, default=None,
                         help="model folder for learned methods (default for aispo: the bundled model)")
     parser.add_argument("--protocol", required=True,
