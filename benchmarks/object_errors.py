@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +25,11 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
-from outline_eval import NATIVE, method_spec  # noqa: E402
+from method_runs import add_method_arguments, run_methods  # noqa: E402
+from outline_eval import NATIVE  # noqa: E402
 
 from aispo.data import open_data_spec  # noqa: E402
-from aispo.methods import checked_depth, get_method  # noqa: E402
+from aispo.methods import checked_depth  # noqa: E402
 
 TALL = 1.6  # box height over width from which a silhouette counts as tall
 
@@ -88,20 +90,13 @@ def report(name: str, result: dict) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/varied2")
-    parser.add_argument("--split", default="test")
-    parser.add_argument("--method", type=method_spec, action="append", required=True,
-                        help="NAME=METHOD[:CHECKPOINT] (repeatable): METHOD as `aispo eval --method` takes it")
+    add_method_arguments(parser, "synthetic:data/varied2")
     parser.add_argument("--min-pixels", type=int, default=100)
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "object_errors.json")
     args = parser.parse_args()
     load_before = os.getloadavg()
     frames = open_data_spec(args.data, split=args.split)
-    results = {}
-    for name, method, checkpoint in args.method:
-        results[name] = {"method": method, "checkpoint": str(checkpoint) if checkpoint else "bundled",
-                         **measure(frames, get_method(method, checkpoint), name, args.min_pixels)}
-        report(name, results[name])
+    results = run_methods(frames, args.method, partial(measure, min_pixels=args.min_pixels), report)
     publish(record("object_errors", load_before, data=args.data, split=args.split, min_pixels=args.min_pixels,
                    tall_ratio=TALL, methods=results), args.json)
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -30,11 +31,12 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
+from method_runs import add_method_arguments, run_methods  # noqa: E402
 
 from aispo.data import open_data_spec  # noqa: E402
 from aispo.evaluate import counted_mean  # noqa: E402
 from aispo.losses import silhouette_band  # noqa: E402
-from aispo.methods import checked_depth, get_method  # noqa: E402
+from aispo.methods import checked_depth  # noqa: E402
 from aispo.metrics import SILHOUETTE_KEYS, depth_metrics, get_protocol, silhouette_errors  # noqa: E402
 
 NATIVE = {"min_depth": get_protocol("native").min_depth, "max_depth": get_protocol("native").max_depth}
@@ -104,31 +106,15 @@ def report(name: str, result: dict) -> None:
               f"{s['bleed']:.1f} %, erosion {s['erosion']:.1f} %")
 
 
-def method_spec(text: str) -> tuple[str, str, Path | None]:
-    name, sep, rest = text.partition("=")
-    method, _, checkpoint = rest.partition(":")
-    if not sep or not name or not method:
-        raise argparse.ArgumentTypeError(f"expected NAME=METHOD[:CHECKPOINT] such as v19=aispo:runs/v19/model, "
-                                         f"got {text!r}")
-    return name, method, Path(checkpoint) if checkpoint else None
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/grasp")
-    parser.add_argument("--split", default="test")
-    parser.add_argument("--method", type=method_spec, action="append", required=True,
-                        help="NAME=METHOD[:CHECKPOINT] (repeatable): METHOD as `aispo eval --method` takes it")
+    add_method_arguments(parser, "synthetic:data/grasp")
     parser.add_argument("--width", type=int, default=2, help="outline width in pixels (default 2)")
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "outline_eval.json")
     args = parser.parse_args()
     load_before = os.getloadavg()
     frames = open_data_spec(args.data, split=args.split)
-    results = {}
-    for name, method, checkpoint in args.method:
-        results[name] = {"method": method, "checkpoint": str(checkpoint) if checkpoint else "bundled",
-                         **measure(frames, get_method(method, checkpoint), name, args.width)}
-        report(name, results[name])
+    results = run_methods(frames, args.method, partial(measure, width=args.width), report)
     publish(record("outline_eval", load_before, data=args.data, split=args.split, width_px=args.width,
                    methods=results), args.json)
 
