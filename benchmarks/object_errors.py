@@ -30,6 +30,7 @@ from outline_eval import NATIVE  # noqa: E402
 
 from aispo.data import open_data_spec  # noqa: E402
 from aispo.methods import checked_depth  # noqa: E402
+from aispo.metrics import depth_metrics  # noqa: E402
 
 TALL = 1.6  # box height over width from which a silhouette counts as tall
 
@@ -72,7 +73,7 @@ def measure(frames, method, name: str, min_pixels: int) -> dict:
             depth = checked_depth(name, method(frame), frame) if depth is None else depth
             rows.append({"frame": frame.source.get("id"), "instance": int(inst), "category": category,
                          "material": material, "shape": shape, "pixels": int(pixels.sum()),
-                         "mae_m": float(np.abs(depth[pixels] - frame.gt_depth[pixels]).mean())})
+                         "mae_m": depth_metrics(depth, frame.gt_depth, pixels, **NATIVE)["mae"]})
     return {"all": stats([r["mae_m"] for r in rows]) if rows else None, "by_shape": summary(rows, "shape"),
             "by_category": summary(rows, "category"), "rows": rows}
 
