@@ -13,6 +13,7 @@ from aispo.losses import (
     completion_loss,
     confidence_loss,
     confidence_targets,
+    error_gradient_l1,
     shape_prior_loss,
     silhouette_band,
     sobel_magnitude,
@@ -148,6 +149,43 @@ def test_silhouette_term_penalises_a_smoothed_step_and_only_when_weighted():
     completion_loss(pred, gt, mask, beta_full=0.0, beta_masked=0.0, beta_silhouette=1.0,
                     silhouette_radius=1)["loss"].backward()
     assert torch.equal(pred.grad[0, 0] != 0, silhouette_band(mask, 1)[0, 0])
+
+
+def test_error_gradient_ignores_an_offset_and_charges_a_tilt_by_hand():
+    gt = torch.full((1, 1, 8, 8), 1.0)
+    region = torch.zeros(1, 1, 8, 8, dtype=torch.bool)
+    region[..., 0:4, 0:4] = True
+    assert error_gradient_l1(gt + 0.05, gt, region).item() == pytest.approx(0.0, abs=1e-7)
+    # Error rising 1 cm a row: scale 1 has 12 vertical pairs of 1 cm and 12 horizontal pairs of 0 -> 0.5 cm;
+    # scale 2 (rows 0 and 2, columns 0 and 2) 2 vertical pairs of 2 cm, 2 horizontal of 0 -> 1 cm;
+    # scales 4 and 8 keep one pixel of the region: no pair, 0. Mean over four scales: 0.375 cm.
+    tilted = gt + 0.01 * torch.arange(8.0).view(1, 1, 8, 1)
+    assert error_gradient_l1(tilted, gt, region).item() == pytest.approx(0.00375, rel=1e-5)
+    assert error_gradient_l1(tilted, gt, region, scales=1).item() == pytest.approx(0.005, rel=1e-5)
+    # No two neighbouring region pixels at all: nothing to compare, 0 (not NaN).
+    lone = torch.zeros_like(region)
+    lone[..., 3, 3] = True
+    assert error_gradient_l1(tilted, gt, lone).item() == 0.0
+
+
+def test_gradient_term_weighs_in_only_when_weighted_and_reaches_only_the_objects():
+    gt = torch.full((2, 1, 16, 16), 1.0)
+    gt[..., 4:12, 4:10] = 0.7 + 0.01 * torch.arange(8.0).view(8, 1)  # a standing object, nearer at the top
+    mask = (gt < 0.9).float()
+    upright = torch.where(mask > 0, torch.full_like(gt, 0.735), gt)  # the object's mean depth, no tilt
+    plain = completion_loss(upright, gt, mask)
+    assert "gradient" not in plain
+    weighted = completion_loss(upright, gt, mask, beta_gradient=3.0)
+    assert weighted["gradient"].item() > 0.005
+    assert weighted["loss"].item() == pytest.approx(plain["loss"].item() + 3.0 * weighted["gradient"].item())
+    assert completion_loss(gt + 0.02, gt, mask, beta_gradient=3.0)["gradient"].item() == pytest.approx(0, abs=1e-6)
+    pred = upright.clone().requires_grad_(True)
+    completion_loss(pred, gt, mask, beta_full=0.0, beta_masked=0.0, beta_gradient=1.0)["loss"].backward()
+    assert (pred.grad[mask == 0] == 0).all() and (pred.grad[mask > 0] != 0).any()
+    with pytest.raises(ValueError, match="scales"):
+        error_gradient_l1(gt, gt, mask > 0, scales=0)
+    with pytest.raises(ValueError, match="region"):
+        error_gradient_l1(gt, gt, (mask > 0)[..., :8])
 
 
 def test_loss_shape_errors_name_the_argument():

@@ -219,6 +219,7 @@ class TrainConfig:
     confidence_weight: float = 0.1  # of the confidence head's loss (binary cross-entropy), when it has one
     beta_silhouette: float = 0.0  # stage 2: L1 on the band either side of the mask's outline (not in the paper)
     silhouette_radius: int = 2  # that band's half-width in pixels of the network's input
+    beta_gradient: float = 0.0  # stage 2: L1 of the error's gradient over the object pixels (not in the paper)
     glass_returns: GlassReturnsConfig = dataclasses.field(default_factory=GlassReturnsConfig)
     colour_jitter: ColourJitterConfig = dataclasses.field(default_factory=ColourJitterConfig)
 

@@ -13,7 +13,11 @@ Stage 2 (completion): L = 1.0 * L1(all valid GT pixels) + 0.8 * L1(object pixels
 Each L1 is a per-image mean, averaged over the batch, as the paper's (1/N) sum_i writes it. An optional third
 term (weight `beta_silhouette`, 0 in the paper's presets) is the L1 on a band of pixels either side of the
 mask's outline: there the ground truth steps from the object to what lies behind it, and a network that smooths
-the step puts depth between the two, which a grasp planner reads as a wider object.
+the step puts depth between the two, which a grasp planner reads as a wider object. Another (weight
+`beta_gradient`, 0 in the paper's presets) compares the object's shape rather than its depth: the L1 of the
+gradient of the error (prediction minus truth) over the object pixels at four scales, as MiDaS's gradient
+matching term does. An object predicted tilted (a bottle's top 5 cm nearer than its base where the truth is
+upright) pays for it there even when its mean depth is right.
 """
 
 from __future__ import annotations
@@ -166,6 +170,32 @@ def silhouette_band(mask: torch.Tensor, radius: int = 2) -> torch.Tensor:
     return (dilated - eroded) > 0.5
 
 
+def error_gradient_l1(pred: torch.Tensor, target: torch.Tensor, region: torch.Tensor,
+                      scales: int = 4) -> torch.Tensor:
+    """The mean absolute difference of the error `pred - target` between neighbouring pixels of `region`,
+    horizontally and vertically, on the image subsampled by 1, 2, 4, ... (`scales` of them), averaged over the
+    scales. A constant offset costs nothing, a tilt costs more at the coarser scales (its step grows with the
+    spacing). pred, target (B, 1, H, W); region (B, 1, H, W) bool. Per image, then the batch mean, as
+    `_masked_l1`; an image without a pair of neighbouring region pixels adds 0."""
+    check_image("pred", pred, channels=1)
+    if scales < 1:
+        raise ValueError(f"scales: expected >= 1, got {scales}")
+    if pred.shape != target.shape or pred.shape != region.shape:
+        raise ValueError(f"pred {tuple(pred.shape)}, target {tuple(target.shape)} and region "
+                         f"{tuple(region.shape)} must have one shape")
+    inside = region.float()
+    error = (pred - target) * inside
+    total = pred.new_zeros(())
+    for k in range(scales):
+        e, m = error[..., :: 2 ** k, :: 2 ** k], inside[..., :: 2 ** k, :: 2 ** k]
+        pairs_x, pairs_y = m[..., :, 1:] * m[..., :, :-1], m[..., 1:, :] * m[..., :-1, :]
+        steps = ((e[..., :, 1:] - e[..., :, :-1]).abs() * pairs_x).sum(dim=(1, 2, 3)) \
+            + ((e[..., 1:, :] - e[..., :-1, :]).abs() * pairs_y).sum(dim=(1, 2, 3))
+        count = pairs_x.sum(dim=(1, 2, 3)) + pairs_y.sum(dim=(1, 2, 3))
+        total = total + (steps / count.clamp_min(1.0)).mean()
+    return total / scales
+
+
 def completion_loss(
     pred: torch.Tensor,
     gt_depth: torch.Tensor,
@@ -174,9 +204,11 @@ def completion_loss(
     beta_masked: float = 0.8,
     beta_silhouette: float = 0.0,
     silhouette_radius: int = 2,
+    beta_gradient: float = 0.0,
 ) -> dict[str, torch.Tensor]:
     """Stage-2 loss over (B, 1, H, W) metres: L1 on all valid GT + L1 on the object pixels with valid GT
-    (+ L1 on the valid pixels of the mask's `silhouette_band` when `beta_silhouette` > 0)."""
+    (+ L1 on the valid pixels of the mask's `silhouette_band` when `beta_silhouette` > 0, + the
+    `error_gradient_l1` over the object pixels with valid GT when `beta_gradient` > 0)."""
     check_image("pred", pred, channels=1)
     if pred.shape != gt_depth.shape or pred.shape != mask.shape:
         raise ValueError(f"pred {tuple(pred.shape)}, gt_depth {tuple(gt_depth.shape)} and mask "
@@ -190,6 +222,9 @@ def completion_loss(
     if beta_silhouette > 0:
         out["silhouette"] = _masked_l1(pred, gt, valid & silhouette_band(mask, silhouette_radius))
         out["loss"] = out["loss"] + beta_silhouette * out["silhouette"]
+    if beta_gradient > 0:
+        out["gradient"] = error_gradient_l1(pred, gt, objects)
+        out["loss"] = out["loss"] + beta_gradient * out["gradient"]
     return out
 
 

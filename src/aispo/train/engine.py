@@ -186,7 +186,7 @@ def stage_loss(stage: str, model: nn.Module, batch: dict[str, torch.Tensor], con
     outputs = model(batch["rgb"], batch["raw_depth"], batch["mask"], fill=batch.get("fill"), **extra)
     pred, logits = outputs if confidence else (outputs, None)
     out = completion_loss(pred, batch["gt_depth"], batch["mask"], t.beta_full, t.beta_masked,
-                          t.beta_silhouette, t.silhouette_radius)
+                          t.beta_silhouette, t.silhouette_radius, t.beta_gradient)
     if logits is not None:
         out["confidence"] = confidence_loss(logits, pred, batch["gt_depth"], batch["mask"], t.beta_full,
                                             t.beta_masked)
