@@ -21,7 +21,9 @@ def method_spec(text: str) -> tuple[str, str, Path | None]:
 
 def add_method_arguments(parser: argparse.ArgumentParser, example_data: str) -> None:
     parser.add_argument("--data", required=True, help=f"FORMAT:PATH, e.g. {example_data}")
-    parser.add_argument("--split", default="test")
+    parser.add_argument("--split", default="test", type=lambda text: text or None,
+                        help="split of the data (default test); '' for a folder without splits, such as the real "
+                             "ClearGrasp captures")
     parser.add_argument("--method", type=method_spec, action="append", required=True,
                         help="NAME=METHOD[:CHECKPOINT] (repeatable): METHOD as `aispo eval --method` takes it")
 

@@ -6,8 +6,12 @@
 The depth tables average pixels, so a few large objects decide them; a robot grasps objects. Here every labelled
 transparent or specular instance with at least `--min-pixels` pixels of valid ground truth is one row: its
 category, material, whether its silhouette is tall (box at least 1.6x as high as wide: standing bottles, glasses,
-whose tops are seen against whatever lies far behind them) and its MAE over its own pixels (native resolution).
-Per method the rows are summarised by category and by shape: count, mean and median of the object MAEs.
+whose tops are seen against whatever lies far behind them), its MAE over its own pixels (native resolution), its
+bias (mean signed error, + = too far) and its tilt (the mean error over the top third of its rows minus that over
+the bottom third: + = top too far against the bottom, as an inpainting that carries the far table into a bottle).
+Frames without instance labels (the real ClearGrasp captures) count each connected component of their mask as
+one object, category "component", material "masked". Per method the rows are summarised by category and by
+shape: count, mean and median of the object MAEs, mean bias and mean tilt.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import sys
 from functools import partial
 from pathlib import Path
 
+import cv2
 import numpy as np
 from tqdm import tqdm
 
@@ -35,46 +40,71 @@ from aispo.metrics import depth_metrics  # noqa: E402
 TALL = 1.6  # box height over width from which a silhouette counts as tall
 
 
+def labelled_objects(frame) -> tuple[np.ndarray, dict[int, str], dict[int, str]]:
+    """(instances, material, category) of a frame: its own labels, or its mask's connected components."""
+    if frame.instances is not None:
+        return frame.instances, frame.material, frame.category
+    count, components = cv2.connectedComponents(frame.mask.astype(np.uint8), connectivity=8)
+    ids = range(1, count)
+    return components, dict.fromkeys(ids, "masked"), dict.fromkeys(ids, "component")
+
+
 def objects_of(frame, min_pixels: int):
     """(instance id, category, material, shape, pixels) of each non-Lambertian instance worth scoring."""
     gt = frame.gt_depth
     valid = np.isfinite(gt) & (gt >= NATIVE["min_depth"]) & (gt <= NATIVE["max_depth"])
-    for inst, material in sorted(frame.material.items()):
-        if material not in ("transparent", "specular"):
+    instances, materials, categories = labelled_objects(frame)
+    for inst, material in sorted(materials.items()):
+        if material not in ("transparent", "specular", "masked"):
             continue
-        pixels = (frame.instances == inst) & valid
+        pixels = (instances == inst) & valid
         if pixels.sum() < min_pixels:
             continue
         ys, xs = np.nonzero(pixels)
         tall = np.ptp(ys) + 1 >= TALL * (np.ptp(xs) + 1)
-        yield inst, frame.category.get(inst, "?"), material, "tall" if tall else "other", pixels
+        yield inst, categories.get(inst, "?"), material, "tall" if tall else "other", pixels
 
 
-def stats(maes: list[float]) -> dict:
-    return {"n": len(maes), "mean_mae_m": float(np.mean(maes)), "median_mae_m": float(np.median(maes))}
+def bias_and_tilt(error: np.ndarray, pixels: np.ndarray) -> tuple[float, float]:
+    """An object's mean signed error and its tilt: the mean error over the top third of its rows minus that
+    over the bottom third. error (H, W) metres, pixels (H, W) bool with at least one pixel."""
+    rows = np.nonzero(pixels)[0]
+    third = (rows.max() - rows.min()) / 3
+    row_of = np.arange(pixels.shape[0])[:, None]
+    top, bottom = pixels & (row_of <= rows.min() + third), pixels & (row_of >= rows.max() - third)
+    return float(error[pixels].mean()), float(error[top].mean() - error[bottom].mean())
+
+
+def stats(rows: list[dict]) -> dict:
+    maes = [r["mae_m"] for r in rows]
+    return {"n": len(rows), "mean_mae_m": float(np.mean(maes)), "median_mae_m": float(np.median(maes)),
+            "mean_bias_m": float(np.mean([r["bias_m"] for r in rows])),
+            "mean_tilt_m": float(np.mean([r["tilt_m"] for r in rows]))}
 
 
 def summary(rows: list[dict], key: str) -> dict[str, dict]:
-    """The rows' object MAEs grouped by `key` ("shape", "category")."""
-    groups: dict[str, list[float]] = {}
+    """The rows grouped by `key` ("shape", "category")."""
+    groups: dict[str, list[dict]] = {}
     for row in rows:
-        groups.setdefault(row[key], []).append(row["mae_m"])
-    return {name: stats(maes) for name, maes in sorted(groups.items())}
+        groups.setdefault(row[key], []).append(row)
+    return {name: stats(group) for name, group in sorted(groups.items())}
 
 
 def measure(frames, method, name: str, min_pixels: int) -> dict:
     rows = []
     for i in tqdm(range(len(frames)), desc=f"objects {name}", unit="frame"):
         frame = frames[i]
-        if frame.gt_depth is None or frame.instances is None or not frame.mask.any():
+        if frame.gt_depth is None or not frame.mask.any():
             continue
         depth = None
         for inst, category, material, shape, pixels in objects_of(frame, min_pixels):
             depth = checked_depth(name, method(frame), frame) if depth is None else depth
+            bias, tilt = bias_and_tilt(depth - frame.gt_depth, pixels)
             rows.append({"frame": frame.source.get("id"), "instance": int(inst), "category": category,
                          "material": material, "shape": shape, "pixels": int(pixels.sum()),
-                         "mae_m": depth_metrics(depth, frame.gt_depth, pixels, **NATIVE)["mae"]})
-    return {"all": stats([r["mae_m"] for r in rows]) if rows else None, "by_shape": summary(rows, "shape"),
+                         "mae_m": depth_metrics(depth, frame.gt_depth, pixels, **NATIVE)["mae"],
+                         "bias_m": bias, "tilt_m": tilt})
+    return {"all": stats(rows) if rows else None, "by_shape": summary(rows, "shape"),
             "by_category": summary(rows, "category"), "rows": rows}
 
 
@@ -86,7 +116,8 @@ def report(name: str, result: dict) -> None:
                 print(f"{name}: no object to score")
                 continue
             print(f"{name} {group:12s} n {s['n']:4d}  mean {s['mean_mae_m'] * 1000:6.1f} mm  median "
-                  f"{s['median_mae_m'] * 1000:6.1f} mm")
+                  f"{s['median_mae_m'] * 1000:6.1f} mm  bias {s['mean_bias_m'] * 1000:+6.1f} mm  tilt "
+                  f"{s['mean_tilt_m'] * 1000:+6.1f} mm")
 
 
 def main() -> None:
