@@ -91,8 +91,11 @@ INPUT_FITS = ("aspect", "squeeze")
 # delta1.05 57 %, against 50 mm, 40 % for push-pull; it costs 13-30 ms there). "inpaint_near": the same, each
 # object filled only from the near side of what surrounds it (`baselines.inpaint_near_side`): the wall behind a
 # bottle's neck no longer pulls the fill metres back (object pixels of the engine's splits, as a method of its
-# own: val 42 mm against 52, test 47 against 56; benchmarks/results/session29/fill_*.json).
-INPUT_FILLS = ("push_pull", "inpaint", "inpaint_near")
+# own: val 42 mm against 52, test 47 against 56; benchmarks/results/session29/fill_*.json). "inpaint_near_tight":
+# the same with sources at most 4 % (not 8 %) behind the near side: the tops of tall objects, still filled too far
+# (their fill's top third 68 mm farther than its bottom third, relative to the truth, on the val split of
+# data/varied2), come nearer (tilt 53 mm; benchmarks/results/session30/fill_objects_varied2_val.json).
+INPUT_FILLS = ("push_pull", "inpaint", "inpaint_near", "inpaint_near_tight")
 
 
 @dataclass

@@ -91,6 +91,14 @@ def _inpaint_near(checkpoint: Path | None) -> DepthMethod:
     return lambda frame: inpaint_near_side(frame.raw_depth, frame.mask)
 
 
+def _inpaint_near_tight(checkpoint: Path | None) -> DepthMethod:
+    """The near-side inpainting with its sources at most 4 % behind the near side (`input.fill`
+    "inpaint_near_tight")."""
+    from aispo.baselines.inpaint import pipeline_fill
+
+    return lambda frame: pipeline_fill("inpaint_near_tight", frame.raw_depth, frame.mask)
+
+
 def _learned(default: str, predicted_mask: bool = False, flip_average: bool = False,
              support_plane: bool = False, see_through: bool = False) -> MethodFactory:
     """A trained network (AISPO or the U-Net baseline) through aispo.infer: the network's depth on the mask and
@@ -126,6 +134,7 @@ register("gt", _gt)
 register("raw", _raw)
 register("inpaint", _inpaint)
 register("inpaint-near", _inpaint_near)
+register("inpaint-near-tight", _inpaint_near_tight)
 register("aispo", _learned("aispo-tiny-synth"))
 register("unet", _learned("baseline-unet-synth"))
 register("aispo-segmented", _learned("aispo-tiny-synth", predicted_mask=True))

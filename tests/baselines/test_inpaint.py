@@ -70,6 +70,18 @@ def test_near_side_fill_treats_each_object_on_its_own():
     assert np.allclose(near[20:40, 10:20], 0.6, atol=1e-3) and np.allclose(near[20:40, 70:80], 1.2, atol=1e-3)
 
 
+def test_tighter_near_side_keeps_the_far_table_out_of_a_tall_objects_top():
+    # A table receding from 0.60 m at the bottom row to 0.85 m at the top, a standing object on rows 10-50.
+    raw = np.repeat(np.linspace(0.85, 0.60, 64, dtype=np.float32)[:, None], 64, axis=1)
+    mask = np.zeros((64, 64), bool)
+    mask[10:50, 28:36] = True
+    top = mask & (np.arange(64)[:, None] < 24)
+    plain, near = inpaint_depth(raw, mask), pipeline_fill("inpaint_near", raw, mask)
+    tight = pipeline_fill("inpaint_near_tight", raw, mask)
+    assert plain[top].mean() > near[top].mean() + 0.01 > tight[top].mean() + 0.02
+    assert tight[mask].max() < near[mask].max() - 0.02  # no source more than 4 % (not 8 %) behind the near side
+
+
 def test_near_side_fill_without_surroundings_is_plain_inpainting():
     raw, mask = _bottle_against_a_wall()
     assert np.array_equal(inpaint_near_side(raw, None), inpaint_depth(raw))
@@ -84,6 +96,7 @@ def test_pipeline_fill_names_the_fills_it_computes():
     raw, mask = _bottle_against_a_wall()
     assert np.array_equal(pipeline_fill("inpaint_near", raw, mask), inpaint_near_side(raw, mask))
     assert np.array_equal(pipeline_fill("inpaint", raw, mask), inpaint_depth(raw, mask))
+    assert np.array_equal(pipeline_fill("inpaint_near_tight", raw, mask), inpaint_near_side(raw, mask, behind=0.04))
     with pytest.raises(ValueError, match="push_pull"):
         pipeline_fill("push_pull", raw, mask)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import cv2
 import numpy as np
 
@@ -39,10 +41,14 @@ def inpaint_depth(raw_depth: np.ndarray, mask: np.ndarray | None = None, radius:
     return _inpaint(raw, holes, radius, methods[method])
 
 
+NEAR_SIDE_BEHIND = {"inpaint_near": 0.08, "inpaint_near_tight": 0.04}  # each fill's `behind` (see inpaint_near_side)
+
+
 def pipeline_fill(kind: str, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """The hole fill that the input pipeline hands a network whose `model.input.fill` is `kind` (one of
     `config.INPUT_FILLS` other than "push_pull", which the network computes itself)."""
-    fills = {"inpaint": inpaint_depth, "inpaint_near": inpaint_near_side}
+    fills = {"inpaint": inpaint_depth,
+             **{name: partial(inpaint_near_side, behind=behind) for name, behind in NEAR_SIDE_BEHIND.items()}}
     if kind not in fills:
         raise ValueError(f"fill: the input pipeline computes one of {sorted(fills)}, got {kind!r}")
     return fills[kind](raw_depth, mask)

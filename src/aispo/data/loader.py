@@ -9,7 +9,7 @@ Each item is a dict:
   valid      (1, H, W) float32 {0, 1}, gt_depth > 0
   K          (3, 3) float32 at (H, W)
   fill       (1, H, W) float32 metres: the hole fill of the holes and the mask, only for a `fill` the input
-             pipeline computes ("inpaint", "inpaint_near": a model's `model.input.fill`)
+             pipeline computes (the inpaintings of `config.INPUT_FILLS`: a model's `model.input.fill`)
   materials  (MAX_INSTANCES + 1,) int64: the material code (DREDS's: 1 diffuse, 2 transparent, 3 specular,
              0 none) of each instance id, for the segmenter's targets; ids above MAX_INSTANCES count as none
   index      () int64, the frame's position in the dataset

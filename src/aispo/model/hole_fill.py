@@ -46,7 +46,7 @@ def fill_of_raw_depth(raw_depth: torch.Tensor, mask: torch.Tensor | None) -> tor
 def base_of_correction(raw_depth: torch.Tensor, mask: torch.Tensor | None, fill: torch.Tensor | None,
                        kind: str) -> torch.Tensor:
     """What a `fill_residual` output adds its correction to: the given `fill` `(B, 1, H, W)` (a model whose
-    `input.fill` is "inpaint" or "inpaint_near" gets it from the input pipeline), or for "push_pull" the fill
+    `input.fill` is one of the inpaintings gets it from the input pipeline), or for "push_pull" the fill
     computed here."""
     if fill is not None:
         if fill.shape != raw_depth.shape:
