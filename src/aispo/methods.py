@@ -84,19 +84,16 @@ def _inpaint(checkpoint: Path | None) -> DepthMethod:
     return lambda frame: inpaint_depth(frame.raw_depth, frame.mask)
 
 
-def _inpaint_near(checkpoint: Path | None) -> DepthMethod:
-    """Inpainting with each object filled from the near side of its surroundings (`inpaint_near_side`)."""
-    from aispo.baselines.inpaint import inpaint_near_side
+def _pipeline_fill(kind: str) -> MethodFactory:
+    """The input pipeline's fill `kind` (`model.input.fill`) as a method of its own: for the near-side
+    inpaintings, each object filled from the near side of its surroundings (`inpaint_near_side`)."""
 
-    return lambda frame: inpaint_near_side(frame.raw_depth, frame.mask)
+    def factory(checkpoint: Path | None) -> DepthMethod:
+        from aispo.baselines.inpaint import pipeline_fill
 
+        return lambda frame: pipeline_fill(kind, frame.raw_depth, frame.mask)
 
-def _inpaint_near_tight(checkpoint: Path | None) -> DepthMethod:
-    """The near-side inpainting with its sources at most 4 % behind the near side (`input.fill`
-    "inpaint_near_tight")."""
-    from aispo.baselines.inpaint import pipeline_fill
-
-    return lambda frame: pipeline_fill("inpaint_near_tight", frame.raw_depth, frame.mask)
+    return factory
 
 
 def _learned(default: str, predicted_mask: bool = False, flip_average: bool = False,
@@ -133,8 +130,8 @@ def _learned(default: str, predicted_mask: bool = False, flip_average: bool = Fa
 register("gt", _gt)
 register("raw", _raw)
 register("inpaint", _inpaint)
-register("inpaint-near", _inpaint_near)
-register("inpaint-near-tight", _inpaint_near_tight)
+register("inpaint-near", _pipeline_fill("inpaint_near"))
+register("inpaint-near-tight", _pipeline_fill("inpaint_near_tight"))
 register("aispo", _learned("aispo-tiny-synth"))
 register("unet", _learned("baseline-unet-synth"))
 register("aispo-segmented", _learned("aispo-tiny-synth", predicted_mask=True))
