@@ -9,7 +9,10 @@ b0c58c6:src/aispo/checkpoints/aispo-tiny-synth/model.safetensors` and its config
 Every floating-point tensor becomes the mean over the models; tensors whose names start with an `--own-prefix`
 are taken from the last model alone (a part that changed meaning between them: here the confidence head, moved to
 half resolution). The last model's config.json is the new model's, with `info.weight_average` saying what was
-averaged; the output is written as the run layout `OUT/model/` so `export_bundled.py --run OUT` takes it.
+averaged; give the newest fine-tune last, so the model card's data and steps are the training the average adds.
+`--input-from MODEL` takes the input pipeline (`model.input`: size, fit, hole fill) from another of the models
+instead, e.g. the base fill of the older model. The output is written as the run layout `OUT/model/` so
+`export_bundled.py --run OUT` takes it.
 Models of different architectures (other tensor names or shapes) are refused.
 """
 
@@ -41,11 +44,22 @@ def average(folders: list[Path], own_prefixes: tuple[str, ...]) -> dict:
             for name, tensor in last.items()}
 
 
+def _take_input(config: dict, source: Path, models: list[Path], folders: list[Path]) -> str:
+    """Puts the input pipeline of `source` (one of `models`) into `config`; returns the note for the model card."""
+    if source not in models:
+        raise SystemExit(f"--input-from {source}: not one of --models ({', '.join(str(m) for m in models)})")
+    chosen = json.loads((folders[models.index(source)] / CONFIG_NAME).read_text())["config"]["model"]["input"]
+    config["config"]["model"]["input"] = chosen
+    return f", run with the input pipeline of {source} (hole fill `{chosen.get('fill', 'none')}`)"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--models", nargs="+", type=Path, required=True, help="checkpoint or run folders, 2 or more")
     parser.add_argument("--own-prefix", action="append", default=[],
                         help="tensor-name prefix taken from the last model alone (repeatable)")
+    parser.add_argument("--input-from", type=Path, default=None,
+                        help="one of --models whose model.input (size, fit, fill) the average runs with")
     parser.add_argument("--out", type=Path, required=True, help="new run folder (OUT/model/ is written)")
     args = parser.parse_args(argv)
     if len(args.models) < 2:
@@ -56,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     names = ", ".join(str(m) for m in args.models)
     own = f", {', '.join(args.own_prefix)} from {args.models[-1]} alone" if args.own_prefix else ""
     config.setdefault("info", {})["weight_average"] = (
-        f"the element-wise mean of the weights of {names}{own} (`benchmarks/average_weights.py`)")
+        f"the element-wise mean of the weights of {names}{own} (`benchmarks/average_weights.py`)"
+        + (_take_input(config, args.input_from, args.models, folders) if args.input_from else ""))
     out = args.out / "model"
     out.mkdir(parents=True, exist_ok=True)
     with atomic.writing(out / WEIGHTS_NAME) as tmp:  # weights first: config.json marks a complete folder
