@@ -69,9 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     config = json.loads((folders[-1] / CONFIG_NAME).read_text())
     names = ", ".join(str(m) for m in args.models)
     own = f", {', '.join(args.own_prefix)} from {args.models[-1]} alone" if args.own_prefix else ""
+    input_note = _take_input(config, args.input_from, args.models, folders) if args.input_from else ""
     config.setdefault("info", {})["weight_average"] = (
-        f"the element-wise mean of the weights of {names}{own} (`benchmarks/average_weights.py`)"
-        + (_take_input(config, args.input_from, args.models, folders) if args.input_from else ""))
+        f"the element-wise mean of the weights of {names}{own} (`benchmarks/average_weights.py`){input_note}")
     out = args.out / "model"
     out.mkdir(parents=True, exist_ok=True)
     with atomic.writing(out / WEIGHTS_NAME) as tmp:  # weights first: config.json marks a complete folder
