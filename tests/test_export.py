@@ -165,3 +165,26 @@ def test_backend_auto_takes_onnx_runtime_on_the_cpu_for_an_exported_model(export
     assert resolve_backend("auto", out, "cuda") == "torch"  # ONNX Runtime runs on the CPU here
     assert resolve_backend("auto", checkpoint) == "torch"  # no model.onnx there
     assert resolve_backend("torch", out) == "torch"
+
+
+def test_the_bundled_onnx_files_are_exports_of_the_bundled_weights(testdata_dir):
+    """`aispo complete` runs the bundled model.onnx by default; a re-trained model.safetensors without a fresh
+    export would silently run the old network."""
+    from aispo.bundled import bundled
+    from aispo.segment import MaskPredictor
+
+    frame = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")[0]
+    mask = frame.mask.astype(bool)
+    folder = bundled("aispo-tiny-synth")
+    by_torch = DepthCompleter.from_pretrained(folder, bf16=False, segmenter=None).complete(frame.rgb, frame.raw_depth,
+                                                                                           mask)
+    by_onnx = DepthCompleter.from_pretrained(folder, backend="onnxruntime", segmenter=None).complete(
+        frame.rgb, frame.raw_depth, mask)
+    assert np.abs(by_onnx.depth - by_torch.depth).max() < 1e-4  # 0.1 mm (measured 1e-6 m)
+    assert np.abs(by_onnx.confidence - by_torch.confidence).max() < 1e-4
+
+    folder = bundled("segmenter-tiny-synth")
+    by_torch = MaskPredictor.from_pretrained(folder).predict(frame.rgb, frame.raw_depth)
+    by_onnx = MaskPredictor.from_pretrained(folder, backend="onnxruntime").predict(frame.rgb, frame.raw_depth)
+    assert np.abs(by_onnx.transparent - by_torch.transparent).max() < 1e-3  # measured 7e-5
+    assert (by_onnx.mask != by_torch.mask).mean() < 1e-4
