@@ -10,8 +10,13 @@ whose tops are seen against whatever lies far behind them), its MAE over its own
 bias (mean signed error, + = too far) and its tilt (the mean error over the top third of its rows minus that over
 the bottom third: + = top too far against the bottom, as an inpainting that carries the far table into a bottle).
 Frames without instance labels (the real ClearGrasp captures) count each connected component of their mask as
-one object, category "component", material "masked". Per method the rows are summarised by category and by
-shape: count, mean and median of the object MAEs, mean bias and mean tilt.
+one object, category "component", material "masked". Per method the rows are summarised by category, by shape
+and, for the engine's glassware, by wall ("thin" plastic or "thick" glass; "-" for the rest and for real frames):
+count, mean and median of the object MAEs, mean bias and mean tilt.
+Each row also holds what the sensor returned on the object, by the same thirds (top, middle, bottom): the share of
+its pixels with raw depth and the median raw error there (raw - GT, + = the return lies behind the surface, as
+dots that pass through a clear body to the table). The summaries give the mean shares and the median of the
+errors; this is the method-independent input the completion starts from.
 """
 
 from __future__ import annotations
@@ -65,21 +70,48 @@ def objects_of(frame, min_pixels: int):
         yield inst, categories.get(inst, "?"), material, "tall" if tall else "other", pixels
 
 
-def bias_and_tilt(error: np.ndarray, pixels: np.ndarray) -> tuple[float, float]:
-    """An object's mean signed error and its tilt: the mean error over the top third of its rows minus that
-    over the bottom third. error (H, W) metres, pixels (H, W) bool with at least one pixel."""
+def thirds(pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The top, middle and bottom third of an object's rows. pixels (H, W) bool with at least one pixel."""
     rows = np.nonzero(pixels)[0]
     third = (rows.max() - rows.min()) / 3
     row_of = np.arange(pixels.shape[0])[:, None]
-    top, bottom = pixels & (row_of <= rows.min() + third), pixels & (row_of >= rows.max() - third)
+    top, bottom = row_of <= rows.min() + third, row_of >= rows.max() - third
+    return pixels & top, pixels & ~top & ~bottom, pixels & bottom
+
+
+def bias_and_tilt(error: np.ndarray, pixels: np.ndarray) -> tuple[float, float]:
+    """An object's mean signed error and its tilt: the mean error over the top third of its rows minus that
+    over the bottom third. error (H, W) metres, pixels (H, W) bool with at least one pixel."""
+    top, _, bottom = thirds(pixels)
     return float(error[pixels].mean()), float(error[top].mean() - error[bottom].mean())
+
+
+def raw_returns(raw: np.ndarray, gt: np.ndarray, pixels: np.ndarray) -> dict[str, list]:
+    """Per third (top, middle, bottom): the share of the object's pixels with raw depth, and the median raw
+    error (metres) where there is some (None under 5 returns: a median of fewer says little)."""
+    shares, errors = [], []
+    for part in thirds(pixels):
+        returned = part & (raw > 0)
+        shares.append(float(returned.sum() / max(part.sum(), 1)))
+        errors.append(float(np.median(raw[returned] - gt[returned])) if returned.sum() >= 5 else None)
+    return {"raw_share": shares, "raw_error_m": errors}
+
+
+def wall_of(frame, inst: int) -> str:
+    """"thin" (the engine's thin-walled plastic glassware), "thick" (its glass) or "-" (not known)."""
+    if frame.extra.get("family", {}).get(inst) != "glassware":
+        return "-"
+    return "thin" if frame.extra.get("params", {}).get(inst, {}).get("thin_plastic") else "thick"
 
 
 def stats(rows: list[dict]) -> dict:
     maes = [r["mae_m"] for r in rows]
+    errors = [[r["raw_error_m"][k] for r in rows if r["raw_error_m"][k] is not None] for k in range(3)]
     return {"n": len(rows), "mean_mae_m": float(np.mean(maes)), "median_mae_m": float(np.median(maes)),
             "mean_bias_m": float(np.mean([r["bias_m"] for r in rows])),
-            "mean_tilt_m": float(np.mean([r["tilt_m"] for r in rows]))}
+            "mean_tilt_m": float(np.mean([r["tilt_m"] for r in rows])),
+            "mean_raw_share": [float(np.mean([r["raw_share"][k] for r in rows])) for k in range(3)],
+            "median_raw_error_m": [float(np.median(e)) if e else None for e in errors]}
 
 
 def summary(rows: list[dict], key: str) -> dict[str, dict]:
@@ -101,23 +133,28 @@ def measure(frames, method, name: str, min_pixels: int) -> dict:
             depth = checked_depth(name, method(frame), frame) if depth is None else depth
             bias, tilt = bias_and_tilt(depth - frame.gt_depth, pixels)
             rows.append({"frame": frame.source.get("id"), "instance": int(inst), "category": category,
-                         "material": material, "shape": shape, "pixels": int(pixels.sum()),
+                         "material": material, "shape": shape, "wall": wall_of(frame, int(inst)),
+                         "pixels": int(pixels.sum()),
                          "mae_m": depth_metrics(depth, frame.gt_depth, pixels, **NATIVE)["mae"],
-                         "bias_m": bias, "tilt_m": tilt})
+                         "bias_m": bias, "tilt_m": tilt} | raw_returns(frame.raw_depth, frame.gt_depth, pixels))
     return {"all": stats(rows) if rows else None, "by_shape": summary(rows, "shape"),
-            "by_category": summary(rows, "category"), "rows": rows}
+            "by_category": summary(rows, "category"), "by_wall": summary(rows, "wall"),
+            "by_shape_and_wall": summary([r | {"shape_and_wall": f"{r['shape']}/{r['wall']}"} for r in rows],
+                                         "shape_and_wall"), "rows": rows}
 
 
 def report(name: str, result: dict) -> None:
-    for part in ("all", "by_shape", "by_category"):
+    for part in ("all", "by_shape", "by_category", "by_wall", "by_shape_and_wall"):
         groups = {"all": result["all"]} if part == "all" else result[part]
         for group, s in groups.items():
             if s is None:
                 print(f"{name}: no object to score")
                 continue
+            raw = " ".join(f"{share:4.0%}/{'-' if e is None else f'{e * 1000:+.0f}'}"
+                           for share, e in zip(s["mean_raw_share"], s["median_raw_error_m"]))
             print(f"{name} {group:12s} n {s['n']:4d}  mean {s['mean_mae_m'] * 1000:6.1f} mm  median "
                   f"{s['median_mae_m'] * 1000:6.1f} mm  bias {s['mean_bias_m'] * 1000:+6.1f} mm  tilt "
-                  f"{s['mean_tilt_m'] * 1000:+6.1f} mm")
+                  f"{s['mean_tilt_m'] * 1000:+6.1f} mm  raw top/mid/bottom {raw} mm")
 
 
 def main() -> None:
