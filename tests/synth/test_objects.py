@@ -130,3 +130,30 @@ def test_neck_finish_thickens_only_a_plastic_bottles_neck():
                               neck_finish=True)
     assert np.array_equal(cup.vertices, objects.make_object(np.random.default_rng(7), "glassware", "train",
                                                             categories=("cup",), thin_plastic=True).vertices)
+
+
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_finish_shoulder_runs_the_thick_finish_down_the_shoulder(seed):
+    def bottle(**kw):
+        return objects.make_object(np.random.default_rng(seed), "glassware", "train", categories=("bottle",),
+                                   thin_plastic=True, neck_finish=True, **kw)
+
+    finished, shouldered = bottle(), bottle(finish_shoulder=(0.5, 1.0))
+    p, q = finished.params, shouldered.params
+    for key in ("height", "radius", "neck_radius", "neck_height", "shoulder_height", "wall", "neck_wall"):
+        assert q[key] == p[key]  # the same bottle: the share is drawn after everything the finish drew
+    shoulder_top = p["height"] - p["neck_height"]
+    assert p["neck_base"] == pytest.approx(shoulder_top, abs=1e-6)
+    lowest, highest = shoulder_top - p["shoulder_height"], shoulder_top - 0.5 * p["shoulder_height"]
+    assert lowest - 1e-6 <= q["neck_base"] <= highest + 1e-6
+    v, f = meshes.merge_duplicates(shouldered.vertices, shouldered.faces)
+    assert trimesh.Trimesh(v, f, process=False).is_watertight
+
+    def wall_volume(shape):
+        v, f = meshes.merge_duplicates(shape.vertices, shape.faces)
+        return trimesh.Trimesh(v, f, process=False).volume
+
+    # the thicker upper shoulder holds more plastic: at least a third of what the extra thickness over that much
+    # of the shoulder's outer area would add (the shoulder narrows towards the neck)
+    extra = (q["neck_wall"] - q["wall"]) * 2 * np.pi * q["neck_radius"] * (shoulder_top - q["neck_base"])
+    assert wall_volume(shouldered) - wall_volume(finished) > extra / 3

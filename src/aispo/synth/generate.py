@@ -32,7 +32,7 @@ SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
 SETTINGS_ADDED_LATER = {"scenes": "tabletop", "denoise": "high"}
 STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_plastic_scatter": None,
                       "neck_scatter": None}
-RECIPE_ADDED_LATER = {"thin_plastic_p": 0.0, "neck_finish": False}
+RECIPE_ADDED_LATER = {"thin_plastic_p": 0.0, "neck_finish": False, "finish_shoulder": None}
 SCATTER_RANGES = ("glass_scatter", "thin_plastic_scatter", "neck_scatter")  # StereoConfig's albedo ranges
 DENOISE_QUALITIES = ("high", "balanced", "fast")
 

@@ -152,9 +152,11 @@ def wine_glass(rng, code, wall_m=(0.0012, 0.002)):
                      "stem_height": h_stem, "stem_radius": r_stem, "wall": wall}
 
 
-def bottle(rng, code, wall_m=(0.0015, 0.0025), neck_wall_m=None):
+def bottle(rng, code, wall_m=(0.0015, 0.0025), neck_wall_m=None, finish_shoulder=None):
     """Body, shoulder, neck; `code` sets the body's slenderness. `neck_wall_m`: the neck's own wall range (a
-    plastic bottle's thick neck finish); None: the neck has the body's wall."""
+    plastic bottle's thick neck finish); None: the neck has the body's wall. `finish_shoulder` (lo, hi), with a
+    neck finish: the share of the shoulder, from the neck down, that is as thick as the finish (one more draw);
+    None: the finish ends at the neck."""
     h = rng.uniform(0.12, 0.30)
     r = h * _lerp(0.10, 0.26, code)
     r = min(r, 0.055)
@@ -176,7 +178,10 @@ def bottle(rng, code, wall_m=(0.0015, 0.0025), neck_wall_m=None):
     walls = wall
     if neck_wall_m is not None:
         params["neck_wall"] = neck_wall = rng.uniform(*neck_wall_m)
-        params["neck_base"] = h_body + h_shoulder  # where the finish starts, object z (render.neck_plane)
+        # A blow-moulded shoulder stretches least next to the neck, so the thick finish runs down into it: the
+        # real D435 PET bottles return depth on their whole top third (docs/data-engine.md).
+        thick_shoulder = rng.uniform(*finish_shoulder) if finish_shoulder is not None else 0.0
+        params["neck_base"] = h_body + h_shoulder * (1 - thick_shoulder)  # where the finish starts (render.neck_plane)
         walls = np.where(outer[:, 1] >= params["neck_base"] - 1e-9, neck_wall, wall)
     return meshes.thin_wall(outer, walls, base), params
 
@@ -250,11 +255,13 @@ CAN_LIE = {"bottle", "cup", "tumbler", "can", "cylinder", "jar"}
 
 def make_object(rng: np.random.Generator, family: str, split: str, segments: int = 48,
                 categories: tuple[str, ...] | None = None, lying_p: float = 0.25,
-                thin_plastic: bool = False, neck_finish: bool = False) -> ObjectShape:
+                thin_plastic: bool = False, neck_finish: bool = False,
+                finish_shoulder: tuple[float, float] | None = None) -> ObjectShape:
     """A random object of `family` whose shape code lies in `split`'s bands; `categories` narrows the
     family's categories (default: all of them). `thin_plastic`: a glassware object gets the walls of clear
     plastic (THIN_PLASTIC_WALL_M) instead of glass; the same random draws either way. `neck_finish`: a thin plastic
-    bottle gets a thick neck (NECK_FINISH_WALL_M, one more draw), `params["neck_wall"]`."""
+    bottle gets a thick neck (NECK_FINISH_WALL_M, one more draw), `params["neck_wall"]`, which runs down the
+    shoulder by a share drawn from `finish_shoulder` (one more draw; None: it does not)."""
     if family not in CATEGORIES:
         raise ValueError(f"unknown family {family!r}; expected one of {', '.join(CATEGORIES)}")
     choices = categories or CATEGORIES[family]
@@ -267,6 +274,8 @@ def make_object(rng: np.random.Generator, family: str, split: str, segments: int
     walls = {"wall_m": THIN_PLASTIC_WALL_M} if thin_plastic else {}  # else each generator's own glass walls
     if thin_plastic and neck_finish and category == "bottle":
         walls["neck_wall_m"] = NECK_FINISH_WALL_M
+        if finish_shoulder is not None:
+            walls["finish_shoulder"] = finish_shoulder
     if category == "box":
         size = (rng.uniform(0.03, 0.16), rng.uniform(0.03, 0.16), 0.03 + 0.22 * code)
         vertices, faces = meshes.box(size)

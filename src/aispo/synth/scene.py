@@ -74,6 +74,7 @@ class Recipe:
     vivid_diffuse_p: float = 0.0  # chance that a diffuse object that is not dark has one saturated colour
     thin_plastic_p: float = 0.0  # chance that a glassware object has clear plastic's thin walls (PET, PP)
     neck_finish: bool = False  # thin plastic bottles keep a thick neck finish, which scatters as glass does
+    finish_shoulder: tuple[float, float] | None = None  # share of the shoulder the finish runs down (None: none)
 
     def as_json(self) -> dict[str, Any]:
         return json_ready(dataclasses.asdict(self))
@@ -136,6 +137,11 @@ RECIPES["varied-pet"] = dataclasses.replace(
 # and almost none on their upper bodies (docs/data-engine.md): `varied-pet` whose plastic bottles keep a thick neck
 # finish that scatters the dots as glass does. Meant with `aispo synth --thin-plastic-scatter 0` (bodies that do not).
 RECIPES["varied-pet-finish"] = dataclasses.replace(RECIPES["varied-pet"], neck_finish=True)
+# On those real bottles the returns cover the whole top third (47 % of it with depth, median error +8 mm) where
+# `varied-pet-finish`'s thin bottles return on 31 % of theirs, mostly the table behind (+68 mm; `python
+# benchmarks/object_errors.py`, benchmarks/results/session32/): a neck finish alone is too small a target. Here the
+# finish's thickness runs half to all of the way down the shoulder.
+RECIPES["varied-pet-shoulder"] = dataclasses.replace(RECIPES["varied-pet-finish"], finish_shoulder=(0.5, 1.0))
 # The segmenter's false positives on the real D435 frames are vivid opaque plastics (a pink bowl, a pink-and-black
 # case, red cups on the Kinect frame): `varied-pet-finish` with more opaque objects, half of those not dark in one
 # saturated colour (`materials.vivid_texture`).
@@ -236,13 +242,14 @@ def _make_shape(rng: np.random.Generator, family: str, split: str, spec: Recipe)
     thin = family == "glassware" and spec.thin_plastic_p > 0 and bool(rng.uniform() < spec.thin_plastic_p)
     if spec.max_grasp_width_m is None:
         return objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p, thin_plastic=thin,
-                                   neck_finish=spec.neck_finish)
+                                   neck_finish=spec.neck_finish, finish_shoulder=spec.finish_shoulder)
     # Rejection sampling keeps each category's own size distribution below the limit. Only ~14 % of the grasp
     # recipes' glassware draws pass (cups and jars are mostly wider), so 50 tries failed about one scene in 200;
     # the scenes that passed before draw the same objects with more tries.
     for _ in range(GRASP_TRIES):
         shape = objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p,
-                                    thin_plastic=thin, neck_finish=spec.neck_finish)
+                                    thin_plastic=thin, neck_finish=spec.neck_finish,
+                                    finish_shoulder=spec.finish_shoulder)
         if objects.grasp_width(shape) <= spec.max_grasp_width_m:
             return shape
     raise RuntimeError(f"no {family} object narrower than {spec.max_grasp_width_m} m in {GRASP_TRIES} draws")
