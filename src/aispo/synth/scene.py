@@ -137,10 +137,11 @@ RECIPES["varied-pet"] = dataclasses.replace(
 # and almost none on their upper bodies (docs/data-engine.md): `varied-pet` whose plastic bottles keep a thick neck
 # finish that scatters the dots as glass does. Meant with `aispo synth --thin-plastic-scatter 0` (bodies that do not).
 RECIPES["varied-pet-finish"] = dataclasses.replace(RECIPES["varied-pet"], neck_finish=True)
-# On those real bottles the returns cover the whole top third (47 % of it with depth, median error +8 mm) where
-# `varied-pet-finish`'s thin bottles return on 31 % of theirs, mostly the table behind (+68 mm; `python
-# benchmarks/object_errors.py`, benchmarks/results/session32/): a neck finish alone is too small a target. Here the
-# finish's thickness runs half to all of the way down the shoulder.
+# On those real bottles the top third returns its own surface (47 % of it with depth, median error +8 mm) where
+# `varied-pet-finish`'s tall thin-walled objects return on 31 % of theirs, mostly the table behind (+68 mm; `python
+# benchmarks/object_errors.py`, benchmarks/results/session32/). Here the finish's thickness runs half to all of the
+# way down the shoulder. Measured, a negative: bands 2-4 return where the real bottles do not, and a model
+# fine-tuned on it did worse on the real frames (docs/data-engine.md); kept so that the finding reproduces.
 RECIPES["varied-pet-shoulder"] = dataclasses.replace(RECIPES["varied-pet-finish"], finish_shoulder=(0.5, 1.0))
 # The segmenter's false positives on the real D435 frames are vivid opaque plastics (a pink bowl, a pink-and-black
 # case, red cups on the Kinect frame): `varied-pet-finish` with more opaque objects, half of those not dark in one
