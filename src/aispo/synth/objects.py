@@ -178,8 +178,8 @@ def bottle(rng, code, wall_m=(0.0015, 0.0025), neck_wall_m=None, finish_shoulder
     walls = wall
     if neck_wall_m is not None:
         params["neck_wall"] = neck_wall = rng.uniform(*neck_wall_m)
-        # A blow-moulded shoulder stretches least next to the neck, so the thick finish runs down into it: the
-        # real D435 PET bottles return depth on their whole top third (docs/data-engine.md).
+        # With `finish_shoulder` the thick finish runs down into the shoulder, which a blow mould stretches least
+        # next to the neck (recipe varied-pet-shoulder: measured less like the real bottles, docs/data-engine.md).
         thick_shoulder = rng.uniform(*finish_shoulder) if finish_shoulder is not None else 0.0
         params["neck_base"] = h_body + h_shoulder * (1 - thick_shoulder)  # where the finish starts (render.neck_plane)
         walls = np.where(outer[:, 1] >= params["neck_base"] - 1e-9, neck_wall, wall)
