@@ -146,14 +146,11 @@ def test_finish_shoulder_runs_the_thick_finish_down_the_shoulder(seed):
     assert p["neck_base"] == pytest.approx(shoulder_top, abs=1e-6)
     lowest, highest = shoulder_top - p["shoulder_height"], shoulder_top - 0.5 * p["shoulder_height"]
     assert lowest - 1e-6 <= q["neck_base"] <= highest + 1e-6
-    v, f = meshes.merge_duplicates(shouldered.vertices, shouldered.faces)
-    assert trimesh.Trimesh(v, f, process=False).is_watertight
+    def solid(shape):
+        return trimesh.Trimesh(*meshes.merge_duplicates(shape.vertices, shape.faces), process=False)
 
-    def wall_volume(shape):
-        v, f = meshes.merge_duplicates(shape.vertices, shape.faces)
-        return trimesh.Trimesh(v, f, process=False).volume
-
+    assert solid(shouldered).is_watertight
     # the thicker upper shoulder holds more plastic: at least a third of what the extra thickness over that much
     # of the shoulder's outer area would add (the shoulder narrows towards the neck)
     extra = (q["neck_wall"] - q["wall"]) * 2 * np.pi * q["neck_radius"] * (shoulder_top - q["neck_base"])
-    assert wall_volume(shouldered) - wall_volume(finished) > extra / 3
+    assert solid(shouldered).volume - solid(finished).volume > extra / 3
