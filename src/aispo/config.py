@@ -190,6 +190,18 @@ class GlassReturnsConfig:
 
 
 @dataclass
+class OpaqueHolesConfig:
+    """Holes punched into the raw depth of opaque objects during training (`aispo.data.opaque_holes`), so that a
+    hole is not taken for glass: each opaque instance of a frame, with chance `p`, loses a share drawn from
+    `fraction` of its measured pixels in blobs about `blob_px` pixels across (at the frame's own resolution).
+    The default changes nothing."""
+
+    p: float = 0.0
+    fraction: tuple[float, float] = (0.2, 0.6)
+    blob_px: float = 12.0
+
+
+@dataclass
 class ColourJitterConfig:
     """Training-time colour augmentation (`data.transforms.jitter_colour`): brightness, contrast and saturation
     factors drawn in [1 - s, 1 + s], a hue shift of up to `hue` turns (0.5: any hue). The segmenter preset turns
@@ -224,6 +236,7 @@ class TrainConfig:
     silhouette_radius: int = 2  # that band's half-width in pixels of the network's input
     beta_gradient: float = 0.0  # stage 2: L1 of the error's gradient over the object pixels (not in the paper)
     glass_returns: GlassReturnsConfig = dataclasses.field(default_factory=GlassReturnsConfig)
+    opaque_holes: OpaqueHolesConfig = dataclasses.field(default_factory=OpaqueHolesConfig)
     colour_jitter: ColourJitterConfig = dataclasses.field(default_factory=ColourJitterConfig)
 
 

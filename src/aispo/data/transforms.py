@@ -13,9 +13,10 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from ..config import ColourJitterConfig, GlassReturnsConfig
+from ..config import ColourJitterConfig, GlassReturnsConfig, OpaqueHolesConfig
 from .glass_returns import randomise_glass_returns
 from .intrinsics import crop_intrinsics, flip_intrinsics, scale_intrinsics
+from .opaque_holes import punch_opaque_holes
 from .record import Frame
 
 Size = tuple[int, int]  # (H, W)
@@ -150,7 +151,8 @@ class FrameTransform:
     resize to `size` (H, W) -> [flip] -> [colour jitter] -> depth clipping to `depth_range`. With train=False only the
     aspect crop (centred), the resize and the clipping run. `fit` is the model's `input.fit`: "aspect" never
     changes a frame's aspect; "squeeze" resizes whatever the aspect (the first bundled models). `glass_returns`
-    (training only) redraws the sensor's returns on glass first, at the frame's own resolution and pose."""
+    (training only) redraws the sensor's returns on glass first, at the frame's own resolution and pose, and
+    `opaque_holes` (training only) then removes some of the raw depth on opaque objects."""
 
     size: Size | None = (256, 256)
     fit: str = "aspect"
@@ -163,12 +165,15 @@ class FrameTransform:
     hue: float = ColourJitterConfig.hue
     depth_range: tuple[float, float] | None = None
     glass_returns: GlassReturnsConfig | None = None
+    opaque_holes: OpaqueHolesConfig | None = None
 
     def __call__(self, frame: Frame, rng: np.random.Generator | None = None) -> Frame:
         if self.train and rng is None:
             raise ValueError("a training FrameTransform needs a numpy Generator (rng) for its random parts")
         if self.train and self.glass_returns is not None:
             frame = randomise_glass_returns(frame, rng, self.glass_returns)
+        if self.train and self.opaque_holes is not None:
+            frame = punch_opaque_holes(frame, rng, self.opaque_holes)
         if self.size is not None and self.fit == "aspect":
             frame = crop_to_aspect(frame, self.size[1] / self.size[0], rng if self.train else None)
         if self.train and self.crop_min < 1.0:
