@@ -422,6 +422,7 @@ def _check_choices(config: Config) -> None:
         raise ConfigError(f"config key 'model.decoder.confidence_resolution': expected one of "
                           f"{CONFIDENCE_RESOLUTIONS}, got {model.decoder.confidence_resolution!r}")
     _check_colour_jitter(config.train.colour_jitter)
+    _check_opaque_holes(config.train.opaque_holes)
     h, w = model.input.size
     if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":
         raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
@@ -442,6 +443,18 @@ def _check_colour_jitter(jitter: ColourJitterConfig) -> None:
             raise ConfigError(f"config key 'train.colour_jitter.{name}': expected a value in [0, 1), got {value}")
     if not 0.0 <= jitter.hue <= 0.5:
         raise ConfigError(f"config key 'train.colour_jitter.hue': expected turns in [0, 0.5], got {jitter.hue}")
+
+
+def _check_opaque_holes(holes: OpaqueHolesConfig) -> None:
+    low, high = holes.fraction
+    if not 0.0 <= holes.p <= 1.0:
+        raise ConfigError(f"config key 'train.opaque_holes.p': expected a probability in [0, 1], got {holes.p}")
+    if not 0.0 <= low <= high <= 1.0:
+        raise ConfigError(f"config key 'train.opaque_holes.fraction': expected shares 0 <= low <= high <= 1, got "
+                          f"{list(holes.fraction)}")
+    if not holes.blob_px > 0:
+        raise ConfigError(f"config key 'train.opaque_holes.blob_px': expected a positive size in pixels, got "
+                          f"{holes.blob_px}")
 
 
 def load_config(preset_or_path: str | Path | Config) -> Config:

@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from aispo.config import OpaqueHolesConfig, config_from_dict, load_config
+from aispo.config import ConfigError, OpaqueHolesConfig, config_from_dict, load_config
 from aispo.data.opaque_holes import blob_field, punch_opaque_holes
 from aispo.data.record import Frame
 from aispo.data.transforms import FrameTransform
@@ -92,3 +92,12 @@ def test_config_and_training_transform_carry_it():
     assert np.count_nonzero(train(frame, np.random.default_rng(0)).raw_depth == 0) > 5
     evaluation = FrameTransform(size=None, opaque_holes=OpaqueHolesConfig(p=1.0))
     np.testing.assert_array_equal(evaluation(frame).raw_depth, frame.raw_depth)  # never at evaluation
+
+
+@pytest.mark.parametrize(("values", "named"), [({"p": 1.5}, "opaque_holes.p"),
+                                               ({"fraction": [0.6, 0.2]}, "opaque_holes.fraction"),
+                                               ({"fraction": [0.2, 1.2]}, "opaque_holes.fraction"),
+                                               ({"blob_px": 0}, "opaque_holes.blob_px")])
+def test_out_of_range_settings_are_refused_by_name(values, named):
+    with pytest.raises(ConfigError, match=named):
+        config_from_dict({"base": "segmenter", "train": {"opaque_holes": values}})
