@@ -4,7 +4,9 @@
     python benchmarks/export_segmenter.py --refresh-card   # the bundled card again, after a new evaluation
 
 Reads benchmarks/results/segmentation_eval.json (run `benchmarks/segmentation_eval.py --segmenter RUN/model`
-first) for the card's numbers, so the card quotes what was measured on the bundled weights themselves.
+first) for the card's numbers, so the card quotes what was measured on the bundled weights themselves. A candidate
+exported elsewhere (a folder for `AISPO_CHECKPOINTS`, to run the grasp table with it) names its own evaluation:
+`--out /tmp/candidate/segmenter-tiny-synth --evaluation benchmarks/results/sessionN/segmentation_eval_NAME.json`.
 """
 
 from __future__ import annotations
@@ -88,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--run", type=Path)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument("--evaluation", type=Path, default=EVAL,
+                        help="the segmentation_eval.py JSON the card quotes (it must have measured these weights)")
     parser.add_argument("--refresh-card", action="store_true",
                         help="rewrite --out's MODEL_CARD.md from its own files and the last evaluation of it")
     args = parser.parse_args(argv)
@@ -97,10 +101,10 @@ def main(argv: list[str] | None = None) -> int:
     kind, config, info = read_checkpoint_config(model)
     if kind != "segmenter":
         sys.exit(f"{model}: a '{kind}' checkpoint, not a segmenter")
-    evaluation = json.loads(EVAL.read_text())
+    evaluation = json.loads(args.evaluation.read_text())
     if Path(evaluation["segmenter"]).resolve() != model.resolve():
-        sys.exit(f"{EVAL} measured {evaluation['segmenter']}, not {model}: run benchmarks/segmentation_eval.py "
-                 f"--segmenter {model} first")
+        sys.exit(f"{args.evaluation} measured {evaluation['segmenter']}, not {model}: run "
+                 f"benchmarks/segmentation_eval.py --segmenter {model} first")
     if args.refresh_card:
         atomic.write_text(args.out / "MODEL_CARD.md", card(info, config, evaluation))
         print(f"rewrote {args.out / 'MODEL_CARD.md'}")
