@@ -59,7 +59,9 @@ def load_mesh(path: Path) -> trimesh.Trimesh:
 
 
 def decompose_meshes(paths: list[Path], cache_dir: Path, mode: str, workers: int, progress: bool = True) -> None:
-    """Fill the decomposition cache for every mesh, `workers` at a time (CoACD takes seconds per mesh)."""
+    """Fill the decomposition cache for every mesh, `workers` at a time (CoACD takes seconds per mesh). With
+    workers > 1 the processes are spawned, which re-imports the calling script: a script must call this under
+    `if __name__ == "__main__":`, or its workers die at start-up and this raises a RuntimeError saying so."""
     from tqdm import tqdm
 
     jobs = [(str(path), str(cache_dir), mode) for path in paths]
@@ -70,10 +72,20 @@ def decompose_meshes(paths: list[Path], cache_dir: Path, mode: str, workers: int
             bar.update()
     else:
         import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
-            for _ in pool.imap_unordered(_decompose, jobs):
-                bar.update()
+        # An executor, not multiprocessing.Pool: a worker that dies is reported (BrokenProcessPool) where a Pool
+        # starts another and waits for ever.
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            try:
+                for done in as_completed([pool.submit(_decompose, job) for job in jobs]):
+                    done.result()
+                    bar.update()
+            except BrokenProcessPool:
+                raise RuntimeError("decompose_meshes: its worker processes died (killed, out of memory, or "
+                                   "started from a script without an `if __name__ == \"__main__\":` guard, "
+                                   "which spawned workers re-import)") from None
     bar.close()
 
 
