@@ -62,3 +62,14 @@ def test_an_unguarded_script_gets_an_error_that_names_the_guard(tmp_path):
     done = run_script(tmp_path, 'decompose_meshes(paths, Path(sys.argv[1]), "auto", 2, progress=False)')
     assert done.returncode != 0
     assert 'if __name__ == "__main__":' in done.stderr and "decompose_meshes" in done.stderr
+
+
+def test_a_bad_mesh_among_many_fails_the_run_by_name(tmp_path):
+    huge = can_mesh()
+    huge.apply_scale(100.0)  # metres read as centimetres: no tabletop object
+    huge.export(tmp_path / "huge.obj")
+    done = run_script(tmp_path, 'if __name__ == "__main__":\n'
+                                '    paths.append(Path(sys.argv[1]).parent / "huge.obj")\n'
+                                '    decompose_meshes(paths, Path(sys.argv[1]), "auto", 2, progress=False)')
+    assert done.returncode != 0
+    assert "huge.obj" in done.stderr and "not a tabletop object" in done.stderr

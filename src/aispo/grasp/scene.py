@@ -78,14 +78,18 @@ def decompose_meshes(paths: list[Path], cache_dir: Path, mode: str, workers: int
         # An executor, not multiprocessing.Pool: a worker that dies is reported (BrokenProcessPool) where a Pool
         # starts another and waits for ever.
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(_decompose, job) for job in jobs]
             try:
-                for done in as_completed([pool.submit(_decompose, job) for job in jobs]):
+                for done in as_completed(futures):
                     done.result()
                     bar.update()
             except BrokenProcessPool:
                 raise RuntimeError("decompose_meshes: its worker processes died (killed, out of memory, or "
                                    "started from a script without an `if __name__ == \"__main__\":` guard, "
                                    "which spawned workers re-import)") from None
+            finally:  # a mesh that fails (or Ctrl-C) stops the queue: only the running jobs are waited for
+                for future in futures:
+                    future.cancel()
     bar.close()
 
 
