@@ -132,6 +132,10 @@ def test_neck_finish_thickens_only_a_plastic_bottles_neck():
                                                             categories=("cup",), thin_plastic=True).vertices)
 
 
+def as_solid(shape):
+    return trimesh.Trimesh(*meshes.merge_duplicates(shape.vertices, shape.faces), process=False)
+
+
 @pytest.mark.parametrize("seed", [7, 8, 9])
 def test_finish_shoulder_runs_the_thick_finish_down_the_shoulder(seed):
     def bottle(**kw):
@@ -146,11 +150,8 @@ def test_finish_shoulder_runs_the_thick_finish_down_the_shoulder(seed):
     assert p["neck_base"] == pytest.approx(shoulder_top, abs=1e-6)
     lowest, highest = shoulder_top - p["shoulder_height"], shoulder_top - 0.5 * p["shoulder_height"]
     assert lowest - 1e-6 <= q["neck_base"] <= highest + 1e-6
-    def solid(shape):
-        return trimesh.Trimesh(*meshes.merge_duplicates(shape.vertices, shape.faces), process=False)
-
-    assert solid(shouldered).is_watertight
+    assert as_solid(shouldered).is_watertight
     # the thicker upper shoulder holds more plastic: at least a third of what the extra thickness over that much
     # of the shoulder's outer area would add (the shoulder narrows towards the neck)
     extra = (q["neck_wall"] - q["wall"]) * 2 * np.pi * q["neck_radius"] * (shoulder_top - q["neck_base"])
-    assert solid(shouldered).volume - solid(finished).volume > extra / 3
+    assert as_solid(shouldered).volume - as_solid(finished).volume > extra / 3

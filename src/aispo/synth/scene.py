@@ -241,16 +241,15 @@ def _make_shape(rng: np.random.Generator, family: str, split: str, spec: Recipe)
     categories = spec.categories[family] if spec.categories else None
     # Drawn only where the recipe has thin plastics, so that the other recipes draw what they always drew.
     thin = family == "glassware" and spec.thin_plastic_p > 0 and bool(rng.uniform() < spec.thin_plastic_p)
+    options = {"categories": categories, "lying_p": spec.lying_p, "thin_plastic": thin,
+               "neck_finish": spec.neck_finish, "finish_shoulder": spec.finish_shoulder}
     if spec.max_grasp_width_m is None:
-        return objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p, thin_plastic=thin,
-                                   neck_finish=spec.neck_finish, finish_shoulder=spec.finish_shoulder)
+        return objects.make_object(rng, family, split, **options)
     # Rejection sampling keeps each category's own size distribution below the limit. Only ~14 % of the grasp
     # recipes' glassware draws pass (cups and jars are mostly wider), so 50 tries failed about one scene in 200;
     # the scenes that passed before draw the same objects with more tries.
     for _ in range(GRASP_TRIES):
-        shape = objects.make_object(rng, family, split, categories=categories, lying_p=spec.lying_p,
-                                    thin_plastic=thin, neck_finish=spec.neck_finish,
-                                    finish_shoulder=spec.finish_shoulder)
+        shape = objects.make_object(rng, family, split, **options)
         if objects.grasp_width(shape) <= spec.max_grasp_width_m:
             return shape
     raise RuntimeError(f"no {family} object narrower than {spec.max_grasp_width_m} m in {GRASP_TRIES} draws")
