@@ -235,6 +235,9 @@ class TrainConfig:
     beta_silhouette: float = 0.0  # stage 2: L1 on the band either side of the mask's outline (not in the paper)
     silhouette_radius: int = 2  # that band's half-width in pixels of the network's input
     beta_gradient: float = 0.0  # stage 2: L1 of the error's gradient over the object pixels (not in the paper)
+    # When > 0, the weights validated and exported are an exponential moving average of the trained ones
+    # (timm's ModelEmaV3, updated after every step; 0.998 averages over about the last 500 steps). Not in the paper.
+    ema_decay: float = 0.0
     glass_returns: GlassReturnsConfig = dataclasses.field(default_factory=GlassReturnsConfig)
     opaque_holes: OpaqueHolesConfig = dataclasses.field(default_factory=OpaqueHolesConfig)
     colour_jitter: ColourJitterConfig = dataclasses.field(default_factory=ColourJitterConfig)
@@ -422,6 +425,9 @@ def _check_choices(config: Config) -> None:
         raise ConfigError(f"config key 'model.decoder.confidence_resolution': expected one of "
                           f"{CONFIDENCE_RESOLUTIONS}, got {model.decoder.confidence_resolution!r}")
     _check_colour_jitter(config.train.colour_jitter)
+    if not 0.0 <= config.train.ema_decay < 1.0:
+        raise ConfigError(f"config key 'train.ema_decay': expected a decay in [0, 1) (0: no moving average), got "
+                          f"{config.train.ema_decay}")
     _check_opaque_holes(config.train.opaque_holes)
     h, w = model.input.size
     if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":

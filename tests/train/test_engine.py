@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -17,8 +18,8 @@ import numpy as np
 import pytest
 import torch
 
-from aispo.checkpoint import load_model, load_tensors
-from aispo.config import load_config
+from aispo.checkpoint import CheckpointError, load_model, load_tensors
+from aispo.config import ConfigError, load_config
 from aispo.data.io import read_depth, write_depth
 from aispo.train import Trainer, TrainingError, TrainOptions
 from aispo.train.engine import build_stage_model, train_transform
@@ -221,6 +222,61 @@ def test_sigkill_then_resume_gives_the_uninterrupted_weights(dataset, prior_run,
     b = load_tensors(killed / "model" / "model.safetensors")
     for key in a:
         assert torch.equal(a[key], b[key]), key
+
+
+
+def _ema_config(tmp_path: Path, decay: float) -> str:
+    cfg = tmp_path / f"ema-{decay}.yaml"
+    cfg.write_text(f"base: {MICRO}\ntrain:\n  ema_decay: {decay}\n")
+    return str(cfg)
+
+
+def test_the_exported_weights_are_the_moving_average_of_the_trained_ones(dataset, prior_run, tmp_path):
+    out = tmp_path / "ema"
+    Trainer(_opts("completion", dataset, out, config=_ema_config(tmp_path, 0.5), prior=prior_run, max_steps=3,
+                  lr=2e-3, checkpoint_every=1)).fit()
+    step2, step3 = out / "checkpoints" / "step-00000002", out / "checkpoints" / "step-00000003"
+    trained, average = load_tensors(step3 / "model.safetensors"), load_tensors(step3 / "ema.safetensors")
+    before = load_tensors(step2 / "ema.safetensors")
+    exported = load_tensors(out / "model" / "model.safetensors")
+    moved = [k for k in trained if trained[k].is_floating_point() and not torch.equal(trained[k], before[k])]
+    assert moved  # the trained weights left the average behind
+    for key in moved:
+        torch.testing.assert_close(average[key], 0.5 * before[key] + 0.5 * trained[key], rtol=0, atol=1e-6)
+        assert torch.equal(exported[key], average[key]), key
+    record = json.loads((out / "log.jsonl").read_text().splitlines()[-1])
+    assert record["val"]["loss"] != record["val_trained"]["loss"]  # both sets of weights were validated
+    info = json.loads((out / "model" / "config.json").read_text())
+    assert "moving average, decay 0.5" in json.dumps(info)
+
+
+def test_a_resumed_run_continues_its_moving_average(dataset, prior_run, tmp_path):
+    config = _ema_config(tmp_path, 0.7)
+    straight = tmp_path / "straight"
+    Trainer(_opts("completion", dataset, straight, config=config, prior=prior_run, max_steps=4, lr=2e-3,
+                  val_split="")).fit()
+    stopped = tmp_path / "stopped"
+    Trainer(_opts("completion", dataset, stopped, config=config, prior=prior_run, max_steps=4, lr=2e-3,
+                  val_split="", checkpoint_every=2)).fit()
+    # as if killed after step 2's checkpoint: step 4's checkpoint and the model were never written
+    shutil.rmtree(stopped / "checkpoints" / "step-00000004")
+    (stopped / "checkpoints" / "latest").write_text("step-00000002\n")
+    shutil.rmtree(stopped / "model")
+    Trainer(_opts("completion", dataset, stopped, config=config, prior=prior_run, max_steps=4, lr=2e-3,
+                  val_split="", checkpoint_every=2, resume=True)).fit()
+    a = load_tensors(straight / "model" / "model.safetensors")
+    b = load_tensors(stopped / "model" / "model.safetensors")
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+    (stopped / "checkpoints" / "step-00000004" / "ema.safetensors").unlink()
+    with pytest.raises(CheckpointError, match="no ema.safetensors"):
+        Trainer(_opts("completion", dataset, stopped, config=config, prior=prior_run, max_steps=5, lr=2e-3,
+                      val_split="", resume=True)).fit()
+
+
+def test_a_decay_outside_zero_to_one_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match="train.ema_decay.*got 1.0"):
+        load_config(_ema_config(tmp_path, 1.0))
 
 
 MICRO_SEGMENTER = str(Path(__file__).with_name("micro-segmenter.yaml"))

@@ -3,7 +3,8 @@
 Stage 1 (`prior`) trains the shape-prior autoencoder; stage 2 (`completion`) trains the full network with the
 stage-1 encoder (and, in the paper preset, DINOv2) frozen. Both share: AdamW, linear warm-up then cosine decay,
 gradient clipping, bf16 autocast where it pays, a seeded data order that does not depend on the number of
-workers, validation each epoch, atomic resumable checkpoints and a run folder that says what made it.
+workers, validation each epoch, atomic resumable checkpoints and a run folder that says what made it. With
+`train.ema_decay` the weights validated and exported are a moving average of the trained ones.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from typing import Any
 import numpy as np
 import torch
 import yaml
+from timm.utils import ModelEmaV3
 from torch import nn
 from torch.utils.data import DataLoader
 from tqdm import tqdm
@@ -294,11 +296,13 @@ class Trainer:
         total = opts.max_steps or epochs * steps_per_epoch
         warmup = min(cfg.train.warmup_steps, max(1, total // 10))
         scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(warmup, total))
+        ema = weight_average(model, cfg.train.ema_decay)
+        exported = model if ema is None else ema.module  # the weights validated and saved as the run's model
         step, wall_before = 0, 0.0
         if opts.resume:
             folder = latest_checkpoint(self.run)
             if folder is not None:
-                state = load_training_state(folder, model, optimizer, scheduler)
+                state = load_training_state(folder, model, optimizer, scheduler, None if ema is None else ema.module)
                 step, wall_before = state["step"], state.get("wall_time_s", 0.0)
         started = time.perf_counter()
 
@@ -324,6 +328,8 @@ class Trainer:
                 optimizer.step()
                 scheduler.step()
                 step += 1
+                if ema is not None:
+                    ema.update(model, step=step)  # timm: step 1 copies the weights, later steps average
                 last_loss = self.dist.mean(losses["loss"].detach().float())
                 bar.update(1)
                 bar.set_postfix(loss=f"{last_loss:.4f}", lr=f"{scheduler.get_last_lr()[0]:.2e}")
@@ -334,14 +340,17 @@ class Trainer:
                 if self.dist.is_main and (step % opts.checkpoint_every == 0 or step == total):
                     save_training_state(self.run, model, optimizer, scheduler,
                                         {"step": step, "epoch": epoch, "stage": opts.stage,
-                                         "wall_time_s": wall_time()})
+                                         "wall_time_s": wall_time()}, None if ema is None else ema.module)
                 if step >= total:
                     break
             end_of_epoch = step % steps_per_epoch == 0 or step >= total
             if end_of_epoch and self.dist.is_main:
                 record = {"step": step, "epoch": epoch, "train_loss": last_loss, "wall_time_s": wall_time()}
                 if val_set is not None:
-                    record["val"] = validate(opts.stage, model, val_set, cfg, self.device, opts.max_val_frames)
+                    record["val"] = validate(opts.stage, exported, val_set, cfg, self.device, opts.max_val_frames)
+                    if ema is not None:  # the trained weights themselves, to see what the average adds
+                        record["val_trained"] = validate(opts.stage, model, val_set, cfg, self.device,
+                                                         opts.max_val_frames)
                 history.append(record)
                 _append_jsonl(self.run / "log.jsonl", record)
                 if writer is not None and "val" in record:
@@ -349,8 +358,9 @@ class Trainer:
             self.dist.barrier()
         bar.close()
         if self.dist.is_main:
-            save_model(self.run / "model", model, cfg, kind=KINDS[opts.stage],
+            save_model(self.run / "model", exported, cfg, kind=KINDS[opts.stage],
                        info={"steps": step, "epochs": step / steps_per_epoch, "global_batch": self.batch_size,
+                             "weights": "trained" if ema is None else f"moving average, decay {ema.decay}",
                              "lr": float(scheduler.base_lrs[0]),
                              "train_frames": len(train_set), "data": opts.data, "stage": opts.stage,
                              "init": str(opts.init or ""),
@@ -361,6 +371,16 @@ class Trainer:
         self.dist.barrier()
         self.dist.shutdown()
         return {"steps": step, "final_loss": last_loss, "history": history, "model": str(self.run / "model")}
+
+
+def weight_average(model: nn.Module, decay: float) -> ModelEmaV3 | None:
+    """The exponential moving average of `model`'s weights and buffers that `train.ema_decay` asks for; None at 0.
+    Kept in float32 whatever the autocast precision, on the model's device."""
+    if decay == 0.0:
+        return None
+    ema = ModelEmaV3(model, decay=decay, dtype=torch.float32)
+    ema.module.requires_grad_(False)
+    return ema
 
 
 @torch.no_grad()

@@ -5,6 +5,7 @@ A run folder holds `checkpoints/step-XXXXXXXX/` folders, each with
     optimizer.safetensors   AdamW moments, keyed by parameter name
     state.json              step, epoch, scheduler, optimizer hyper-parameters, python/numpy RNG, stage
     rng.safetensors         torch's CPU (and CUDA) generator state
+    ema.safetensors         the moving average of the weights, when the run keeps one (`train.ema_decay`)
 and a file `checkpoints/latest` naming the newest complete one. A folder is written fully before `latest` is
 renamed onto it, so a kill at any moment leaves `latest` pointing at a checkpoint that loads.
 """
@@ -25,6 +26,7 @@ from .. import atomic
 from ..checkpoint import CheckpointError, load_state, load_tensors, save_tensors
 
 KEEP = 2  # complete checkpoints kept on disk
+EMA_NAME = "ema.safetensors"
 
 
 def _optimizer_tensors(optimizer: torch.optim.Optimizer, names: dict[int, str]) -> dict[str, torch.Tensor]:
@@ -48,13 +50,17 @@ def _load_optimizer_tensors(optimizer: torch.optim.Optimizer, names: dict[int, s
 
 
 def save_training_state(run: Path, model: nn.Module, optimizer: torch.optim.Optimizer,
-                        scheduler: torch.optim.lr_scheduler.LRScheduler, info: dict[str, Any]) -> Path:
-    """Write a complete checkpoint of the training state; return its folder."""
+                        scheduler: torch.optim.lr_scheduler.LRScheduler, info: dict[str, Any],
+                        ema: nn.Module | None = None) -> Path:
+    """Write a complete checkpoint of the training state (with the weights' moving average `ema`, if any);
+    return its folder."""
     root = run / "checkpoints"
     root.mkdir(parents=True, exist_ok=True)
     folder = root / f"step-{info['step']:08d}"
     with atomic.output_set(folder) as tmp:
         _write_state(tmp, model, optimizer, scheduler, info)
+        if ema is not None:
+            save_tensors(tmp / EMA_NAME, ema.state_dict())
     atomic.write_text(root / "latest", folder.name + "\n")
     for old in sorted(root.glob("step-*"))[:-KEEP]:
         shutil.rmtree(old, ignore_errors=True)
@@ -101,13 +107,20 @@ def latest_checkpoint(run: Path) -> Path | None:
 
 
 def load_training_state(folder: Path, model: nn.Module, optimizer: torch.optim.Optimizer,
-                        scheduler: torch.optim.lr_scheduler.LRScheduler) -> dict[str, Any]:
-    """Restore everything `save_training_state` wrote; return the info dict (step, epoch, ...)."""
+                        scheduler: torch.optim.lr_scheduler.LRScheduler,
+                        ema: nn.Module | None = None) -> dict[str, Any]:
+    """Restore everything `save_training_state` wrote (into `ema` too, when the run keeps a moving average);
+    return the info dict (step, epoch, ...)."""
     try:
         state = json.loads((folder / "state.json").read_text())
     except (OSError, json.JSONDecodeError) as err:
         raise CheckpointError(f"{folder / 'state.json'}: unreadable: {err}") from None
     load_state(model, load_tensors(folder / "model.safetensors"), str(folder / "model.safetensors"))
+    if ema is not None:
+        if not (folder / EMA_NAME).is_file():
+            raise CheckpointError(f"{folder}: no {EMA_NAME}, but the run's config keeps a moving average of the "
+                                  f"weights (train.ema_decay); this checkpoint was not written by this run")
+        load_state(ema, load_tensors(folder / EMA_NAME), str(folder / EMA_NAME))
     names = {id(p): n for n, p in model.named_parameters()}
     _load_optimizer_tensors(optimizer, names, load_tensors(folder / "optimizer.safetensors"))
     for group, saved in zip(optimizer.param_groups, state["param_groups"]):
