@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from aispo.baselines import inpaint_depth
-from aispo.baselines.inpaint import inpaint_near_side, pipeline_fill
+from aispo.baselines.inpaint import PIPELINE_FILLS, inpaint_near_side, pipeline_fill
+from aispo.config import INPUT_FILLS
 from aispo.data.io import read_depth, read_mask
 from aispo.metrics import frame_metrics
 
@@ -99,6 +100,7 @@ def test_pipeline_fill_names_the_fills_it_computes():
     assert np.array_equal(pipeline_fill("inpaint_near_tight", raw, mask), inpaint_near_side(raw, mask, behind=0.04))
     with pytest.raises(ValueError, match="push_pull"):
         pipeline_fill("push_pull", raw, mask)
+    assert set(PIPELINE_FILLS) == set(INPUT_FILLS) - {"push_pull"}  # every fill a config may name is computed
 
 
 def test_real_cleargrasp_frames_improve_on_raw(shared_dir):

@@ -41,19 +41,6 @@ def inpaint_depth(raw_depth: np.ndarray, mask: np.ndarray | None = None, radius:
     return _inpaint(raw, holes, radius, methods[method])
 
 
-NEAR_SIDE_BEHIND = {"inpaint_near": 0.08, "inpaint_near_tight": 0.04}  # each fill's `behind` (see inpaint_near_side)
-
-
-def pipeline_fill(kind: str, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """The hole fill that the input pipeline hands a network whose `model.input.fill` is `kind` (one of
-    `config.INPUT_FILLS` other than "push_pull", which the network computes itself)."""
-    fills = {"inpaint": inpaint_depth,
-             **{name: partial(inpaint_near_side, behind=behind) for name, behind in NEAR_SIDE_BEHIND.items()}}
-    if kind not in fills:
-        raise ValueError(f"fill: the input pipeline computes one of {sorted(fills)}, got {kind!r}")
-    return fills[kind](raw_depth, mask)
-
-
 def _inpaint(raw: np.ndarray, holes: np.ndarray, radius: int, method: int) -> np.ndarray:
     units = np.round(np.clip(np.where(holes, 0, raw), 0, 65535 / _UNITS_PER_M) * _UNITS_PER_M).astype(np.uint16)
     filled = cv2.inpaint(units, holes.astype(np.uint8), radius, method)
@@ -91,6 +78,22 @@ def inpaint_near_side(raw_depth: np.ndarray, mask: np.ndarray | None, near_perce
         sources = measured & (raw[window] <= limit)
         out[window][obj] = _inpaint(raw[window], ~sources, 5, cv2.INPAINT_NS)[obj]
     return out
+
+
+# The hole fills the input pipeline hands a network whose `model.input.fill` names one of them (config.INPUT_FILLS
+# other than "push_pull", which the network computes itself); the two near-side fills differ in `behind`.
+PIPELINE_FILLS = {
+    "inpaint": inpaint_depth,
+    "inpaint_near": partial(inpaint_near_side, behind=0.08),
+    "inpaint_near_tight": partial(inpaint_near_side, behind=0.04),
+}
+
+
+def pipeline_fill(kind: str, raw_depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The fill `PIPELINE_FILLS[kind]` of an (H, W) float32 metre depth and (H, W) bool mask."""
+    if kind not in PIPELINE_FILLS:
+        raise ValueError(f"fill: the input pipeline computes one of {sorted(PIPELINE_FILLS)}, got {kind!r}")
+    return PIPELINE_FILLS[kind](raw_depth, mask)
 
 
 def _around(box: np.ndarray, margin: int, shape: tuple[int, int]) -> tuple[slice, slice]:
