@@ -37,6 +37,12 @@ def started(info: dict) -> str:
     return f"fine-tuned from `{init}`"
 
 
+def averaged(config) -> str:
+    """What the card adds when the weights are a moving average of the trained ones (`train.ema_decay`)."""
+    decay = config.train.ema_decay
+    return f"; weights: the moving average of the trained ones (`train.ema_decay` {decay})" if decay else ""
+
+
 def card(info: dict, config, evaluation: dict) -> str:
     masks = evaluation["masks"]
     rows = "\n".join(f"| {name} | {m['n']} | {m['iou']:.3f} | {m['boundary_f']:.3f} |" for name, m in masks.items())
@@ -60,7 +66,7 @@ trained at {config.model.input.size[0]}x{config.model.input.size[1]} on the data
 
 - Training: {info.get('steps')} steps, batch {info.get('global_batch')}, {info.get('train_frames')} frames of
   `{info.get('data')}` ({info.get('wall_time_s', 0) / 60:.0f} CPU minutes, lr {info.get('lr')}), commit
-  {str(info.get('commit'))[:7]}; {started(info)}.
+  {str(info.get('commit'))[:7]}; {started(info)}{averaged(config)}.
 - Files: `model.safetensors` + `config.json` (PyTorch), `model.onnx` (ONNX Runtime, `--backend onnxruntime`).
 - Mask: a pixel is marked when its larger class probability exceeds {config.model.threshold} (`model.threshold`;
   `python benchmarks/segmenter_threshold.py` measures other thresholds for completion, docs/training-log.md).
