@@ -1,6 +1,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -148,3 +151,31 @@ def test_planning_in_two_processes_gives_the_single_process_plan(two_frame_root,
     assert {key["frame"] for key, _, _ in single[0]} == {"test/00000/0000", "test/00001/0000"}
     assert all(grasps for key, grasps, _ in single[0] if key["method"] == "gt")
     assert pooled == single  # same candidates in the same frame order
+
+
+def _paired_records(n_objects: int) -> list[dict]:
+    """Two methods' trials on `n_objects` objects of distinct frames, three frictions each, outcomes drawn once."""
+    rng = np.random.default_rng(3)
+    records = []
+    for i in range(n_objects):
+        for friction in (0.3, 0.5, 1.0):
+            for method, rate in (("a", 0.6), ("b", 0.4)):
+                records.append({"method": method, "material": "transparent", "outcome": "judged",
+                                "success": bool(rng.random() < rate), "proposer": "6dof",
+                                "frame": f"test/{i:05d}/0000", "object_id": i % 7, "friction": friction, "trial": 0})
+    return records
+
+
+def test_the_by_object_p_is_the_same_in_every_process_and_record_order():
+    """30 objects: too many for the exact test, so the p comes from seeded random swaps, which must meet the same
+    clusters in the same order whatever the order of the trials file and Python's string hashing."""
+    records = _paired_records(30)
+    p = summarize(records, reference="b")["mcnemar"]["a"]["p_by_object"]
+    assert 0 < p < 1
+    assert summarize(records[::-1], reference="b")["mcnemar"]["a"]["p_by_object"] == p
+    script = ("import json, sys; from aispo.grasp.bench import summarize; "
+              "print(summarize(json.load(sys.stdin), reference='b')['mcnemar']['a']['p_by_object'])")
+    for hash_seed in ("1", "2"):
+        out = subprocess.run([sys.executable, "-c", script], input=json.dumps(records), capture_output=True,
+                             text=True, check=True, env=dict(os.environ, PYTHONHASHSEED=hash_seed), timeout=120)
+        assert float(out.stdout) == p, hash_seed

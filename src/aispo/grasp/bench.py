@@ -311,7 +311,7 @@ def summarize(records: list[dict], reference: str | None = None) -> dict:
             only_m = sum(mine[k] and not ref[k] for k in shared)
             only_r = sum(ref[k] and not mine[k] for k in shared)
             clusters: dict[tuple, list[int]] = defaultdict(lambda: [0, 0])
-            for k in shared:
+            for k in sorted(shared):  # a fixed cluster order: p_by_object's seeded swaps repeat in any process
                 counts = clusters[k[:len(CLUSTER_FIELDS)]]
                 counts[0] += mine[k]
                 counts[1] += ref[k]
