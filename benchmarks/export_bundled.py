@@ -347,6 +347,8 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         + (f", fine-tuned from `{info['init']}` (`aispo train --init`)" if info.get("init") else "")
         + {True: ", under bf16 autocast.", False: ", in float32."}.get(info.get("amp_bf16"), "."),
         *([f"- Weights: {info['weight_average']}."] if info.get("weight_average") else []),
+        *([f"- Weights: the moving average of the trained ones (`train.ema_decay` {config.train.ema_decay})."]
+          if config.train.ema_decay else []),
         f"- This run: {hours:.1f} h with its stage 1 on {m['cpu']} ({m['cores']} cores), device "
         f"{info.get('device')}, commit {info.get('commit')}.",
         *lineage_lines(record),
