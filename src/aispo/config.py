@@ -202,6 +202,19 @@ class OpaqueHolesConfig:
 
 
 @dataclass
+class TrueReturnsConfig:
+    """True depth returned on part of the transparent and specular objects during training
+    (`aispo.data.true_returns`), so that a measured depth is not taken for an opaque surface: each such instance of
+    a frame, with chance `p`, gets its ground truth (relative noise `noise`) as raw depth on a share drawn from
+    `fraction` of its pixels, in patches about `blob_px` pixels across. The default changes nothing."""
+
+    p: float = 0.0
+    fraction: tuple[float, float] = (0.3, 1.0)
+    blob_px: float = 12.0
+    noise: float = 0.005
+
+
+@dataclass
 class ColourJitterConfig:
     """Training-time colour augmentation (`data.transforms.jitter_colour`): brightness, contrast and saturation
     factors drawn in [1 - s, 1 + s], a hue shift of up to `hue` turns (0.5: any hue). The segmenter preset turns
@@ -240,6 +253,7 @@ class TrainConfig:
     ema_decay: float = 0.0
     glass_returns: GlassReturnsConfig = dataclasses.field(default_factory=GlassReturnsConfig)
     opaque_holes: OpaqueHolesConfig = dataclasses.field(default_factory=OpaqueHolesConfig)
+    true_returns: TrueReturnsConfig = dataclasses.field(default_factory=TrueReturnsConfig)
     colour_jitter: ColourJitterConfig = dataclasses.field(default_factory=ColourJitterConfig)
 
 
@@ -428,7 +442,11 @@ def _check_choices(config: Config) -> None:
     if not 0.0 <= config.train.ema_decay < 1.0:
         raise ConfigError(f"config key 'train.ema_decay': expected a decay in [0, 1) (0: no moving average), got "
                           f"{config.train.ema_decay}")
-    _check_opaque_holes(config.train.opaque_holes)
+    _check_patches("train.opaque_holes", config.train.opaque_holes)
+    _check_patches("train.true_returns", config.train.true_returns)
+    if not 0.0 <= config.train.true_returns.noise < 0.5:
+        raise ConfigError(f"config key 'train.true_returns.noise': expected a relative noise in [0, 0.5), got "
+                          f"{config.train.true_returns.noise}")
     h, w = model.input.size
     if (min(h, w) < 32 or h % model.input.multiple or w % model.input.multiple) and model.input.fit == "aspect":
         raise ConfigError(f"config key 'model.input.size': {h}x{w} must be multiples of "
@@ -451,16 +469,16 @@ def _check_colour_jitter(jitter: ColourJitterConfig) -> None:
         raise ConfigError(f"config key 'train.colour_jitter.hue': expected turns in [0, 0.5], got {jitter.hue}")
 
 
-def _check_opaque_holes(holes: OpaqueHolesConfig) -> None:
-    low, high = holes.fraction
-    if not 0.0 <= holes.p <= 1.0:
-        raise ConfigError(f"config key 'train.opaque_holes.p': expected a probability in [0, 1], got {holes.p}")
+def _check_patches(key: str, patches: OpaqueHolesConfig | TrueReturnsConfig) -> None:
+    """The settings both per-object patch edits of the raw depth share (chance, share range, patch size)."""
+    low, high = patches.fraction
+    if not 0.0 <= patches.p <= 1.0:
+        raise ConfigError(f"config key '{key}.p': expected a probability in [0, 1], got {patches.p}")
     if not 0.0 <= low <= high <= 1.0:
-        raise ConfigError(f"config key 'train.opaque_holes.fraction': expected shares 0 <= low <= high <= 1, got "
-                          f"{list(holes.fraction)}")
-    if not holes.blob_px > 0:
-        raise ConfigError(f"config key 'train.opaque_holes.blob_px': expected a positive size in pixels, got "
-                          f"{holes.blob_px}")
+        raise ConfigError(f"config key '{key}.fraction': expected shares 0 <= low <= high <= 1, got "
+                          f"{list(patches.fraction)}")
+    if not patches.blob_px > 0:
+        raise ConfigError(f"config key '{key}.blob_px': expected a positive size in pixels, got {patches.blob_px}")
 
 
 def load_config(preset_or_path: str | Path | Config) -> Config:

@@ -44,11 +44,13 @@ def punch_opaque_holes(frame: Frame, rng: np.random.Generator, config: OpaqueHol
     field = blob_field(raw.shape, config.blob_px, rng)
     for instance in chosen:
         measured = (frame.instances == instance) & (raw > 0)
-        if not measured.any():
-            continue
-        share = rng.uniform(*config.fraction)
-        # The share of this object's measured pixels with the highest field values (the field is drawn once per
-        # frame, so neighbouring objects get independent patches from different parts of it).
-        cut = np.quantile(field[measured], 1.0 - share)
-        raw[measured & (field >= cut)] = 0.0
+        if measured.any():
+            raw[blob_patches(measured, field, rng.uniform(*config.fraction))] = 0.0
     return replace(frame, raw_depth=raw)
+
+
+def blob_patches(pixels: np.ndarray, field: np.ndarray, share: float) -> np.ndarray:
+    """(H, W) bool: the `share` of the (H, W) bool `pixels` where the `blob_field` is highest, connected patches.
+    The field is drawn once per frame, so neighbouring objects get independent patches from different parts of it."""
+    cut = np.quantile(field[pixels], 1.0 - share)
+    return pixels & (field >= cut)

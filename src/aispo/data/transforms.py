@@ -13,11 +13,12 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from ..config import ColourJitterConfig, GlassReturnsConfig, OpaqueHolesConfig
+from ..config import ColourJitterConfig, GlassReturnsConfig, OpaqueHolesConfig, TrueReturnsConfig
 from .glass_returns import randomise_glass_returns
 from .intrinsics import crop_intrinsics, flip_intrinsics, scale_intrinsics
 from .opaque_holes import punch_opaque_holes
 from .record import Frame
+from .true_returns import return_true_depth
 
 Size = tuple[int, int]  # (H, W)
 
@@ -152,7 +153,8 @@ class FrameTransform:
     aspect crop (centred), the resize and the clipping run. `fit` is the model's `input.fit`: "aspect" never
     changes a frame's aspect; "squeeze" resizes whatever the aspect (the first bundled models). `glass_returns`
     (training only) redraws the sensor's returns on glass first, at the frame's own resolution and pose, and
-    `opaque_holes` (training only) then removes some of the raw depth on opaque objects."""
+    `opaque_holes` (training only) then removes some of the raw depth on opaque objects, and `true_returns`
+    (training only) gives some of the transparent and specular objects' pixels their true depth."""
 
     size: Size | None = (256, 256)
     fit: str = "aspect"
@@ -166,6 +168,7 @@ class FrameTransform:
     depth_range: tuple[float, float] | None = None
     glass_returns: GlassReturnsConfig | None = None
     opaque_holes: OpaqueHolesConfig | None = None
+    true_returns: TrueReturnsConfig | None = None
 
     def __call__(self, frame: Frame, rng: np.random.Generator | None = None) -> Frame:
         if self.train and rng is None:
@@ -174,6 +177,8 @@ class FrameTransform:
             frame = randomise_glass_returns(frame, rng, self.glass_returns)
         if self.train and self.opaque_holes is not None:
             frame = punch_opaque_holes(frame, rng, self.opaque_holes)
+        if self.train and self.true_returns is not None:
+            frame = return_true_depth(frame, rng, self.true_returns)
         if self.size is not None and self.fit == "aspect":
             frame = crop_to_aspect(frame, self.size[1] / self.size[0], rng if self.train else None)
         if self.train and self.crop_min < 1.0:

@@ -425,7 +425,8 @@ def train_transform(config: Config) -> FrameTransform:
     spec, jitter = config.model.input, config.train.colour_jitter
     return FrameTransform(size=spec.size, fit=spec.fit, train=True, brightness=jitter.brightness,
                           contrast=jitter.contrast, saturation=jitter.saturation, hue=jitter.hue,
-                          glass_returns=config.train.glass_returns, opaque_holes=config.train.opaque_holes)
+                          glass_returns=config.train.glass_returns, opaque_holes=config.train.opaque_holes,
+                          true_returns=config.train.true_returns)
 
 
 def _amp_enabled(amp: str, device: torch.device) -> bool:
