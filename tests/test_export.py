@@ -55,6 +55,15 @@ def test_onnx_runtime_gives_the_pytorch_depth_at_any_multiple_of_16(exported, si
     assert np.abs(got["confidence"] - expected["confidence"]).max() < 1e-4
 
 
+def test_the_export_pools_onto_the_fusion_grid_with_matrix_products_not_index_arithmetic(exported):
+    # Adaptive pooling with sizes that need not divide exports as GatherND / Where chains (slow in ONNX Runtime);
+    # `fusion.average_pool_to` exports as MatMuls instead. What is left are the encoders' own gathers.
+    onnx = pytest.importorskip("onnx")
+    _, out = exported
+    ops = [node.op_type for node in onnx.load(out / ONNX_NAME, load_external_data=False).graph.node]
+    assert "GatherND" not in ops and ops.count("Where") <= 2
+
+
 def test_the_onnxruntime_backend_completes_a_real_frame_as_pytorch_does(exported, testdata_dir):
     checkpoint, out = exported
     frame = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")[0]

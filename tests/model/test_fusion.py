@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
+import torch.nn.functional as F
 
 from aispo.model import CrossAttention, FusionBlock, HierarchicalFusion
+from aispo.model.fusion import average_pool_to
 
 
 def test_cross_attention_matches_a_hand_computation():
@@ -46,3 +49,19 @@ def test_ablation_blocks_have_only_the_attention_they_use():
     assert hasattr(FusionBlock(8, 2, use_rgb=True, use_shape_prior=True), "attn_rgb")
     for use_rgb, use_shape in [(False, True), (True, False), (False, False)]:
         assert not hasattr(FusionBlock(8, 2, use_rgb=use_rgb, use_shape_prior=use_shape), "attn_rgb")
+
+
+@pytest.mark.parametrize(("size", "grid"), [((19, 19), (16, 16)), ((64, 80), (16, 20)), ((17, 31), (15, 27)),
+                                            ((12, 30), (15, 20)), ((5, 7), (3, 2))])
+def test_average_pooling_to_the_grid_is_adaptive_average_pooling(size, grid):
+    # (12, 30) -> (15, 20): one side shrinks, the other grows, as adaptive pooling allows.
+    torch.manual_seed(0)
+    x = torch.randn(2, 6, *size, requires_grad=True)
+    got = average_pool_to(x, grid)
+    expected = F.adaptive_avg_pool2d(x, grid)
+    assert got.shape == (2, 6, *grid)
+    assert torch.allclose(got, expected, atol=1e-6)
+    weights = torch.randn_like(expected)
+    (grad_got,) = torch.autograd.grad((got * weights).sum(), x)
+    (grad_expected,) = torch.autograd.grad((expected * weights).sum(), x)
+    assert torch.allclose(grad_got, grad_expected, atol=1e-6)

@@ -19,6 +19,28 @@ import torch.nn.functional as F
 from torch import nn
 
 
+def average_pool_to(feature: torch.Tensor, grid: tuple[int, int]) -> torch.Tensor:
+    """`(B, C, h, w)` -> `(B, C, gh, gw)`: `F.adaptive_avg_pool2d(feature, grid)` written as two products with
+    averaging matrices, the same numbers to float rounding. The ONNX exporter writes adaptive pooling whose sizes
+    need not divide (the RGB encoder's 19 x 19 patches onto a 16 x 16 grid; any size with a dynamic input) as
+    per-cell index arithmetic (GatherND, Where, Gather) that ONNX Runtime runs slowly; this form exports as
+    two MatMuls."""
+    rows = _averaging_matrix(feature.shape[-2], grid[0], feature)
+    cols = _averaging_matrix(feature.shape[-1], grid[1], feature)
+    return rows @ feature @ cols.transpose(0, 1)
+
+
+def _averaging_matrix(size: int, cells: int, like: torch.Tensor) -> torch.Tensor:
+    """`(cells, size)`: row i averages the inputs adaptive pooling gives cell i, [floor(i * size / cells),
+    ceil((i + 1) * size / cells))."""
+    i = torch.arange(cells, device=like.device)
+    start = torch.div(i * size, cells, rounding_mode="floor")
+    end = torch.div((i + 1) * size + cells - 1, cells, rounding_mode="floor")
+    j = torch.arange(size, device=like.device)
+    inside = (j[None, :] >= start[:, None]) & (j[None, :] < end[:, None])
+    return inside.to(like.dtype) / (end - start)[:, None].to(like.dtype)
+
+
 class CrossAttention(nn.Module):
     """Multi-head attention of `query` tokens over `context` tokens, both `(B, N, C)`."""
 
@@ -105,7 +127,7 @@ class HierarchicalFusion(nn.Module):
         average-pooled (no aliasing), coarser ones upsampled bilinearly.
         """
         if feature.shape[-2] > grid[0] or feature.shape[-1] > grid[1]:
-            feature = F.adaptive_avg_pool2d(feature, grid)
+            feature = average_pool_to(feature, grid)
         if tuple(feature.shape[-2:]) != grid:
             feature = F.interpolate(feature, size=grid, mode="bilinear", align_corners=False)
         return proj(feature).flatten(2).transpose(1, 2)
