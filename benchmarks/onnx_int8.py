@@ -113,7 +113,9 @@ def timings(folders: dict[str, Path], runs: int, with_fill: bool) -> dict[str, d
     return out
 
 
-def real_scores(folders: dict[str, Path]) -> dict[str, dict]:
+def real_scores(folders: dict[str, Path], reference: str = "float32") -> dict[str, dict]:
+    """Object MAE / δ1.05 of each variant on the real D435 frames and its largest depth difference from
+    `reference`'s."""
     frames = open_dataset(REAL_D435, format="cleargrasp")
     depth, scores = {}, {}
     for name, folder in folders.items():
@@ -121,8 +123,8 @@ def real_scores(folders: dict[str, Path]) -> dict[str, dict]:
         depth[name] = [completer.complete(f.rgb, f.raw_depth, f.mask).depth for f in frames]
         by_frame = dict(zip((f.source["id"] for f in frames), depth[name]))
         result = evaluate(frames, lambda f, known=by_frame: known[f.source["id"]], name, "native", progress=False)
-        diff = max(float(np.abs(a - b).max()) for a, b in zip(depth[name], depth["float32"]))
-        scores[name] = {"object": result["object"], "max_abs_diff_from_float32_mm": round(1000 * diff, 2)}
+        diff = max(float(np.abs(a - b).max()) for a, b in zip(depth[name], depth[reference]))
+        scores[name] = {"object": result["object"], f"max_abs_diff_from_{reference}_mm": round(1000 * diff, 2)}
     return scores
 
 
