@@ -16,6 +16,7 @@ from aispo.config import load_config
 from aispo.data.io import read_depth, read_mask, read_rgb
 from aispo.geometry import read_ply
 from aispo.infer import DepthCompleter
+from aispo.segment import MaskPredictor
 
 FRAME = "000000080"
 
@@ -117,6 +118,13 @@ def test_cli_without_mask_uses_the_segmenter_and_writes_its_mask(checkpoint, seg
     np.testing.assert_array_equal(cv2.imread(str(segment_out), cv2.IMREAD_UNCHANGED), mask)
     probabilities = np.load(segment_out.with_suffix(".npy"))
     assert probabilities.shape == (2, 720, 1280) and probabilities.dtype == np.float32
+    # Both commands average the mask with the mirrored frame's by default; one pass on request.
+    rgb, raw = read_rgb(frame_files["rgb"]), read_depth(frame_files["depth"])
+    one_pass = MaskPredictor.from_pretrained(segmenter).predict(rgb, raw).mask
+    assert cli(["segment", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
+                "--checkpoint", str(segmenter), "--no-flip-average", "--out", str(segment_out)]) == 0
+    np.testing.assert_array_equal(cv2.imread(str(segment_out), cv2.IMREAD_UNCHANGED) > 0, one_pass)
+    assert (one_pass != (mask > 0)).any()
     assert cli(["segment", "--rgb", str(frame_files["rgb"]), "--depth", str(frame_files["depth"]),
                 "--checkpoint", str(segmenter), "--out", str(tmp_path / "mask.jpg")]) == 2
     assert "expected a .png file name" in capsys.readouterr().err

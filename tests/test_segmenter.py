@@ -169,3 +169,38 @@ def test_a_predicted_mask_is_widened_where_seen_through_and_completed_again(test
     np.testing.assert_allclose(result.depth, plain.complete(frame.rgb, frame.raw_depth, expected).depth, atol=1e-6)
     added = expected & ~prediction.mask & frame.mask
     assert added.sum() > 0.5 * (expected & ~prediction.mask).sum()  # mostly glass the segmenter had missed
+
+
+def test_flip_averaging_the_mask_averages_the_mirrored_frames_probabilities(testdata_dir):
+    """The bundled segmenter on a real D435 frame: with `flip_average` each class probability is the mean of the
+    frame's and the mirrored frame's (mirrored back), the mask is that mean cut at the threshold, and the result
+    is mirror-symmetric: the mirrored frame's flip-averaged mask is the frame's, mirrored."""
+    from aispo.bundled import bundled
+    from aispo.data import open_dataset
+
+    frame = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")[0]
+    folder = bundled("segmenter-tiny-synth")
+    one_pass = MaskPredictor.from_pretrained(folder)
+    averaged = MaskPredictor.from_pretrained(folder, flip_average=True)
+    rgb, raw = frame.rgb, frame.raw_depth
+    mirrored_rgb, mirrored_raw = np.ascontiguousarray(rgb[:, ::-1]), np.ascontiguousarray(raw[:, ::-1])
+    plain, mirrored = one_pass.predict(rgb, raw), one_pass.predict(mirrored_rgb, mirrored_raw)
+    got = averaged.predict(rgb, raw)
+    np.testing.assert_allclose(got.transparent, (plain.transparent + mirrored.transparent[:, ::-1]) / 2, atol=1e-6)
+    np.testing.assert_allclose(got.specular, (plain.specular + mirrored.specular[:, ::-1]) / 2, atol=1e-6)
+    np.testing.assert_array_equal(got.mask, got.probability > averaged.threshold)
+    assert (got.mask != plain.mask).mean() > 0.001  # the two passes disagree somewhere on a real frame
+    np.testing.assert_array_equal(averaged.predict(mirrored_rgb, mirrored_raw).mask[:, ::-1], got.mask)
+
+
+def test_a_completer_that_flip_averages_flip_averages_its_segmenters_mask_too(testdata_dir):
+    from aispo.bundled import bundled
+    from aispo.data import open_dataset
+
+    frame = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")[0]
+    completer = DepthCompleter.from_pretrained(bundled("aispo-tiny-synth"), flip_average=True)
+    result = completer.complete(frame.rgb, frame.raw_depth)
+    expected = MaskPredictor.from_pretrained(bundled("segmenter-tiny-synth"), flip_average=True)
+    assert result.mask_source == "predicted"
+    np.testing.assert_array_equal(result.mask, expected.predict(frame.rgb, frame.raw_depth).mask)
+    assert not DepthCompleter.from_pretrained(bundled("aispo-tiny-synth")).segmenter.flip_average

@@ -60,10 +60,11 @@ BACKENDS = ("torch", "onnxruntime")
 BUNDLED_SEGMENTER = "segmenter-tiny-synth"
 
 
-def load_segmenter(segmenter, device: str = "cpu", backend: str = "torch"):
+def load_segmenter(segmenter, device: str = "cpu", backend: str = "torch", flip_average: bool = False):
     """The mask predictor `DepthCompleter.from_pretrained(segmenter=...)` names, or None; a checkpoint is loaded
-    on its first frame without a mask (`aispo.segment.LazyMaskPredictor`). An object with
-    `predict(rgb, raw_depth) -> MaskPrediction` (e.g. `aispo.sam2_adapter.Sam2MaskRefiner`) is used as it is."""
+    on its first frame without a mask (`aispo.segment.LazyMaskPredictor`), with `flip_average` as
+    `MaskPredictor`'s. An object with `predict(rgb, raw_depth) -> MaskPrediction` (e.g.
+    `aispo.sam2_adapter.Sam2MaskRefiner`) is used as it is."""
     if segmenter is None or hasattr(segmenter, "predict"):
         return segmenter
     from .bundled import bundled
@@ -78,7 +79,7 @@ def load_segmenter(segmenter, device: str = "cpu", backend: str = "torch"):
         folder = Path(segmenter)
     if backend == "onnxruntime" and not (folder / ONNX_NAME).is_file():
         backend = "torch"  # a segmenter without an export runs on PyTorch beside an exported depth model
-    return LazyMaskPredictor(folder, device=device, backend=backend)
+    return LazyMaskPredictor(folder, device=device, backend=backend, flip_average=flip_average)
 
 
 class DepthCompleter:
@@ -119,13 +120,14 @@ class DepthCompleter:
         segmenter: the mask predictor for frames without a mask: "bundled" (the bundled one, if this install
         has it), a segmenter checkpoint folder, a predictor object (`aispo.sam2_adapter.Sam2MaskRefiner`), or
         None (no mask: only the sensor's holes are filled). flip_average: average with the mirrored frame's
-        prediction (see `__init__`). compile: the PyTorch backend through `torch.compile` (a minute's compiling
-        on the first frame; `aispo.backends.TorchNetwork`). support_plane: cap the objects at the plane they
-        stand on; see_through: widen a predicted mask where the sensor saw through the glass (both: `__init__`)."""
+        prediction (see `__init__`), the depth's and a segmenter checkpoint's mask probabilities alike. compile:
+        the PyTorch backend through `torch.compile` (a minute's compiling on the first frame;
+        `aispo.backends.TorchNetwork`). support_plane: cap the objects at the plane they stand on; see_through:
+        widen a predicted mask where the sensor saw through the glass (both: `__init__`)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         folder = _resolve(dir_or_hub_id)
-        masks = load_segmenter(segmenter, device, backend)
+        masks = load_segmenter(segmenter, device, backend, flip_average)
         if backend == "onnxruntime":
             kind, config, _ = read_checkpoint_config(folder)
             if kind != "aispo":

@@ -101,9 +101,9 @@ def _learned(default: str, predicted_mask: bool = False, flip_average: bool = Fa
     """A trained network (AISPO or the U-Net baseline) through aispo.infer: the network's depth on the mask and
     the holes, the sensor's where it measured outside the mask. The mask is the frame's own, or with
     `predicted_mask` the bundled segmenter's (what a user without masks gets; the frame's mask is not used);
-    `flip_average`: averaged with the mirrored frame's prediction, `support_plane`: objects capped at the plane they
-    stand on (both what `aispo complete` does by default); `see_through`: the predicted mask widened where the
-    sensor saw through the glass."""
+    `flip_average`: averaged with the mirrored frame's prediction (a predicted mask's probabilities too),
+    `support_plane`: objects capped at the plane they stand on (both what `aispo complete` does by default);
+    `see_through`: the predicted mask widened where the sensor saw through the glass."""
 
     def factory(checkpoint: Path | None) -> DepthMethod:
         from aispo.bundled import bundled
@@ -136,6 +136,7 @@ register("aispo", _learned("aispo-tiny-synth"))
 register("unet", _learned("baseline-unet-synth"))
 register("aispo-segmented", _learned("aispo-tiny-synth", predicted_mask=True))
 register("aispo-flip", _learned("aispo-tiny-synth", flip_average=True))
+register("aispo-segmented-flip", _learned("aispo-tiny-synth", predicted_mask=True, flip_average=True))
 register("aispo-plane", _learned("aispo-tiny-synth", support_plane=True))
 register("aispo-see-through", _learned("aispo-tiny-synth", predicted_mask=True, see_through=True))
 register("aispo-complete", _learned("aispo-tiny-synth", flip_average=True, support_plane=True))  # the CLI's defaults

@@ -25,9 +25,9 @@ def add_inference_arguments(parser: argparse.ArgumentParser, single_frames: bool
     streams. `single_frames`: a command whose user waits for each frame's result (`aispo complete`, `aispo
     serve`), where both are on by default; off for camera streams, where flipping would halve the frame rate."""
     parser.add_argument("--flip-average", action=argparse.BooleanOptionalAction, default=single_frames,
-                        help="also complete the mirrored frame and average the two: twice the network time, "
-                             "a lower mean MAE on every real and synthetic set measured (docs/results.md; "
-                             "default: %(default)s)")
+                        help="also complete the mirrored frame and average the two (and, without --mask, the "
+                             "two masks' probabilities): twice the network time, a lower mean MAE on every real "
+                             "and synthetic set measured (docs/results.md; default: %(default)s)")
     parser.add_argument("--support-plane", action=argparse.BooleanOptionalAction, default=single_frames,
                         help="cap each object that touches the dominant plane of the measured depth (the table) "
                              "at that plane; 10-50 ms a frame, lower object MAE on the real and synthetic sets "
@@ -112,7 +112,7 @@ def segmenter_option(args: argparse.Namespace):
     from ..infer import load_segmenter
     from ..sam2_adapter import Sam2Error, Sam2MaskRefiner
 
-    base = load_segmenter(segmenter, args.device)
+    base = load_segmenter(segmenter, args.device, flip_average=args.flip_average)
     if base is None:
         raise Sam2Error("--sam2 takes its box prompts from the segmenter's mask; this install has no segmenter "
                         "(or --segmenter none was given)")

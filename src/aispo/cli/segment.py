@@ -1,6 +1,7 @@
 """`aispo segment`: the transparent/specular mask of one RGB-D frame, from the segmenter alone.
 
-    aispo segment --rgb color.png --depth depth.png [--depth-scale 0.001] [--checkpoint DIR] --out mask.png
+    aispo segment --rgb color.png --depth depth.png [--depth-scale 0.001] [--checkpoint DIR] [--no-flip-average]
+                  --out mask.png
 
 Writes a 0/255 PNG mask (transparent or specular) and, with --probabilities, a two-channel float32 .npy of the
 per-class probabilities (transparent, specular) next to it.
@@ -26,6 +27,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--depth-unit", choices=sorted(UNITS), default=None, help="the unit the depth file holds")
     parser.add_argument("--checkpoint", type=Path, default=None, help="segmenter folder (default: the bundled one)")
     parser.add_argument("--backend", choices=("torch", "onnxruntime"), default="torch")
+    parser.add_argument("--flip-average", action=argparse.BooleanOptionalAction, default=True,
+                        help="also segment the mirrored frame and average the two's probabilities: twice the "
+                             "segmenter's time, a higher IoU on the real and synthetic frames measured "
+                             "(docs/results.md; default: %(default)s)")
     parser.add_argument("--probabilities", action="store_true", help="also write OUT.npy: (2, H, W) float32")
     add_sam2_arguments(parser)
     parser.add_argument("--out", required=True, type=Path, help="mask PNG to write")
@@ -48,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         raise inputs.InputError(f"{args.depth} is {raw.shape[1]}x{raw.shape[0]} but {args.rgb} is "
                                 f"{rgb.shape[1]}x{rgb.shape[0]}; align the depth to the colour image first")
     folder = args.checkpoint or bundled(BUNDLED_SEGMENTER)
-    predictor = MaskPredictor.from_pretrained(folder, backend=args.backend)
+    predictor = MaskPredictor.from_pretrained(folder, backend=args.backend, flip_average=args.flip_average)
     if args.sam2 is not None:
         from ..sam2_adapter import Sam2MaskRefiner
 
