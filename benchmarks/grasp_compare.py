@@ -2,14 +2,15 @@
 
     python benchmarks/grasp_compare.py --trials v16=runs/grasp_trials_6dof.jsonl \
         --trials v20=runs/grasp_trials_s25.jsonl [--methods aispo,aispo-segmented] \
-        [--json benchmarks/results/grasp_compare.json]
+        [--method-of LABEL=METHOD] [--json benchmarks/results/grasp_compare.json]
 
 `benchmarks/grasp_table.py` pairs methods inside one run; a model exported between two runs replaces the
 `aispo` rows, so the old and the new model never meet in one table. This reads each run's trial file, renames
 METHOD to METHOD@LABEL, and summarises the records together (`aispo.grasp.bench.summarize`: success rates with
 Wilson intervals, exact McNemar tests against the first run's METHOD on the trials both ran, also per material)
 with the failure causes per material (`aispo.grasp.analysis.failure_table`). The runs must share frames,
-friction grid and seeds.
+friction grid and seeds. `--method-of LABEL=METHOD` takes that run's METHOD trials in place of the compared
+method's (one method against another, e.g. `aispo-segmented-flip` against `aispo-segmented`).
 """
 
 from __future__ import annotations
@@ -35,14 +36,23 @@ def _trials_spec(text: str) -> tuple[str, Path]:
     return label, Path(path)
 
 
-def labelled(runs: list[tuple[str, Path]], methods: list[str]) -> list[dict]:
-    """Each run's records of `methods`, the method renamed METHOD@LABEL."""
+def _method_spec(text: str) -> tuple[str, str]:
+    label, sep, method = text.partition("=")
+    if not sep or not label or not method:
+        raise argparse.ArgumentTypeError(f"expected LABEL=METHOD, got {text!r}")
+    return label, method
+
+
+def labelled(runs: list[tuple[str, Path]], method: str, method_of: dict[str, str] | None = None) -> list[dict]:
+    """Each run's records of `method` (or of the method `method_of` names for its label), renamed
+    METHOD@LABEL."""
     out = []
     for label, path in runs:
-        records = [r for r in read_records(path) if r["method"] in methods]
+        source = (method_of or {}).get(label, method)
+        records = [r for r in read_records(path) if r["method"] == source]
         if not records:
-            raise SystemExit(f"{path}: no trials of {', '.join(methods)}")
-        out += [dict(r, method=f"{r['method']}@{label}") for r in records]
+            raise SystemExit(f"{path}: no trials of {source}")
+        out += [dict(r, method=f"{method}@{label}") for r in records]
     return out
 
 
@@ -51,6 +61,8 @@ def main() -> None:
     parser.add_argument("--trials", type=_trials_spec, action="append", required=True,
                         help="LABEL=FILE (repeat: the first is the reference)")
     parser.add_argument("--methods", default="aispo,aispo-segmented")
+    parser.add_argument("--method-of", type=_method_spec, action="append", default=[],
+                        help="LABEL=METHOD: that run's trials of METHOD stand for the compared method")
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "grasp_compare.json")
     args = parser.parse_args()
     if len(args.trials) < 2:
@@ -60,7 +72,7 @@ def main() -> None:
     reference_label = args.trials[0][0]
     result = {}
     for method in methods:
-        records = labelled(args.trials, [method])
+        records = labelled(args.trials, method, dict(args.method_of))
         summary = summarize(records, reference=f"{method}@{reference_label}")
         print(f"{method}:\n{format_summary(summary)}\n")
         per_material = {material: summarize([r for r in records if r["material"] == material],
@@ -69,7 +81,7 @@ def main() -> None:
         result[method] = {"summary": summary, "mcnemar_per_material": per_material,
                           "failures": failure_table(records)}
     publish(record("grasp_compare", load_before, runs={label: str(path) for label, path in args.trials},
-                   methods=result), args.json)
+                   method_of=dict(args.method_of), methods=result), args.json)
 
 
 if __name__ == "__main__":
