@@ -21,6 +21,7 @@ from torch import nn
 from . import atomic
 from .backends import ONNX_NAME
 from .checkpoint import CONFIG_NAME, CheckpointError, load_model, read_checkpoint_config
+from .model.encoders import set_fused_window_attention
 
 EXPORTED_KINDS = ("aispo", "segmenter")
 
@@ -49,11 +50,9 @@ def _example_inputs(size: tuple[int, int], names: tuple[str, ...]) -> dict[str, 
 
 @contextmanager
 def _unfused_window_attention(model: nn.Module):
-    """timm's Swin window attention with fused SDPA (TIMM_FUSED_ATTN=2) does not decompose for ONNX; the plain
-    path computes the same attention."""
-    changed = [m for m in model.modules() if type(m).__name__ == "WindowAttention" and getattr(m, "fused_attn", 0)]
-    for m in changed:
-        m.fused_attn = False
+    """timm's Swin window attention on the fused kernel (TIMM_FUSED_ATTN=2, or `set_fused_window_attention`)
+    with a float mask does not decompose for ONNX; the explicit path computes the same attention."""
+    changed = set_fused_window_attention(model, False)
     try:
         yield
     finally:

@@ -11,6 +11,7 @@ from safetensors.torch import save_file
 import aispo
 from aispo.config import load_config
 from aispo.model import DepthEncoder, RGBEncoder
+from aispo.model.encoders import set_fused_window_attention
 
 
 def _tiny_cfg():
@@ -78,3 +79,18 @@ def test_depth_encoder_reads_the_fill_and_mask_it_is_configured_for():
     assert not torch.allclose(enc(raw, fill, ~mask)[0], first)  # and so does the mask
     with pytest.raises(ValueError, match="reads the fill"):
         enc(raw, None, mask)
+
+
+def test_window_attention_switches_between_timms_explicit_path_and_the_fused_kernel():
+    torch.manual_seed(0)
+    encoder = DepthEncoder(load_config("tiny").model.depth_encoder, input_size=(96, 128)).eval()
+    attention = [m for m in encoder.modules() if type(m).__name__ == "WindowAttention"]
+    assert attention and not any(m.fused_attn for m in attention)  # timm's explicit path by default
+    raw = 0.5 + torch.rand(1, 1, 96, 128)
+    with torch.no_grad():
+        explicit = encoder(raw, fill=raw, mask=torch.zeros_like(raw))
+        assert set_fused_window_attention(encoder, True) == attention
+        fused = encoder(raw, fill=raw, mask=torch.zeros_like(raw))
+    assert all(m.fused_attn for m in attention) and set_fused_window_attention(encoder, True) == []
+    for a, b in zip(explicit, fused):
+        assert torch.allclose(a, b, atol=1e-5)

@@ -26,6 +26,17 @@ def normalize_rgb(rgb: torch.Tensor) -> torch.Tensor:
     return (rgb - mean) / std
 
 
+def set_fused_window_attention(model: nn.Module, fused: bool) -> list[nn.Module]:
+    """Switch every timm Swin window attention in `model` to PyTorch's fused kernel (`fused=True`:
+    `scaled_dot_product_attention` with the relative-position bias and shift mask as its `attn_mask`) or to timm's
+    explicit softmax path (the same attention; the ONNX exporter needs it). Returns the modules switched."""
+    switched = [m for m in model.modules()
+                if type(m).__name__ == "WindowAttention" and hasattr(m, "fused_attn") and m.fused_attn != fused]
+    for module in switched:
+        module.fused_attn = fused
+    return switched
+
+
 def _pretrained_kwargs(pretrained: bool, weights: str | None) -> dict:
     """timm's pretrained loader, pointed at a local file instead of the hub when `weights` is given."""
     if weights is None:
@@ -100,6 +111,9 @@ class DepthEncoder(nn.Module):
             num_classes=0,
             **kwargs,
         )
+        # Swin's window attention stays on timm's explicit path (its default unless TIMM_FUSED_ATTN=2): with
+        # 7 x 7 windows and a float mask, PyTorch's fused kernel was no faster on a 2-core CPU, the paper preset
+        # slower in bf16 (benchmarks/window_attention.py, session 35).
         self.channels = [cfg.embed_dim * 2**i for i in range(len(cfg.depths))]
         self.inputs = tuple(cfg.inputs)
 
