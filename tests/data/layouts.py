@@ -218,3 +218,22 @@ def write_clearpose(root: Path) -> dict:
                               "factor_depth": np.array([[1000]]), "poses": poses}
     savemat(folder / "metadata.mat", metadata)
     return {**s, "label": label.astype(np.int32), "mask": label > 0}
+
+
+def three_objects_on_a_table(materials: tuple[str, str, str]):
+    """A 120 x 160 `Frame` in memory (not on disk): a table at 0.8 m and three boxes, ids 1-3 with `materials`
+    (0.7, 0.65 and 0.75 m away), raw depth equal to the ground truth everywhere; tests punch their own holes. The
+    mask marks the transparent and specular boxes."""
+    from aispo.data.record import Frame
+
+    h, w = 120, 160
+    gt = np.full((h, w), TABLE_M, np.float32)
+    instances = np.zeros((h, w), np.int32)
+    instances[20:70, 10:50], gt[20:70, 10:50] = 1, 0.7
+    instances[30:90, 60:110], gt[30:90, 60:110] = 2, 0.65
+    instances[80:110, 120:150], gt[80:110, 120:150] = 3, 0.75
+    material = dict(zip((1, 2, 3), materials))
+    glossy = [i for i, m in material.items() if m in ("transparent", "specular")]
+    return Frame(rgb=np.zeros((h, w, 3), np.uint8), raw_depth=gt.copy(), gt_depth=gt,
+                 mask=np.isin(instances, glossy), K=np.array([[100.0, 0, 79.5], [0, 100.0, 59.5], [0, 0, 1]]),
+                 instances=instances, material=material)

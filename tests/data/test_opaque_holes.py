@@ -13,20 +13,14 @@ from aispo.data.record import Frame
 from aispo.data.transforms import FrameTransform
 from aispo.train.engine import train_transform
 
+from .layouts import three_objects_on_a_table
+
 
 def table_scene() -> Frame:
     """120 x 160: a glass (id 1), two opaque boxes (ids 2, 3), a table; raw depth everywhere but 5 holes in box 3."""
-    h, w = 120, 160
-    gt = np.full((h, w), 0.8, np.float32)
-    instances = np.zeros((h, w), np.int32)
-    instances[20:70, 10:50], gt[20:70, 10:50] = 1, 0.7
-    instances[30:90, 60:110], gt[30:90, 60:110] = 2, 0.65
-    instances[80:110, 120:150], gt[80:110, 120:150] = 3, 0.75
-    raw = gt.copy()
-    raw[80, 120:125] = 0.0
-    return Frame(rgb=np.zeros((h, w, 3), np.uint8), raw_depth=raw, gt_depth=gt, mask=instances == 1,
-                 K=np.array([[100.0, 0, 79.5], [0, 100.0, 59.5], [0, 0, 1]]), instances=instances,
-                 material={1: "transparent", 2: "diffuse", 3: "diffuse"})
+    frame = three_objects_on_a_table(("transparent", "diffuse", "diffuse"))
+    frame.raw_depth[80, 120:125] = 0.0
+    return frame
 
 
 def test_every_opaque_object_loses_the_share_drawn_and_nothing_else_changes():

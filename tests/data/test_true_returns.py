@@ -14,23 +14,17 @@ from aispo.data.transforms import FrameTransform
 from aispo.data.true_returns import return_true_depth
 from aispo.train.engine import train_transform
 
+from .layouts import three_objects_on_a_table
+
 
 def glass_metal_box() -> Frame:
     """120 x 160 on a table at 0.8 m: a glass (id 1) whose raw depth reads the table through it or is missing,
     a metal can (id 2) with holes, an opaque box (id 3) measured right."""
-    h, w = 120, 160
-    gt = np.full((h, w), 0.8, np.float32)
-    instances = np.zeros((h, w), np.int32)
-    instances[20:70, 10:50], gt[20:70, 10:50] = 1, 0.7
-    instances[30:90, 60:110], gt[30:90, 60:110] = 2, 0.65
-    instances[80:110, 120:150], gt[80:110, 120:150] = 3, 0.75
-    raw = gt.copy()
-    raw[20:45, 10:50] = 0.8  # read through
-    raw[45:70, 10:50] = 0.0  # lost
-    raw[30:90:3, 60:110] = 0.0
-    return Frame(rgb=np.zeros((h, w, 3), np.uint8), raw_depth=raw, gt_depth=gt, mask=np.isin(instances, (1, 2)),
-                 K=np.array([[100.0, 0, 79.5], [0, 100.0, 59.5], [0, 0, 1]]), instances=instances,
-                 material={1: "transparent", 2: "specular", 3: "diffuse"})
+    frame = three_objects_on_a_table(("transparent", "specular", "diffuse"))
+    frame.raw_depth[20:45, 10:50] = 0.8  # read through
+    frame.raw_depth[45:70, 10:50] = 0.0  # lost
+    frame.raw_depth[30:90:3, 60:110] = 0.0
+    return frame
 
 
 def test_each_glass_and_metal_object_returns_its_true_depth_on_the_share_drawn():
