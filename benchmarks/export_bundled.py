@@ -23,6 +23,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
+from export_segmenter import moving_average  # noqa: E402
 from frames import REAL_D435  # noqa: E402
 
 from aispo import atomic  # noqa: E402
@@ -347,8 +348,7 @@ def card(config, info, prior_info, results, met, beats_inpaint, record) -> str:
         + (f", fine-tuned from `{info['init']}` (`aispo train --init`)" if info.get("init") else "")
         + {True: ", under bf16 autocast.", False: ", in float32."}.get(info.get("amp_bf16"), "."),
         *([f"- Weights: {info['weight_average']}."] if info.get("weight_average") else []),
-        *([f"- Weights: the moving average of the trained ones (`train.ema_decay` {config.train.ema_decay})."]
-          if config.train.ema_decay else []),
+        *([f"- Weights: {moving_average(config)}."] if moving_average(config) else []),
         f"- This run: {hours:.1f} h with its stage 1 on {m['cpu']} ({m['cores']} cores), device "
         f"{info.get('device')}, commit {info.get('commit')}.",
         *lineage_lines(record),

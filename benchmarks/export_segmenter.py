@@ -37,10 +37,16 @@ def started(info: dict) -> str:
     return f"fine-tuned from `{init}`"
 
 
-def averaged(config) -> str:
-    """What the card adds when the weights are a moving average of the trained ones (`train.ema_decay`)."""
+def moving_average(config) -> str:
+    """How a card names weights that are a moving average of the trained ones (`train.ema_decay`); "" if not.
+    Shared with export_bundled.py's card."""
     decay = config.train.ema_decay
-    return f"; weights: the moving average of the trained ones (`train.ema_decay` {decay})" if decay else ""
+    return f"the moving average of the trained ones (`train.ema_decay` {decay})" if decay else ""
+
+
+def averaged(config) -> str:
+    """What the segmenter card's training line adds for averaged weights."""
+    return f"; weights: {moving_average(config)}" if moving_average(config) else ""
 
 
 def card(info: dict, config, evaluation: dict) -> str:

@@ -29,18 +29,20 @@ from aispo.grasp.analysis import failure_table  # noqa: E402
 from aispo.grasp.bench import format_summary, read_records, summarize  # noqa: E402
 
 
+def _labelled_value(text: str, what: str) -> tuple[str, str]:
+    label, sep, value = text.partition("=")
+    if not sep or not label or not value:
+        raise argparse.ArgumentTypeError(f"expected LABEL={what}, got {text!r}")
+    return label, value
+
+
 def _trials_spec(text: str) -> tuple[str, Path]:
-    label, sep, path = text.partition("=")
-    if not sep or not label or not path:
-        raise argparse.ArgumentTypeError(f"expected LABEL=TRIALS.jsonl, got {text!r}")
+    label, path = _labelled_value(text, "TRIALS.jsonl")
     return label, Path(path)
 
 
 def _method_spec(text: str) -> tuple[str, str]:
-    label, sep, method = text.partition("=")
-    if not sep or not label or not method:
-        raise argparse.ArgumentTypeError(f"expected LABEL=METHOD, got {text!r}")
-    return label, method
+    return _labelled_value(text, "METHOD")
 
 
 def labelled(runs: list[tuple[str, Path]], method: str, method_of: dict[str, str] | None = None) -> list[dict]:

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import statistics
 import subprocess
 import sys
@@ -28,11 +27,10 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import record  # noqa: E402
-from onnx_int8 import real_scores, timings  # noqa: E402
+from onnx_int8 import real_scores, timings, variant_folders  # noqa: E402
 
 from aispo import atomic  # noqa: E402
-from aispo.backends import ONNX_NAME  # noqa: E402
-from aispo.checkpoint import CONFIG_NAME, read_checkpoint_config  # noqa: E402
+from aispo.checkpoint import read_checkpoint_config  # noqa: E402
 
 
 def named_models(specs: list[str]) -> dict[str, Path]:
@@ -45,18 +43,6 @@ def named_models(specs: list[str]) -> dict[str, Path]:
     if len(models) < 2:
         raise SystemExit("give at least two --model NAME=PATH")
     return models
-
-
-def folders_for(models: dict[str, Path], config: Path, work: Path) -> dict[str, Path]:
-    """name -> a checkpoint folder holding the config of `config` and that model."""
-    folders = {}
-    for name, onnx_file in models.items():
-        folder = work / name
-        folder.mkdir()
-        shutil.copyfile(config / CONFIG_NAME, folder / CONFIG_NAME)
-        shutil.copyfile(onnx_file, folder / ONNX_NAME)
-        folders[name] = folder
-    return folders
 
 
 def timed_in_fresh_processes(args: argparse.Namespace, processes: int) -> list[dict]:
@@ -100,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     models = named_models(args.model)
     _, config, _ = read_checkpoint_config(args.config)
     with tempfile.TemporaryDirectory() as tmp:
-        folders = folders_for(models, args.config, Path(tmp))
+        folders = variant_folders(models, args.config, Path(tmp))
         if args.child:
             print(json.dumps(timings(folders, args.runs, config.model.input.takes_fill)))
             return 0

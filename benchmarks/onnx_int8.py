@@ -77,11 +77,16 @@ def variants(source: Path, work: Path, calibration: str, input_spec) -> dict[str
     quantize_static(str(pre), str(made["int8 static QDQ"]), Frames(), quant_format=QuantFormat.QDQ,
                     activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8,
                     op_types_to_quantize=["Conv", "MatMul", "Gemm"], per_channel=True)
+    return variant_folders(made, source, work)
+
+
+def variant_folders(models: dict[str, Path], config: Path, work: Path) -> dict[str, Path]:
+    """name -> a checkpoint folder under `work` holding the config.json of the folder `config` and that model."""
     folders = {}
-    for i, (name, onnx_file) in enumerate(made.items()):
+    for i, (name, onnx_file) in enumerate(models.items()):
         folder = work / f"variant{i}"
         folder.mkdir()
-        shutil.copyfile(source / CONFIG_NAME, folder / CONFIG_NAME)
+        shutil.copyfile(config / CONFIG_NAME, folder / CONFIG_NAME)
         shutil.copyfile(onnx_file, folder / ONNX_NAME)
         folders[name] = folder
     return folders

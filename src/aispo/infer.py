@@ -147,7 +147,7 @@ class DepthCompleter:
         model with a confidence head, "confidence" in [0, 1]."""
         outputs = self._predict_once(rgb, raw_depth, mask)
         if self.flip_average:
-            mirrored = self._predict_once(*(np.ascontiguousarray(a[:, ::-1]) for a in (rgb, raw_depth, mask)))
+            mirrored = self._predict_once(*preprocess.mirrored(rgb, raw_depth, mask))
             outputs = {name: (out + mirrored[name][:, ::-1]) / 2 for name, out in outputs.items()}
         return outputs
 

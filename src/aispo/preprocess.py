@@ -102,3 +102,9 @@ def from_network(depth: np.ndarray, layout: Layout) -> np.ndarray:
     if depth.shape != tuple(layout.frame):
         depth = cv2.resize(depth, (layout.frame[1], layout.frame[0]), interpolation=cv2.INTER_LINEAR)
     return np.ascontiguousarray(depth, dtype=np.float32)
+
+
+def mirrored(*images: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Left-right mirrored, contiguous copies of (H, W[, C]) images: the second pass of test-time flip averaging
+    (`DepthCompleter`, `aispo.segment.MaskPredictor`); its (H, W) outputs are mirrored back with `[:, ::-1]`."""
+    return tuple(np.ascontiguousarray(image[:, ::-1]) for image in images)

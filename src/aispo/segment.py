@@ -61,7 +61,7 @@ class MaskPredictor:
         """rgb (H, W, 3) uint8, raw_depth (H, W) float32 metres (checked by the caller: `aispo.inputs`)."""
         transparent, specular = self._probabilities(rgb, raw_depth)
         if self.flip_average:
-            mirrored = self._probabilities(np.ascontiguousarray(rgb[:, ::-1]), np.ascontiguousarray(raw_depth[:, ::-1]))
+            mirrored = self._probabilities(*preprocess.mirrored(rgb, raw_depth))
             transparent, specular = ((p + q[:, ::-1]) / 2 for p, q in zip((transparent, specular), mirrored))
         mask = np.maximum(transparent, specular) > self.threshold
         return MaskPrediction(mask=mask, transparent=transparent, specular=specular)
