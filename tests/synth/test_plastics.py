@@ -31,9 +31,12 @@ def box_frames() -> dict[str, tuple[frame.FrameData, str]]:
     config = sensor.StereoConfig()
     renderer = Renderer(SIZE, sensor.pattern_for(SIZE[1], config, 0), config.projector_fov_deg, rgb_spp=4)
     out = {}
-    for name, p, vivid in (("bright matte", 0.0, 0.0), ("black glossy", 1.0, 0.0), ("vivid glossy", 0.0, 1.0)):
-        sc = _box_scene(materials.sample_appearance(np.random.default_rng(1), "diffuse", dark_p=p,
-                                                    glossy_p=max(p, vivid), vivid_p=vivid))
+    looks = {name: materials.sample_appearance(np.random.default_rng(1), "diffuse", dark_p=p, glossy_p=max(p, vivid),
+                                               vivid_p=vivid)
+             for name, p, vivid in (("bright matte", 0.0, 0.0), ("black glossy", 1.0, 0.0), ("vivid glossy", 0.0, 1.0))}
+    looks["black glossy, IR-bright"] = {**looks["black glossy"], "ir_albedo": 0.3}
+    for name, appearance in looks.items():
+        sc = _box_scene(appearance)
         renderer.set_scene(sc)
         fd = frame.render_frame(renderer, sc, 0, seed=3, config=dataclasses.replace(config, ir_spp=2))
         out[name] = (fd, renderer.slot_of_instance[1])
@@ -52,6 +55,30 @@ def test_a_black_box_loses_its_depth_and_a_bright_one_keeps_it(box_frames):
     print(f"missing on the box: bright matte {_missing(bright):.3f}, black glossy {_missing(black):.3f}")
     assert _missing(bright) < 0.1 and _missing(black) > 0.25  # measured 0.007 and 0.37 (real D435 black cases ~0.35)
     assert black.rgb[box].mean() < 0.5 * bright.rgb[box].mean()
+
+
+def test_a_black_dye_bright_in_near_ir_keeps_its_depth_and_its_colour(box_frames):
+    (black, _), (ir_bright, _) = box_frames["black glossy"], box_frames["black glossy, IR-bright"]
+    box = black.instances == 1
+    print(f"missing on the black box: {_missing(black):.3f}, with near-IR albedo 0.3 {_missing(ir_bright):.3f}")
+    assert _missing(ir_bright) < 0.1 < 0.25 < _missing(black)  # measured 0.37 and 0.02
+    np.testing.assert_array_equal(ir_bright.rgb, black.rgb)  # the colour render does not see the IR albedo
+    assert np.abs(ir_bright.raw_depth[box & (ir_bright.raw_depth > 0)]
+                  - ir_bright.gt_depth[box & (ir_bright.raw_depth > 0)]).mean() < 0.01  # its own surface, not a ghost
+
+
+def test_the_dark_recipe_draws_dark_grey_objects_with_a_near_ir_albedo():
+    def dark_objects(recipe: str) -> list[scene.Instance]:
+        return [i for seed in range(80) for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
+                if i.appearance.get("dark")]
+
+    dark = dark_objects("varied-pet-dark")
+    brightness = np.array([i.appearance["texture"].mean() for i in dark])
+    ir = np.array([i.appearance["ir_albedo"] for i in dark])
+    assert len(dark) > 15 and brightness.max() > 0.1 and brightness.min() < 0.04
+    assert 0 <= ir.min() < 0.1 and 0.2 < ir.max() <= 0.3
+    before = dark_objects("varied-pet-vivid")
+    assert before and all("ir_albedo" not in i.appearance and i.appearance["texture"].mean() < 0.06 for i in before)
 
 
 def test_only_the_plastics_recipe_draws_black_and_glossy_objects():

@@ -17,6 +17,9 @@ the table is right behind the glass its brighter pattern seen through wins the m
 the glass's own pattern can, as on a real D435. A shape can have a neck (`neck_plane`, per shape registry index:
 the points p with n . p > d): there the surface scatters `neck_scatter` instead, the glass's draw on a plastic
 bottle's thick threaded neck finish whose body does not scatter.
+
+`ir_albedo` (per shape registry index, 0 = none) is a Lambertian albedo an opaque surface adds for the projector's
+light and the room's IR on top of its colour's: a dye that looks black but reflects near-IR, as many do.
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             self.glass_scatter = mi.Float(0.0)  # per shape registry index: glass's albedo for the projector
             self.neck_plane = mi.Float(0.0, 0.0, 0.0, NO_NECK)  # per shape index (nx, ny, nz, d), flattened
             self.neck_scatter = mi.Float(0.0)
+            self.ir_albedo = mi.Float(0.0)  # per shape registry index: near-IR albedo added to an opaque surface
 
         @dr.syntax
         def sample(self, scene, sampler, ray, medium=None, active=True):
@@ -61,6 +65,7 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
             depth = mi.UInt32(0)
             projector, eta_table, ambient, lamp_ir = self.projector, self.eta, self.ambient, self.lamp_ir
             scatter_table, neck_table, neck_scatter = self.glass_scatter, self.neck_plane, self.neck_scatter
+            ir_albedo_table = self.ir_albedo
             environment = scene.environment()
             while dr.hint(active, label="active-stereo IR", include=[sampler]):
                 si = scene.ray_intersect(ray, active)
@@ -104,8 +109,12 @@ def ir_integrator_class(mitsuba: ModuleType, drjit: ModuleType) -> type:
                 scattered = glass_scatter * dr.inv_pi * dr.abs(dr.dot(si.n, ds.d)) * \
                     (emitted[0] + emitted[1] + emitted[2]) / 3.0
                 radiance += dr.select(on_glass, beta * scattered * transmittance, 0.0)
+                ir_albedo = dr.gather(mi.Float, ir_albedo_table, shape_index, active)
+                radiance += dr.select(smooth & (ir_albedo > 0), beta * ir_albedo * transmittance * dr.inv_pi *
+                                      dr.abs(dr.dot(si.n, ds.d)) * (emitted[0] + emitted[1] + emitted[2]) / 3.0, 0.0)
                 albedo = bsdf.eval_diffuse_reflectance(si, active)
-                radiance += dr.select(active, beta * ambient * (albedo[0] + albedo[1] + albedo[2]) / 3.0, 0.0)
+                radiance += dr.select(active, beta * ambient * ((albedo[0] + albedo[1] + albedo[2]) / 3.0 + ir_albedo),
+                                      0.0)
                 sample, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), active)
                 beta *= (weight[0] + weight[1] + weight[2]) / 3.0
                 ray = si.spawn_ray(si.to_world(sample.wo))

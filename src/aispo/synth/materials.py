@@ -28,6 +28,10 @@ GLOSSY_SLOT = "plastic"
 PLASTIC_IOR = 1.49  # acrylic; polystyrene and polycarbonate are 1.55-1.59
 DIFFUSE_BRIGHTNESS = (0.1, 0.85)  # per channel, of a diffuse object's two texture colours
 DARK_BRIGHTNESS = (0.01, 0.06)  # black plastic, rubber, dark cases: what an IR projector's dots vanish on
+# A recipe can draw that range's top per object and give dark objects a near-IR albedo of their own
+# (`Recipe.dark_brightness_max`, `Recipe.dark_ir_albedo`): on the real D435 frames the black cases, a wallet and
+# a geode are dark grey (sRGB 48-64 against the engine's black's 7) and keep depth on 51-77 % of their pixels;
+# many black dyes reflect near-IR, carbon black does not.
 # Vivid plastics (bowls, cups, cases, toys): one saturated sRGB colour, hue anywhere, saturation and value drawn
 # here. DIFFUSE_BRIGHTNESS draws each linear channel from 0.1 up (sRGB 89 up), so no texture of the engine was
 # ever as saturated as a pink bowl or a red cup (a channel near linear 0.01-0.05): the segmenter, never shown
@@ -80,11 +84,15 @@ def slot_parameters(name: str, material: str) -> dict[str, Any]:
 
 
 def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0.0,
-                      glossy_p: float = 0.0, vivid_p: float = 0.0) -> dict[str, Any]:
+                      glossy_p: float = 0.0, vivid_p: float = 0.0,
+                      dark_brightness_max: tuple[float, float] | None = None,
+                      dark_ir_albedo: tuple[float, float] | None = None) -> dict[str, Any]:
     """Per-scene values of one object's material: tint, roughness or texture. A diffuse object is dark with
-    chance `dark_p`, else one vivid colour (`vivid_texture`) with chance `vivid_p`, and glossy with chance
-    `glossy_p` (then `finish` and a roughness `alpha`); at 0 none of them draws a number, so recipes without
-    them sample exactly as before."""
+    chance `dark_p` (texture channels in DARK_BRIGHTNESS, or up to a top drawn from `dark_brightness_max`; with
+    `dark_ir_albedo`, an `ir_albedo` drawn there that its surface adds for the projector's light,
+    `ir_integrator`), else one vivid colour (`vivid_texture`)
+    with chance `vivid_p`, and glossy with chance `glossy_p` (then `finish` and a roughness `alpha`); at 0 and
+    None none of them draws a number, so recipes without them sample exactly as before."""
     if material == "transparent":
         tint = 1.0 - rng.uniform(0.0, 0.12) * rng.dirichlet(np.ones(3)) * 3
         return {"tint": np.clip(tint, 0.6, 1.0).round(4).tolist()}
@@ -97,11 +105,16 @@ def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0
         if vivid:
             texture = vivid_texture(rng, TEXTURE_SIZE["object"])
         else:
-            texture = procedural_texture(rng, TEXTURE_SIZE["object"],
-                                         DARK_BRIGHTNESS if dark else DIFFUSE_BRIGHTNESS)
+            brightness = DIFFUSE_BRIGHTNESS
+            if dark:
+                top = DARK_BRIGHTNESS[1] if dark_brightness_max is None else rng.uniform(*dark_brightness_max)
+                brightness = (DARK_BRIGHTNESS[0], top)
+            texture = procedural_texture(rng, TEXTURE_SIZE["object"], brightness)
         appearance: dict[str, Any] = {"texture": texture}
         if dark:
             appearance["dark"] = True
+            if dark_ir_albedo is not None:
+                appearance["ir_albedo"] = round(float(rng.uniform(*dark_ir_albedo)), 4)
         if vivid:
             appearance["vivid"] = True
         if glossy_p > 0 and rng.uniform() < glossy_p:

@@ -69,6 +69,7 @@ class Renderer:
         self._instance_of_shape = np.zeros(table_size, np.int32)
         self._thin_plastic_shape = np.zeros(table_size, bool)  # shapes that hold a thin-walled plastic object
         self._neck_plane = _no_necks(table_size)  # per shape: (n, d) of its neck finish's half-space
+        self._ir_albedo = np.zeros(table_size, np.float32)  # per shape: the near-IR albedo its object adds
         self.slot_of_instance: dict[int, str] = {}
 
     # ---- scene construction -------------------------------------------------------------------------
@@ -165,6 +166,7 @@ class Renderer:
         self._instance_of_shape[:] = 0
         self._thin_plastic_shape[:] = False
         self._neck_plane = _no_necks(len(self._neck_plane))
+        self._ir_albedo[:] = 0
         by_id = {inst.id: inst for inst in scene.instances}
         for index, name in self.shape_names.items():
             for inst_id, slot in self.slot_of_instance.items():
@@ -172,6 +174,7 @@ class Renderer:
                     self._instance_of_shape[index] = inst_id
                     self._thin_plastic_shape[index] = bool(by_id[inst_id].shape.params.get("thin_plastic"))
                     self._neck_plane[index] = neck_plane(by_id[inst_id])
+                    self._ir_albedo[index] = by_id[inst_id].appearance.get("ir_albedo", 0.0)
 
     def _set_mesh(self, name: str, vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray | None = None):
         from .meshes import vertex_normals
@@ -287,6 +290,7 @@ class Renderer:
         self._ir_integrator.glass_scatter = mi.Float(scatter)
         self._ir_integrator.neck_plane = mi.Float(self._neck_plane.ravel())
         self._ir_integrator.neck_scatter = dr.opaque(mi.Float, glass_scatter if neck_scatter is None else neck_scatter)
+        self._ir_integrator.ir_albedo = mi.Float(self._ir_albedo)
         image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
                           seed=int(seed) & 0x7FFFFFFF)
         image = np.array(image, np.float32)[..., 0]

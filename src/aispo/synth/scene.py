@@ -70,6 +70,8 @@ class Recipe:
     log_distance: bool = False  # camera distance log-uniform (as many close views as far ones)
     look: CameraLook | None = None  # a sampled colour-camera pipeline; None: plain auto-exposure and sRGB
     dark_diffuse_p: float = 0.0  # chance that a diffuse object is near-black (IR-absorbing: holes, not glass)
+    dark_brightness_max: tuple[float, float] | None = None  # a dark object's channel top (None: DARK_BRIGHTNESS's)
+    dark_ir_albedo: tuple[float, float] | None = None  # near-IR albedo a dark object adds (None: none)
     glossy_diffuse_p: float = 0.0  # chance that a diffuse object has a glossy plastic finish
     vivid_diffuse_p: float = 0.0  # chance that a diffuse object that is not dark has one saturated colour
     thin_plastic_p: float = 0.0  # chance that a glassware object has clear plastic's thin walls (PET, PP)
@@ -148,6 +150,12 @@ RECIPES["varied-pet-shoulder"] = dataclasses.replace(RECIPES["varied-pet-finish"
 # saturated colour (`materials.vivid_texture`).
 RECIPES["varied-pet-vivid"] = dataclasses.replace(RECIPES["varied-pet-finish"], family_p=(0.4, 0.15, 0.45),
                                                   vivid_diffuse_p=0.5)
+# What is left of those false positives is dark grey (two black cases, a wallet, a geode: sRGB 48-64, 51-77 % of
+# their pixels with depth), called transparent with depth or without; the engine's dark objects are black (sRGB 7)
+# and lose half their depth. `varied-pet-vivid` with dark objects from black to dark grey, each with a near-IR
+# albedo of its own (materials.DARK_BRIGHTNESS).
+RECIPES["varied-pet-dark"] = dataclasses.replace(RECIPES["varied-pet-vivid"], dark_brightness_max=(0.06, 0.25),
+                                                 dark_ir_albedo=(0.0, 0.3))
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
@@ -281,7 +289,8 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
         used[material] += 1
         instances.append(Instance(len(instances) + 1, shape, material,
                                   materials.sample_appearance(rng, material, spec.dark_diffuse_p,
-                                                              spec.glossy_diffuse_p, spec.vivid_diffuse_p),
+                                                              spec.glossy_diffuse_p, spec.vivid_diffuse_p,
+                                                              spec.dark_brightness_max, spec.dark_ir_albedo),
                                   pose))
     return instances
 
