@@ -152,10 +152,11 @@ RECIPES["varied-pet-vivid"] = dataclasses.replace(RECIPES["varied-pet-finish"], 
                                                   vivid_diffuse_p=0.5)
 # What is left of those false positives is dark grey (two black cases, a wallet, a geode: sRGB 48-64, 51-77 % of
 # their pixels with depth), called transparent with depth or without; the engine's dark objects are black (sRGB 7)
-# and lose half their depth. `varied-pet-vivid` with dark objects from black to dark grey, each with a near-IR
-# albedo of its own (materials.DARK_BRIGHTNESS).
-RECIPES["varied-pet-dark"] = dataclasses.replace(RECIPES["varied-pet-vivid"], dark_brightness_max=(0.06, 0.25),
-                                                 dark_ir_albedo=(0.0, 0.3))
+# and lose half their depth, and the segmenter calls the real ones opaque only when they are darkened to that
+# (benchmarks/dark_objects.py). `varied-pet-vivid` with half of the diffuse objects dark, from black to mid grey,
+# each with a near-IR albedo of its own (materials.DARK_BRIGHTNESS).
+RECIPES["varied-pet-dark"] = dataclasses.replace(RECIPES["varied-pet-vivid"], dark_diffuse_p=0.5,
+                                                 dark_brightness_max=(0.06, 0.4), dark_ir_albedo=(0.0, 0.3))
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
