@@ -6,7 +6,8 @@
 Real side: every connected region of the segmenter's mask outside the true mask on the two ClearGrasp D435 frames
 (at least `--min-pixels` pixels, native resolution): its size, the share of its pixels with raw depth, its mean
 sRGB grey and the mean class probabilities there, and the transparent probability again with the region's colour
-(dilated by 7 px) scaled by each of `DARKENED` (0.15 takes a grey of 55 to the engine's black). Engine side, per
+(dilated by 7 px) scaled by each of `DARKENED` (0.15 takes a grey of 55 to the engine's black) and painted one flat
+grey of each of `FLAT_GREYS` (no texture, no colour: what is left is the region's place and depth). Engine side, per
 data set (`--frames` frames, evenly spaced): the same share and grey for its dark objects (`"dark": true` in the
 frame's appearance), its other diffuse objects and its transparent ones, with the quartiles of the share. Which
 look the engine never drew is then a number, not a guess.
@@ -32,6 +33,7 @@ from aispo.segment import MaskPredictor  # noqa: E402
 
 REAL = "cleargrasp:tests/testdata/cleargrasp-real-d435"
 DARKENED = (0.15, 0.3, 0.6)
+FLAT_GREYS = (20, 35, 55, 90, 140)
 
 
 def false_positive_regions(predictor: MaskPredictor, frame, min_pixels: int) -> list[dict]:
@@ -51,18 +53,20 @@ def false_positive_regions(predictor: MaskPredictor, frame, min_pixels: int) -> 
                         "grey": float(grey[region].mean()),
                         "transparent_probability": float(prediction.transparent[region].mean()),
                         "specular_probability": float(prediction.specular[region].mean()),
-                        "transparent_probability_darkened": darkened(predictor, frame, region)})
+                        "transparent_probability_darkened": repainted(predictor, frame, region, DARKENED, False),
+                        "transparent_probability_flat_grey": repainted(predictor, frame, region, FLAT_GREYS, True)})
     return sorted(regions, key=lambda r: -r["pixels"])
 
 
-def darkened(predictor: MaskPredictor, frame, region: np.ndarray) -> dict[str, float]:
-    """{scale: mean transparent probability over `region`} with the region's colour scaled (depth unchanged)."""
+def repainted(predictor: MaskPredictor, frame, region: np.ndarray, values, flat: bool) -> dict[str, float]:
+    """{value: mean transparent probability over `region`} with the region's colour (dilated by 7 px) scaled by
+    each value, or with `flat` painted that grey (the depth unchanged)."""
     around = cv2.dilate(region.astype(np.uint8), np.ones((15, 15), np.uint8)) > 0
     out = {}
-    for scale in DARKENED:
+    for value in values:
         rgb = frame.rgb.copy()
-        rgb[around] = (rgb[around] * scale).astype(np.uint8)
-        out[str(scale)] = float(predictor.predict(rgb, frame.raw_depth).transparent[region].mean())
+        rgb[around] = value if flat else (rgb[around] * value).astype(np.uint8)
+        out[str(value)] = float(predictor.predict(rgb, frame.raw_depth).transparent[region].mean())
     return out
 
 
@@ -116,7 +120,8 @@ def main(argv: list[str] | None = None) -> None:
         for r in found:
             print(f"{frame_id}: {r['pixels']} px at {r['centre_xy']}, {r['with_depth']:.0%} with depth, grey "
                   f"{r['grey']:.0f}, transparent {r['transparent_probability']:.2f}, darkened "
-                  + ", ".join(f"x{k} {v:.2f}" for k, v in r["transparent_probability_darkened"].items()))
+                  + ", ".join(f"x{k} {v:.2f}" for k, v in r["transparent_probability_darkened"].items()) + "; flat "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in r["transparent_probability_flat_grey"].items()))
     for spec, kinds in engine.items():
         for kind, s in kinds.items():
             if s["objects"]:
