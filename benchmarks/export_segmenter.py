@@ -7,6 +7,8 @@ Reads benchmarks/results/segmentation_eval.json (run `benchmarks/segmentation_ev
 first) for the card's numbers, so the card quotes what was measured on the bundled weights themselves. A candidate
 exported elsewhere (a folder for `AISPO_CHECKPOINTS`, to run the grasp table with it) names its own evaluation:
 `--out /tmp/candidate/segmenter-tiny-synth --evaluation benchmarks/results/sessionN/segmentation_eval_NAME.json`.
+`--flip-evaluation JSON` (a `segmentation_eval.py --flip-average` run of the same weights) adds the masks as
+`aispo complete` and `aispo segment` make them by default, averaged with the mirrored frame's.
 """
 
 from __future__ import annotations
@@ -49,13 +51,30 @@ def averaged(config) -> str:
     return f"; weights: {moving_average(config)}" if moving_average(config) else ""
 
 
-def card(info: dict, config, evaluation: dict) -> str:
+def kept_share(value: float | None) -> str:
+    return f"{value:.0%}" if value is not None else "AISPO has no MAE advantage over inpainting there, none to keep"
+
+
+def flipped_section(flipped: dict | None) -> str:
+    """The card's lines for the flip-averaged masks (the default of `aispo complete` and `aispo segment`)."""
+    if flipped is None:
+        return ""
+    rows = "\n".join(f"| {name} | {m['n']} | {m['iou']:.3f} | {m['boundary_f']:.3f} | "
+                     f"{kept_share(flipped['kept_advantage'].get(name))} |" for name, m in flipped["masks"].items())
+    return f"""
+Flip-averaged, as `aispo complete` and `aispo segment` run it by default (the class probabilities averaged with
+the mirrored frame's before the threshold; `--no-flip-average` for one pass), commit {flipped['commit'][:7]}:
+
+| frames | n | IoU | boundary F | advantage kept |
+|---|---:|---:|---:|---:|
+{rows}
+"""
+
+
+def card(info: dict, config, evaluation: dict, flipped: dict | None = None) -> str:
     masks = evaluation["masks"]
     rows = "\n".join(f"| {name} | {m['n']} | {m['iou']:.3f} | {m['boundary_f']:.3f} |" for name, m in masks.items())
-    kept = evaluation["kept_advantage"]
-    kept_lines = "\n".join(f"- {name}: {value:.0%}" if value is not None else
-                           f"- {name}: AISPO has no MAE advantage over inpainting there, none to keep"
-                           for name, value in kept.items())
+    kept_lines = "\n".join(f"- {name}: {kept_share(value)}" for name, value in evaluation["kept_advantage"].items())
     whole = []
     for name, methods in evaluation["depth"].items():
         mae = {r["method"]: r["all"]["mae"] * 1000 for r in methods if r.get("all")}
@@ -78,7 +97,7 @@ trained at {config.model.input.size[0]}x{config.model.input.size[1]} on the data
   `python benchmarks/segmenter_threshold.py` measures other thresholds for completion, docs/training-log.md).
 
 Measured by `python benchmarks/segmentation_eval.py` (commit {evaluation['commit'][:7]}, {evaluation['date'][:10]}),
-masks at native resolution:
+masks of one pass at native resolution:
 
 | frames | n | IoU | boundary F |
 |---|---:|---:|---:|
@@ -91,11 +110,22 @@ true one (above 100 %: AISPO's object MAE was lower with the predicted mask than
 Whole-image depth error (MAE over every pixel with ground truth) of AISPO given this mask, which also counts
 what a wrong mask costs on the pixels it marks by mistake:
 {whole_lines}
-
+{flipped_section(flipped)}
 Limits: trained on synthetic frames only; the real frames above are the only real masks the project has. On
 them the masks are far from the synthetic ones (see `docs/img/segmentation.png`): coloured opaque objects are
 marked, parts of clear bottles are missed. Give `--mask` (or `--sam2` weights) where the mask matters.
 """
+
+
+def measured(path: Path, model: Path, flip_average: bool) -> dict:
+    """A segmentation_eval.py result, checked to be of `model`'s weights and of one pass or flip-averaged masks."""
+    evaluation = json.loads(path.read_text())
+    if Path(evaluation["segmenter"]).resolve() != model.resolve():
+        sys.exit(f"{path} measured {evaluation['segmenter']}, not {model}: run "
+                 f"benchmarks/segmentation_eval.py --segmenter {model} first")
+    if bool(evaluation.get("flip_average")) != flip_average:
+        sys.exit(f"{path}: flip_average {bool(evaluation.get('flip_average'))}, expected {flip_average}")
+    return evaluation
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -104,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--evaluation", type=Path, default=EVAL,
                         help="the segmentation_eval.py JSON the card quotes (it must have measured these weights)")
+    parser.add_argument("--flip-evaluation", type=Path,
+                        help="a segmentation_eval.py --flip-average JSON of the same weights, for the card")
     parser.add_argument("--refresh-card", action="store_true",
                         help="rewrite --out's MODEL_CARD.md from its own files and the last evaluation of it")
     args = parser.parse_args(argv)
@@ -113,12 +145,10 @@ def main(argv: list[str] | None = None) -> int:
     kind, config, info = read_checkpoint_config(model)
     if kind != "segmenter":
         sys.exit(f"{model}: a '{kind}' checkpoint, not a segmenter")
-    evaluation = json.loads(args.evaluation.read_text())
-    if Path(evaluation["segmenter"]).resolve() != model.resolve():
-        sys.exit(f"{args.evaluation} measured {evaluation['segmenter']}, not {model}: run "
-                 f"benchmarks/segmentation_eval.py --segmenter {model} first")
+    evaluation = measured(args.evaluation, model, flip_average=False)
+    flipped = None if args.flip_evaluation is None else measured(args.flip_evaluation, model, flip_average=True)
     if args.refresh_card:
-        atomic.write_text(args.out / "MODEL_CARD.md", card(info, config, evaluation))
+        atomic.write_text(args.out / "MODEL_CARD.md", card(info, config, evaluation, flipped))
         print(f"rewrote {args.out / 'MODEL_CARD.md'}")
         return 0
     args.out.mkdir(parents=True, exist_ok=True)
@@ -126,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         with atomic.writing(args.out / name) as tmp:
             shutil.copyfile(model / name, tmp)
     export_onnx(args.out, args.out)
-    atomic.write_text(args.out / "MODEL_CARD.md", card(info, config, evaluation))
+    atomic.write_text(args.out / "MODEL_CARD.md", card(info, config, evaluation, flipped))
     print(f"bundled {model} -> {args.out}")
     return 0
 
