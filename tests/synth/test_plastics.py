@@ -129,3 +129,16 @@ def test_only_the_vivid_recipe_draws_vivid_objects():
 
     assert 0.2 < share("varied-pet-vivid") < 0.5  # 0.5 of the diffuse objects that are not dark (0.3)
     assert share("varied-pet-finish") == 0.0
+
+
+def test_the_plain_recipe_draws_untextured_unsaturated_objects():
+    diffuse = [i for seed in range(80) for i in scene.sample_scene(seed, "train", (64, 64), recipe="varied-pet-plain")
+               .instances if i.material == "diffuse"]
+    plain = [i for i in diffuse if i.appearance.get("plain")]
+    assert len(diffuse) > 60 and 0.12 < len(plain) / len(diffuse) < 0.4  # 0.7 * 0.7 * 0.5 = 0.245 of them
+    for inst in plain:
+        texture = inst.appearance["texture"]
+        assert texture.std(axis=(0, 1)).max() < 0.03 * texture.max()  # one colour, a faint mottle
+        assert np.median(_saturation(texture.reshape(-1, 3))) < 0.5  # linear: sRGB saturation 0.2 is ~0.45 here
+    assert not any(i.appearance.get("plain") for seed in range(40)
+                   for i in scene.sample_scene(seed, "train", (64, 64), recipe="varied-pet-dark").instances)

@@ -38,6 +38,12 @@ DARK_BRIGHTNESS = (0.01, 0.06)  # black plastic, rubber, dark cases: what an IR 
 # one, marked them as glass on the real frames.
 VIVID_SATURATION = (0.65, 1.0)
 VIVID_VALUE = (0.55, 1.0)
+# Plain plastics and painted surfaces (white cups, grey cases, beige boxes): one unsaturated colour, as untextured
+# as glass. The segmenter calls a real object glass as long as its raw depth rises from the table, whatever flat
+# grey it is painted, and opaque when it is striped (benchmarks/dark_objects.py): most engine opaque objects are
+# patterned, so a plain surface that stands up was glass to it.
+PLAIN_SATURATION = (0.0, 0.2)
+PLAIN_VALUE = (0.15, 0.95)
 
 
 def slot_names() -> list[tuple[str, str]]:
@@ -86,13 +92,13 @@ def slot_parameters(name: str, material: str) -> dict[str, Any]:
 def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0.0,
                       glossy_p: float = 0.0, vivid_p: float = 0.0,
                       dark_brightness_max: tuple[float, float] | None = None,
-                      dark_ir_albedo: tuple[float, float] | None = None) -> dict[str, Any]:
+                      dark_ir_albedo: tuple[float, float] | None = None, plain_p: float = 0.0) -> dict[str, Any]:
     """Per-scene values of one object's material: tint, roughness or texture. A diffuse object is dark with
     chance `dark_p` (texture channels in DARK_BRIGHTNESS, or up to a top drawn from `dark_brightness_max`; with
     `dark_ir_albedo`, an `ir_albedo` drawn there that its surface adds for the projector's light,
-    `ir_integrator`), else one vivid colour (`vivid_texture`)
-    with chance `vivid_p`, and glossy with chance `glossy_p` (then `finish` and a roughness `alpha`); at 0 and
-    None none of them draws a number, so recipes without them sample exactly as before."""
+    `ir_integrator`), else one vivid colour (`vivid_texture`) with chance `vivid_p`, else one unsaturated colour
+    (`plain_texture`) with chance `plain_p`, and glossy with chance `glossy_p` (then `finish` and a roughness
+    `alpha`); at 0 and None none of them draws a number, so recipes without them sample exactly as before."""
     if material == "transparent":
         tint = 1.0 - rng.uniform(0.0, 0.12) * rng.dirichlet(np.ones(3)) * 3
         return {"tint": np.clip(tint, 0.6, 1.0).round(4).tolist()}
@@ -102,8 +108,11 @@ def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0
     if material == "diffuse":
         dark = dark_p > 0 and rng.uniform() < dark_p
         vivid = not dark and vivid_p > 0 and rng.uniform() < vivid_p
+        plain = not dark and not vivid and plain_p > 0 and rng.uniform() < plain_p
         if vivid:
             texture = vivid_texture(rng, TEXTURE_SIZE["object"])
+        elif plain:
+            texture = plain_texture(rng, TEXTURE_SIZE["object"], PLAIN_SATURATION, PLAIN_VALUE)
         else:
             brightness = DIFFUSE_BRIGHTNESS
             if dark:
@@ -117,6 +126,8 @@ def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0
                 appearance["ir_albedo"] = round(float(rng.uniform(*dark_ir_albedo)), 4)
         if vivid:
             appearance["vivid"] = True
+        if plain:
+            appearance["plain"] = True
         if glossy_p > 0 and rng.uniform() < glossy_p:
             appearance.update(finish="glossy", alpha=round(float(rng.uniform(0.02, 0.3)), 4))
         return appearance
@@ -150,9 +161,15 @@ def procedural_texture(rng: np.random.Generator, size: int, brightness: tuple[fl
 
 
 def vivid_texture(rng: np.random.Generator, size: int) -> np.ndarray:
-    """One saturated colour (HSV hue uniform, saturation `VIVID_SATURATION`, value `VIVID_VALUE`, in sRGB) with
-    a faint mottle of 1-3 %, as moulded plastic has; (size, size, 3) float32 linear reflectance."""
-    hue, saturation, value = rng.uniform(0, 1), rng.uniform(*VIVID_SATURATION), rng.uniform(*VIVID_VALUE)
+    """One saturated colour (saturation `VIVID_SATURATION`, value `VIVID_VALUE`): `plain_texture`."""
+    return plain_texture(rng, size, VIVID_SATURATION, VIVID_VALUE)
+
+
+def plain_texture(rng: np.random.Generator, size: int, saturation: tuple[float, float],
+                  value: tuple[float, float]) -> np.ndarray:
+    """One colour (HSV hue uniform, saturation and value drawn in these ranges, in sRGB) with a faint mottle of
+    1-3 %, as moulded plastic has; (size, size, 3) float32 linear reflectance."""
+    hue, saturation, value = rng.uniform(0, 1), rng.uniform(*saturation), rng.uniform(*value)
     rgb = np.array(colorsys.hsv_to_rgb(hue, saturation, value))
     linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
     mottle = 1 + rng.uniform(0.01, 0.03) * _smooth_noise(rng, size, cells=size // 8)

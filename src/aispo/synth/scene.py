@@ -74,6 +74,7 @@ class Recipe:
     dark_ir_albedo: tuple[float, float] | None = None  # near-IR albedo a dark object adds (None: none)
     glossy_diffuse_p: float = 0.0  # chance that a diffuse object has a glossy plastic finish
     vivid_diffuse_p: float = 0.0  # chance that a diffuse object that is not dark has one saturated colour
+    plain_diffuse_p: float = 0.0  # chance that one neither dark nor vivid has one unsaturated colour
     thin_plastic_p: float = 0.0  # chance that a glassware object has clear plastic's thin walls (PET, PP)
     neck_finish: bool = False  # thin plastic bottles keep a thick neck finish, which scatters as glass does
     finish_shoulder: tuple[float, float] | None = None  # share of the shoulder the finish runs down (None: none)
@@ -157,6 +158,10 @@ RECIPES["varied-pet-vivid"] = dataclasses.replace(RECIPES["varied-pet-finish"], 
 # each with a near-IR albedo of its own (materials.DARK_BRIGHTNESS).
 RECIPES["varied-pet-dark"] = dataclasses.replace(RECIPES["varied-pet-vivid"], dark_diffuse_p=0.5,
                                                  dark_brightness_max=(0.06, 0.4), dark_ir_albedo=(0.0, 0.3))
+# `varied-pet-dark` with plain opaque objects (materials.PLAIN_SATURATION): of the diffuse ones 30 % dark, 21 %
+# vivid, 24.5 % one unsaturated colour, the rest patterned.
+RECIPES["varied-pet-plain"] = dataclasses.replace(RECIPES["varied-pet-dark"], dark_diffuse_p=0.3, vivid_diffuse_p=0.3,
+                                                  plain_diffuse_p=0.5)
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
@@ -291,7 +296,8 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
         instances.append(Instance(len(instances) + 1, shape, material,
                                   materials.sample_appearance(rng, material, spec.dark_diffuse_p,
                                                               spec.glossy_diffuse_p, spec.vivid_diffuse_p,
-                                                              spec.dark_brightness_max, spec.dark_ir_albedo),
+                                                              spec.dark_brightness_max, spec.dark_ir_albedo,
+                                                              spec.plain_diffuse_p),
                                   pose))
     return instances
 
