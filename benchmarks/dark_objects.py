@@ -7,7 +7,8 @@ Real side: every connected region of the segmenter's mask outside the true mask 
 (at least `--min-pixels` pixels, native resolution): its size, the share of its pixels with raw depth, its mean
 sRGB grey and the mean class probabilities there, and the transparent probability again with the region's colour
 (dilated by 7 px) scaled by each of `DARKENED` (0.15 takes a grey of 55 to the engine's black) and painted one flat
-grey of each of `FLAT_GREYS` (no texture, no colour: what is left is the region's place and depth). Engine side, per
+grey of each of `FLAT_GREYS` (no texture, no colour: what is left is the region's place and depth), and with its
+raw depth replaced by the table plane fitted around it (the object as a stain on the table). Engine side, per
 data set (`--frames` frames, evenly spaced): the same share and grey for its dark objects (`"dark": true` in the
 frame's appearance), its other diffuse objects and its transparent ones, with the quartiles of the share. Which
 look the engine never drew is then a number, not a guess.
@@ -54,7 +55,8 @@ def false_positive_regions(predictor: MaskPredictor, frame, min_pixels: int) -> 
                         "transparent_probability": float(prediction.transparent[region].mean()),
                         "specular_probability": float(prediction.specular[region].mean()),
                         "transparent_probability_darkened": repainted(predictor, frame, region, DARKENED, False),
-                        "transparent_probability_flat_grey": repainted(predictor, frame, region, FLAT_GREYS, True)})
+                        "transparent_probability_flat_grey": repainted(predictor, frame, region, FLAT_GREYS, True),
+                        "transparent_probability_depth_flattened": flattened(predictor, frame, region)})
     return sorted(regions, key=lambda r: -r["pixels"])
 
 
@@ -68,6 +70,19 @@ def repainted(predictor: MaskPredictor, frame, region: np.ndarray, values, flat:
         rgb[around] = value if flat else (rgb[around] * value).astype(np.uint8)
         out[str(value)] = float(predictor.predict(rgb, frame.raw_depth).transparent[region].mean())
     return out
+
+
+def flattened(predictor: MaskPredictor, frame, region: np.ndarray) -> float:
+    """Mean transparent probability over `region` with its raw depth (dilated by 7 px) replaced by the plane fitted
+    to the measured depth in a 30-pixel ring around it."""
+    around = cv2.dilate(region.astype(np.uint8), np.ones((15, 15), np.uint8)) > 0
+    ring = (cv2.dilate(around.astype(np.uint8), np.ones((61, 61), np.uint8)) > 0) & ~around & (frame.raw_depth > 0)
+    ys, xs = np.nonzero(ring)
+    a, b, c = np.linalg.lstsq(np.c_[xs, ys, np.ones_like(xs)], frame.raw_depth[ring], rcond=None)[0]
+    ys, xs = np.nonzero(around)
+    raw = frame.raw_depth.copy()
+    raw[ys, xs] = np.maximum(a * xs + b * ys + c, 0)
+    return float(predictor.predict(frame.rgb, raw).transparent[region].mean())
 
 
 def object_kind(frame, instance: int) -> str | None:
@@ -121,7 +136,8 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{frame_id}: {r['pixels']} px at {r['centre_xy']}, {r['with_depth']:.0%} with depth, grey "
                   f"{r['grey']:.0f}, transparent {r['transparent_probability']:.2f}, darkened "
                   + ", ".join(f"x{k} {v:.2f}" for k, v in r["transparent_probability_darkened"].items()) + "; flat "
-                  + ", ".join(f"{k} {v:.2f}" for k, v in r["transparent_probability_flat_grey"].items()))
+                  + ", ".join(f"{k} {v:.2f}" for k, v in r["transparent_probability_flat_grey"].items())
+                  + f"; depth flattened {r['transparent_probability_depth_flattened']:.2f}")
     for spec, kinds in engine.items():
         for kind, s in kinds.items():
             if s["objects"]:
