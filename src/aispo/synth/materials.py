@@ -30,7 +30,7 @@ DIFFUSE_BRIGHTNESS = (0.1, 0.85)  # per channel, of a diffuse object's two textu
 DARK_BRIGHTNESS = (0.01, 0.06)  # black plastic, rubber, dark cases: what an IR projector's dots vanish on
 # A recipe can draw that range's top per object and give dark objects a near-IR albedo of their own
 # (`Recipe.dark_brightness_max`, `Recipe.dark_ir_albedo`): on the real D435 frames the black cases, a wallet and
-# a geode are dark grey (sRGB 48-64 against the engine's black's 7) and keep depth on 51-77 % of their pixels;
+# a geode are dark grey (sRGB 48-64 against the engine's black's 6) and keep depth on 51-77 % of their pixels;
 # many black dyes reflect near-IR, carbon black does not.
 # Vivid plastics (bowls, cups, cases, toys): one saturated sRGB colour, hue anywhere, saturation and value drawn
 # here. DIFFUSE_BRIGHTNESS draws each linear channel from 0.1 up (sRGB 89 up), so no texture of the engine was
@@ -40,8 +40,8 @@ VIVID_SATURATION = (0.65, 1.0)
 VIVID_VALUE = (0.55, 1.0)
 # Plain plastics and painted surfaces (white cups, grey cases, beige boxes): one unsaturated colour, as untextured
 # as glass. The segmenter calls a real object glass as long as its raw depth rises from the table, whatever flat
-# grey it is painted, and opaque when it is striped (benchmarks/dark_objects.py): most engine opaque objects are
-# patterned, so a plain surface that stands up was glass to it.
+# grey it is painted (benchmarks/dark_objects.py), and most engine opaque objects are patterned: a plain surface
+# that stands up was rare among the opaque ones.
 PLAIN_SATURATION = (0.0, 0.2)
 PLAIN_VALUE = (0.15, 0.95)
 

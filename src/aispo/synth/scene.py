@@ -152,7 +152,7 @@ RECIPES["varied-pet-shoulder"] = dataclasses.replace(RECIPES["varied-pet-finish"
 RECIPES["varied-pet-vivid"] = dataclasses.replace(RECIPES["varied-pet-finish"], family_p=(0.4, 0.15, 0.45),
                                                   vivid_diffuse_p=0.5)
 # What is left of those false positives is dark grey (two black cases, a wallet, a geode: sRGB 48-64, 51-77 % of
-# their pixels with depth), called transparent with depth or without; the engine's dark objects are black (sRGB 7)
+# their pixels with depth), called transparent with depth or without; the engine's dark objects are black (sRGB 6)
 # and lose half their depth, and the segmenter calls the real ones opaque only when they are darkened to that
 # (benchmarks/dark_objects.py). `varied-pet-vivid` with half of the diffuse objects dark, from black to mid grey,
 # each with a near-IR albedo of its own (materials.DARK_BRIGHTNESS).
