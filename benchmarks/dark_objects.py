@@ -60,10 +60,15 @@ def false_positive_regions(predictor: MaskPredictor, frame, min_pixels: int) -> 
     return sorted(regions, key=lambda r: -r["pixels"])
 
 
+def dilated(region: np.ndarray, size: int) -> np.ndarray:
+    """(H, W) bool `region` grown by a square of `size` pixels (the edge pixels belong to the object too)."""
+    return cv2.dilate(region.astype(np.uint8), np.ones((size, size), np.uint8)) > 0
+
+
 def repainted(predictor: MaskPredictor, frame, region: np.ndarray, values, flat: bool) -> dict[str, float]:
     """{value: mean transparent probability over `region`} with the region's colour (dilated by 7 px) scaled by
     each value, or with `flat` painted that grey (the depth unchanged)."""
-    around = cv2.dilate(region.astype(np.uint8), np.ones((15, 15), np.uint8)) > 0
+    around = dilated(region, 15)
     out = {}
     for value in values:
         rgb = frame.rgb.copy()
@@ -75,8 +80,8 @@ def repainted(predictor: MaskPredictor, frame, region: np.ndarray, values, flat:
 def flattened(predictor: MaskPredictor, frame, region: np.ndarray) -> float:
     """Mean transparent probability over `region` with its raw depth (dilated by 7 px) replaced by the plane fitted
     to the measured depth in a 30-pixel ring around it."""
-    around = cv2.dilate(region.astype(np.uint8), np.ones((15, 15), np.uint8)) > 0
-    ring = (cv2.dilate(around.astype(np.uint8), np.ones((61, 61), np.uint8)) > 0) & ~around & (frame.raw_depth > 0)
+    around = dilated(region, 15)
+    ring = dilated(around, 61) & ~around & (frame.raw_depth > 0)
     ys, xs = np.nonzero(ring)
     a, b, c = np.linalg.lstsq(np.c_[xs, ys, np.ones_like(xs)], frame.raw_depth[ring], rcond=None)[0]
     ys, xs = np.nonzero(around)
