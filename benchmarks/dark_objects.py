@@ -10,8 +10,8 @@ sRGB grey and the mean class probabilities there, and the transparent probabilit
 grey of each of `FLAT_GREYS` (no texture, no colour: what is left is the region's place and depth), and with its
 raw depth replaced by the table plane fitted around it (the object as a stain on the table). Engine side, per
 data set (`--frames` frames, evenly spaced): the same share and grey for its dark objects (`"dark": true` in the
-frame's appearance), its other diffuse objects and its transparent ones, with the quartiles of the share. Which
-look the engine never drew is then a number, not a guess.
+frame's appearance), its plain ones (`"plain": true`), its other diffuse objects and its transparent ones, with
+the quartiles of the share. Which look the engine never drew is then a number, not a guess.
 """
 
 from __future__ import annotations
@@ -91,15 +91,16 @@ def flattened(predictor: MaskPredictor, frame, region: np.ndarray) -> float:
 
 
 def object_kind(frame, instance: int) -> str | None:
-    if frame.extra["params"][instance].get("dark"):
-        return "dark"
+    params = frame.extra["params"][instance]
+    if params.get("dark") or params.get("plain"):
+        return "dark" if params.get("dark") else "plain"
     return {"diffuse": "other diffuse", "transparent": "transparent"}.get(frame.material[instance])
 
 
 def engine_objects(spec: str, frames: int, min_pixels: int) -> dict[str, dict]:
     """Per kind of object: count, mean and quartiles of the share with raw depth, mean sRGB grey."""
     data = open_data_spec(spec, split="train")
-    rows: dict[str, list[tuple[float, float]]] = {"dark": [], "other diffuse": [], "transparent": []}
+    rows: dict[str, list[tuple[float, float]]] = {"dark": [], "plain": [], "other diffuse": [], "transparent": []}
     for index in np.linspace(0, len(data) - 1, min(frames, len(data))).astype(int):
         frame = data[int(index)]
         grey = frame.rgb.mean(axis=-1)
