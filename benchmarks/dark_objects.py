@@ -92,8 +92,9 @@ def flattened(predictor: MaskPredictor, frame, region: np.ndarray) -> float:
 
 def object_kind(frame, instance: int) -> str | None:
     params = frame.extra["params"][instance]
-    if params.get("dark") or params.get("plain"):
-        return "dark" if params.get("dark") else "plain"
+    for kind in ("dark", "plain"):
+        if params.get(kind):
+            return kind
     return {"diffuse": "other diffuse", "transparent": "transparent"}.get(frame.material[instance])
 
 

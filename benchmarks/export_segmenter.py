@@ -112,8 +112,9 @@ what a wrong mask costs on the pixels it marks by mistake:
 {whole_lines}
 {flipped_section(flipped)}
 Limits: trained on synthetic frames only; the real frames above are the only real masks the project has. On
-them the masks are far from the synthetic ones (see `docs/img/segmentation.png`): coloured opaque objects are
-marked, parts of clear bottles are missed. Give `--mask` (or `--sam2` weights) where the mask matters.
+them the masks are far from the synthetic ones (see `docs/img/segmentation.png`): plain opaque objects that stand
+up from the table are marked, dark ones most (`benchmarks/dark_objects.py`), parts of clear bottles are missed.
+Give `--mask` (or `--sam2` weights) where the mask matters.
 """
 
 

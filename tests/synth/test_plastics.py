@@ -67,10 +67,15 @@ def test_a_black_dye_bright_in_near_ir_keeps_its_depth_and_its_colour(box_frames
                   - ir_bright.gt_depth[box & (ir_bright.raw_depth > 0)]).mean() < 0.01  # its own surface, not a ghost
 
 
+def _diffuse_objects(recipe: str, scenes: int) -> list[scene.Instance]:
+    """The diffuse instances of the first `scenes` training scenes of `recipe`."""
+    return [i for seed in range(scenes) for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
+            if i.material == "diffuse"]
+
+
 def test_the_dark_recipe_draws_dark_grey_objects_with_a_near_ir_albedo():
     def dark_objects(recipe: str) -> list[scene.Instance]:
-        return [i for seed in range(80) for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
-                if i.appearance.get("dark")]
+        return [i for i in _diffuse_objects(recipe, 80) if i.appearance.get("dark")]
 
     dark = dark_objects("varied-pet-dark")
     brightness = np.array([i.appearance["texture"].mean() for i in dark])
@@ -83,8 +88,7 @@ def test_the_dark_recipe_draws_dark_grey_objects_with_a_near_ir_albedo():
 
 def test_only_the_plastics_recipe_draws_black_and_glossy_objects():
     def shares(recipe: str) -> tuple[float, float, int]:
-        diffuse = [i for seed in range(60) for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
-                   if i.material == "diffuse"]
+        diffuse = _diffuse_objects(recipe, 60)
         return (np.mean([i.appearance.get("dark", False) for i in diffuse]),
                 np.mean([i.appearance.get("finish") == "glossy" for i in diffuse]), len(diffuse))
 
@@ -123,22 +127,18 @@ def test_a_vivid_box_renders_saturated_and_keeps_its_depth(box_frames):
 
 def test_only_the_vivid_recipe_draws_vivid_objects():
     def share(recipe: str) -> float:
-        diffuse = [i for seed in range(60) for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
-                   if i.material == "diffuse"]
-        return float(np.mean([i.appearance.get("vivid", False) for i in diffuse]))
+        return float(np.mean([i.appearance.get("vivid", False) for i in _diffuse_objects(recipe, 60)]))
 
     assert 0.2 < share("varied-pet-vivid") < 0.5  # 0.5 of the diffuse objects that are not dark (0.3)
     assert share("varied-pet-finish") == 0.0
 
 
 def test_the_plain_recipe_draws_untextured_unsaturated_objects():
-    diffuse = [i for seed in range(80) for i in scene.sample_scene(seed, "train", (64, 64), recipe="varied-pet-plain")
-               .instances if i.material == "diffuse"]
+    diffuse = _diffuse_objects("varied-pet-plain", 80)
     plain = [i for i in diffuse if i.appearance.get("plain")]
     assert len(diffuse) > 60 and 0.12 < len(plain) / len(diffuse) < 0.4  # 0.7 * 0.7 * 0.5 = 0.245 of them
     for inst in plain:
         texture = inst.appearance["texture"]
         assert texture.std(axis=(0, 1)).max() < 0.03 * texture.max()  # one colour, a faint mottle
         assert np.median(_saturation(texture.reshape(-1, 3))) < 0.5  # linear: sRGB saturation 0.2 is ~0.45 here
-    assert not any(i.appearance.get("plain") for seed in range(40)
-                   for i in scene.sample_scene(seed, "train", (64, 64), recipe="varied-pet-dark").instances)
+    assert not any(i.appearance.get("plain") for i in _diffuse_objects("varied-pet-dark", 40))

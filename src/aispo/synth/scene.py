@@ -294,10 +294,10 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
         placed.append((xy, footprint))
         used[material] += 1
         instances.append(Instance(len(instances) + 1, shape, material,
-                                  materials.sample_appearance(rng, material, spec.dark_diffuse_p,
-                                                              spec.glossy_diffuse_p, spec.vivid_diffuse_p,
-                                                              spec.dark_brightness_max, spec.dark_ir_albedo,
-                                                              spec.plain_diffuse_p),
+                                  materials.sample_appearance(
+                                      rng, material, dark_p=spec.dark_diffuse_p, glossy_p=spec.glossy_diffuse_p,
+                                      vivid_p=spec.vivid_diffuse_p, dark_brightness_max=spec.dark_brightness_max,
+                                      dark_ir_albedo=spec.dark_ir_albedo, plain_p=spec.plain_diffuse_p),
                                   pose))
     return instances
 
