@@ -42,6 +42,25 @@ def test_bad_resolution_is_refused(tmp_path, capsys):
     assert "32..2048" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("value", ["-1", "8,0", "8,-1", "eight", "8,x"])
+def test_bad_edge_holes_are_refused(value, tmp_path, capsys):
+    with pytest.raises(SystemExit) as err:
+        main(["synth", "--out", str(tmp_path / "o"), "--n", "1", f"--edge-holes={value}"])
+    assert err.value.code == 2
+    assert f"argument --edge-holes: expected PX or PX,JUMP with PX >= 0 IR pixels and JUMP > 0, got {value!r}" \
+        in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_edge_holes_take_a_width_and_an_optional_jump():
+    from aispo.cli.synth import _edge_holes
+    from aispo.synth.sensor import StereoConfig
+
+    assert _edge_holes("8,1") == (8, 1.0)
+    assert _edge_holes("6") == (6, StereoConfig().edge_jump)
+    assert _edge_holes("0") == (0, StereoConfig().edge_jump)
+
+
 def test_unwritable_out_gives_a_clear_error(tmp_path, capsys):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")

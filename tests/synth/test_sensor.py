@@ -64,3 +64,40 @@ def test_exposure_is_shared_and_8_bit():
     assert a.dtype == b.dtype == np.uint8
     assert 200 < np.percentile(a, 99.5) < 256
     assert abs(b.mean() / a.mean() - 0.5) < 0.05  # one exposure for both images
+
+
+def test_edge_holes_follow_depth_steps_only():
+    """`discontinuity` marks a band `radius` wide along a disparity step larger than `jump`, nothing on the planes
+    either side nor at a smaller step; stereo_depth leaves those pixels empty when `edge_px` > 0."""
+    disparity = np.full((20, 40), 10.0, np.float32)
+    disparity[:, 20:] = 11.5  # a 1.5-pixel step between columns 19 and 20
+    valid = np.ones_like(disparity, bool)
+    band = sensor.discontinuity(disparity, valid, jump=1.0, radius=8)
+    columns = np.flatnonzero(band.any(axis=0))
+    assert band.all(axis=0)[columns].all()  # whole columns: the step runs top to bottom
+    assert columns.min() >= 19 - 4 and columns.max() <= 20 + 4 and len(columns) >= 8
+    assert not sensor.discontinuity(disparity, valid, jump=2.0, radius=8).any()  # the step is below that jump
+    assert not sensor.discontinuity(np.full_like(disparity, 10.0), valid, jump=1.0, radius=8).any()
+
+
+def test_stereo_depth_drops_a_band_at_a_depth_edge():
+    """A box edge (0.6 m against a 0.8 m wall behind: a 2-pixel step in IR disparity) matched by real SGBM: with
+    edge holes on, the pixels next to the edge go missing and the planes keep their depth."""
+    cam, rig = _rig()
+    h, w = rig.size
+    pattern = sensor.projector_pattern(0, 2 * w, int(0.15 * w * w))
+    left = (pattern[:h, :w] * 200 + 20).astype(np.float32)
+    edge = rig.pad + (w - rig.pad) // 2  # in IR columns of the padded image
+    far, near = rig.K[0, 0] * 0.05 / 0.8, rig.K[0, 0] * 0.05 / 0.6
+    # right(u) = left(u + d): the box (columns >= edge on the left image) hides the wall from u = edge - near on
+    columns = np.arange(w, dtype=np.float32)
+    xs = columns + np.where(columns < edge - near, far, near)
+    right = np.stack([np.interp(xs, columns, row) for row in left])
+    left8, right8 = (np.clip(image, 0, 255).astype(np.uint8) for image in (left, right))
+    plain = sensor.stereo_depth(left8, right8, rig, sensor.StereoConfig(), cam.size)
+    holed = sensor.stereo_depth(left8, right8, rig, sensor.StereoConfig(edge_px=8, edge_jump=1.0), cam.size)
+    column = (edge - rig.pad) // sensor.StereoConfig().ir_scale  # the edge in output columns
+    at_edge, away = slice(column - 2, column + 2), np.r_[4:column - 6, column + 6:cam.size[1] - 4]
+    assert (plain[:, at_edge] > 0).mean() > 0.9
+    assert (holed[:, at_edge] > 0).mean() < 0.5  # measured 0.33: the step is found on most rows
+    assert (holed[:, away] > 0).mean() > 0.85 and (holed[:, away] > 0).mean() >= (plain[:, away] > 0).mean() - 0.02

@@ -42,6 +42,19 @@ def _albedo_range(text: str) -> tuple[float, float]:
     return values[0], values[-1]
 
 
+def _edge_holes(text: str) -> tuple[int, float]:
+    from ..synth.sensor import StereoConfig
+
+    width, _, jump = text.partition(",")
+    try:
+        px, step = int(width), float(jump) if jump else StereoConfig().edge_jump
+    except ValueError:
+        px, step = -1, 0.0
+    if px < 0 or not step > 0:
+        raise argparse.ArgumentTypeError(f"expected PX or PX,JUMP with PX >= 0 IR pixels and JUMP > 0, got {text!r}")
+    return px, step
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..synth.generate import RunSettings
     from ..synth.sensor import StereoConfig
@@ -81,6 +94,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--neck-scatter", type=_albedo_range, default=None, metavar="LO[,HI]",
                         help="the same for the thick neck finishes of --scenes varied-pet-finish bottles (default: as "
                              "--glass-scatter)")
+    parser.add_argument("--edge-holes", type=_edge_holes, default=(stereo.edge_px, stereo.edge_jump),
+                        metavar="PX[,JUMP]",
+                        help="holes PX IR pixels wide along depth edges (disparity steps of more than JUMP IR pixels, "
+                             f"default {stereo.edge_jump:g}), as camera firmware drops matches whose window straddles "
+                             "an edge; 8,1 gives opaque objects' rims the holes of the real D435 frames "
+                             "(docs/data-engine.md; default 0: off)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
     parser.add_argument("--scenes", choices=sorted(RECIPES), default=run.scenes,
                         help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
@@ -100,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
                            stereo=dataclasses.replace(StereoConfig(), ir_spp=args.ir_spp, sgbm_mode=args.sgbm,
                                                       glass_scatter=args.glass_scatter,
                                                       thin_plastic_scatter=args.thin_plastic_scatter,
-                                                      neck_scatter=args.neck_scatter))
+                                                      neck_scatter=args.neck_scatter,
+                                                      edge_px=args.edge_holes[0], edge_jump=args.edge_holes[1]))
     try:
         if args.merge:
             path = merge(args.out, args.n, settings, args.merge)

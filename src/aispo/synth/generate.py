@@ -73,6 +73,9 @@ class RunSettings:
             if bounds is not None and not 0 <= bounds[0] <= bounds[1] <= 1:
                 raise ValueError(f"{name.replace('_', ' ')} range must satisfy 0 <= low <= high <= 1, "
                                  f"got {bounds[0]}, {bounds[1]}")
+        if self.stereo.edge_px < 0 or not self.stereo.edge_jump > 0:
+            raise ValueError(f"edge holes must be >= 0 IR pixels wide at disparity steps > 0, got "
+                             f"{self.stereo.edge_px} px at {self.stereo.edge_jump}")
         if self.stereo.sgbm_mode not in ("sgbm", "3way"):
             raise ValueError(f"unknown SGBM mode {self.stereo.sgbm_mode!r}; expected sgbm or 3way")
         if not 0 <= self.seed < 2 ** 32:
