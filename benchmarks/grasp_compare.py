@@ -24,25 +24,19 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
+from method_runs import named_value  # noqa: E402
 
 from aispo.grasp.analysis import failure_table  # noqa: E402
 from aispo.grasp.bench import format_summary, read_records, summarize  # noqa: E402
 
 
-def _labelled_value(text: str, what: str) -> tuple[str, str]:
-    label, sep, value = text.partition("=")
-    if not sep or not label or not value:
-        raise argparse.ArgumentTypeError(f"expected LABEL={what}, got {text!r}")
-    return label, value
-
-
 def _trials_spec(text: str) -> tuple[str, Path]:
-    label, path = _labelled_value(text, "TRIALS.jsonl")
+    label, path = named_value(text, "TRIALS.jsonl")
     return label, Path(path)
 
 
 def _method_spec(text: str) -> tuple[str, str]:
-    return _labelled_value(text, "METHOD")
+    return named_value(text, "METHOD")
 
 
 def labelled(runs: list[tuple[str, Path]], method: str, method_of: dict[str, str] | None = None) -> list[dict]:

@@ -27,7 +27,8 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
 from frames import REAL_D435  # noqa: E402
-from real_error_bands import _named_path, object_bands  # noqa: E402
+from method_runs import named_path  # noqa: E402
+from real_error_bands import object_bands  # noqa: E402
 
 from aispo import preprocess  # noqa: E402
 from aispo.data import open_dataset  # noqa: E402
@@ -95,7 +96,7 @@ def measure(models: list[tuple[str, Path]]) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--model", type=_named_path, action="append", default=None,
+    parser.add_argument("--model", type=named_path, action="append", default=None,
                         help="NAME=DIR, repeatable (default: the bundled model)")
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "input_sensitivity.json")
     args = parser.parse_args(argv)

@@ -1,5 +1,6 @@
-"""What the per-method benchmark scripts share: `--data/--split/--method NAME=METHOD[:CHECKPOINT]` and the loop that
-runs each named method over the frames (outline_eval.py, object_errors.py)."""
+"""What the per-method benchmark scripts share: `--data/--split/--method NAME=METHOD[:CHECKPOINT]`, the loop that
+runs each named method over the frames (outline_eval.py, object_errors.py), and the NAME=VALUE arguments of the
+others (`named_value`, `named_path`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,19 @@ from collections.abc import Callable
 from pathlib import Path
 
 from aispo.methods import get_method
+
+
+def named_value(text: str, what: str) -> tuple[str, str]:
+    """NAME=VALUE as (name, value); argparse's error names what VALUE stands for when either part is missing."""
+    name, sep, value = text.partition("=")
+    if not sep or not name or not value:
+        raise argparse.ArgumentTypeError(f"expected NAME={what}, got {text!r}")
+    return name, value
+
+
+def named_path(text: str) -> tuple[str, Path]:
+    name, path = named_value(text, "PATH")
+    return name, Path(path)
 
 
 def method_spec(text: str) -> tuple[str, str, Path | None]:

@@ -27,28 +27,27 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import record  # noqa: E402
+from method_runs import named_path  # noqa: E402
 from onnx_int8 import real_scores, timings, variant_folders  # noqa: E402
 
 from aispo import atomic  # noqa: E402
 from aispo.checkpoint import read_checkpoint_config  # noqa: E402
 
 
-def named_models(specs: list[str]) -> dict[str, Path]:
-    models = {}
-    for spec in specs:
-        name, sep, path = spec.partition("=")
-        if not sep or not name or not Path(path).is_file():
-            raise SystemExit(f"--model {spec!r}: expected NAME=PATH to an .onnx file")
-        models[name] = Path(path)
+def named_models(specs: list[tuple[str, Path]]) -> dict[str, Path]:
+    models = dict(specs)
+    for name, path in models.items():
+        if not path.is_file():
+            raise SystemExit(f"--model {name}={path}: no such .onnx file")
     if len(models) < 2:
-        raise SystemExit("give at least two --model NAME=PATH")
+        raise SystemExit("give at least two --model NAME=PATH with different names")
     return models
 
 
 def timed_in_fresh_processes(args: argparse.Namespace, processes: int) -> list[dict]:
     """One `--child` run of this script per process, each timing every model; their parsed results."""
     command = [sys.executable, __file__, "--child", "--config", str(args.config), "--runs", str(args.runs)]
-    command += [arg for spec in args.model for arg in ("--model", spec)]
+    command += [arg for name, path in args.model for arg in ("--model", f"{name}={path}")]
     runs = []
     for i in range(processes):
         done = subprocess.run(command, check=True, capture_output=True, text=True)
@@ -75,7 +74,8 @@ def summary(runs: list[dict]) -> dict[str, dict]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--model", action="append", required=True, help="NAME=PATH of an .onnx file (repeat)")
+    parser.add_argument("--model", type=named_path, action="append", required=True,
+                        help="NAME=PATH of an .onnx file (repeat)")
     parser.add_argument("--config", type=Path, default=REPO / "src" / "aispo" / "checkpoints" / "aispo-tiny-synth",
                         help="checkpoint folder whose config.json the models run with")
     parser.add_argument("--processes", type=int, default=6)

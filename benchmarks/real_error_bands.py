@@ -23,6 +23,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 from frames import REAL_D435
+from method_runs import named_path
 
 from aispo import atomic
 from aispo.config import GlassReturnsConfig, load_config
@@ -34,13 +35,6 @@ from aispo.runtime import git_commit, machine_info
 REPO = Path(__file__).resolve().parents[1]
 MIN_PIXELS = 500
 UPRIGHT_VESSELS = ("bottle", "jar", "cup", "tumbler", "wine_glass")  # the kinds of the real frames' objects
-
-
-def _named_path(text: str) -> tuple[str, Path]:
-    name, sep, path = text.partition("=")
-    if not sep or not name or not path:
-        raise argparse.ArgumentTypeError(f"expected NAME=PATH such as v6=checkpoints/aispo-tiny-synth, got {text!r}")
-    return name, Path(path)
 
 
 def object_bands(gt: np.ndarray, mask: np.ndarray, bands: int) -> list[tuple[np.ndarray, list[np.ndarray]]]:
@@ -137,7 +131,7 @@ def synthetic_profile(root: Path, bands: int, max_frames: int, glass: GlassRetur
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--model", type=_named_path, action="append",
+    parser.add_argument("--model", type=named_path, action="append",
                         help="NAME=PATH of an AISPO checkpoint or run model (repeatable; default the bundled one)")
     parser.add_argument("--bands", type=int, default=8)
     parser.add_argument("--synthetic", type=Path, help="engine data folder whose val split to profile too")
