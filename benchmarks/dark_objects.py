@@ -8,7 +8,8 @@ Real side: every connected region of the segmenter's mask outside the true mask 
 sRGB grey and the mean class probabilities there, and the transparent probability again with the region's colour
 (dilated by 7 px) scaled by each of `DARKENED` (0.15 takes a grey of 55 to the engine's black) and painted one flat
 grey of each of `FLAT_GREYS` (no texture, no colour: what is left is the region's place and depth), and with its
-raw depth replaced by the table plane fitted around it (the object as a stain on the table). Engine side, per
+raw depth replaced by the table plane fitted around it (the object as a stain on the table), and with the raw
+depth's holes filled in its rim (5 pixels either side of its outline, at 320 wide) or inside it. Engine side, per
 data set (`--frames` frames, evenly spaced): the same share and grey for its dark objects (`"dark": true` in the
 frame's appearance), its plain ones (`"plain": true`), its other diffuse objects and its transparent ones, with
 the quartiles of the share. Which look the engine never drew is then a number, not a guess.
@@ -28,6 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
+from rim_holes import bands  # noqa: E402
 
 from aispo.data import open_data_spec  # noqa: E402
 from aispo.segment import MaskPredictor  # noqa: E402
@@ -56,7 +58,9 @@ def false_positive_regions(predictor: MaskPredictor, frame, min_pixels: int) -> 
                         "specular_probability": float(prediction.specular[region].mean()),
                         "transparent_probability_darkened": repainted(predictor, frame, region, DARKENED, False),
                         "transparent_probability_flat_grey": repainted(predictor, frame, region, FLAT_GREYS, True),
-                        "transparent_probability_depth_flattened": flattened(predictor, frame, region)})
+                        "transparent_probability_depth_flattened": flattened(predictor, frame, region),
+                        **{f"transparent_probability_{part}_holes_filled": holes_filled(predictor, frame, region, part)
+                           for part in ("rim", "interior")}})
     return sorted(regions, key=lambda r: -r["pixels"])
 
 
@@ -87,6 +91,19 @@ def flattened(predictor: MaskPredictor, frame, region: np.ndarray) -> float:
     ys, xs = np.nonzero(around)
     raw = frame.raw_depth.copy()
     raw[ys, xs] = np.maximum(a * xs + b * ys + c, 0)
+    return float(predictor.predict(frame.rgb, raw).transparent[region].mean())
+
+
+def holes_filled(predictor: MaskPredictor, frame, region: np.ndarray, part: str) -> float:
+    """Mean transparent probability over `region` with the raw depth's holes filled (OpenCV's Navier-Stokes
+    inpainting of the depth around them) in one part of it: "rim", the bands 5 pixels (at 320 wide) either side
+    of its outline, or "interior", the rest of it."""
+    width = max(1, round(5 * frame.rgb.shape[1] / 320))
+    inner, outer, interior = bands(region, frame.mask, width)
+    holes = (inner | outer if part == "rim" else interior) & (frame.raw_depth <= 0)
+    millimetres = np.clip(frame.raw_depth * 1000, 0, 65535).astype(np.uint16)
+    filled = cv2.inpaint(millimetres, holes.astype(np.uint8), 5, cv2.INPAINT_NS).astype(np.float32) / 1000
+    raw = np.where(holes, filled, frame.raw_depth)
     return float(predictor.predict(frame.rgb, raw).transparent[region].mean())
 
 
@@ -144,7 +161,9 @@ def main(argv: list[str] | None = None) -> None:
                   f"{r['grey']:.0f}, transparent {r['transparent_probability']:.2f}, darkened "
                   + ", ".join(f"x{k} {v:.2f}" for k, v in r["transparent_probability_darkened"].items()) + "; flat "
                   + ", ".join(f"{k} {v:.2f}" for k, v in r["transparent_probability_flat_grey"].items())
-                  + f"; depth flattened {r['transparent_probability_depth_flattened']:.2f}")
+                  + f"; depth flattened {r['transparent_probability_depth_flattened']:.2f}; holes filled in the "
+                  f"rim {r['transparent_probability_rim_holes_filled']:.2f}, inside "
+                  f"{r['transparent_probability_interior_holes_filled']:.2f}")
     for spec, kinds in engine.items():
         for kind, s in kinds.items():
             if s["objects"]:
