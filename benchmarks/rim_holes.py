@@ -81,18 +81,21 @@ def real_objects(spec: str, band: float) -> list[dict]:
     return rows
 
 
-def engine_objects(spec: str, frames: int, band: float, min_pixels: int) -> dict[str, list[dict]]:
+def engine_objects(spec: str, frames: int, band: float, min_pixels: int) -> tuple[dict[str, list[dict]], float]:
+    """Per material, each object's `missing_shares`; and the mean share missing on the background (table, walls)."""
     data = open_data_spec(spec, split="train")
     rows: dict[str, list[dict]] = {"diffuse": [], "transparent": []}
+    background = []
     for index in np.linspace(0, len(data) - 1, min(frames, len(data))).astype(int):
         frame = data[int(index)]
+        background.append(float((frame.raw_depth[frame.instances == 0] <= 0).mean()))
         width = max(1, round(band * frame.rgb.shape[1] / 320))
         for instance, material in frame.material.items():
             mask = frame.instances == instance
             if material in rows and mask.sum() >= min_pixels:
                 others = (frame.instances > 0) & ~mask
                 rows[material].append(missing_shares(frame.raw_depth, mask, others, width))
-    return rows
+    return rows, float(np.mean(background))
 
 
 def summary(rows: list[dict]) -> dict:
@@ -117,9 +120,11 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     load = os.getloadavg()
     real = real_objects(args.real, args.band)
-    engine = {spec: {material: summary(rows) for material, rows in
-                     engine_objects(spec, args.frames, args.band, args.min_object_pixels).items()}
-              for spec in args.data}
+    engine = {}
+    for spec in args.data:
+        rows, background = engine_objects(spec, args.frames, args.band, args.min_object_pixels)
+        engine[spec] = {**{material: summary(found) for material, found in rows.items()},
+                        "background_missing": background}
     print("missing raw depth: inner rim / outer rim / interior")
     for r in real:
         print(f"real {r['frame']} {r['object']} ({r['pixels']} px): "
@@ -127,6 +132,9 @@ def main(argv: list[str] | None = None) -> None:
     real_summary = summary(real)
     for spec, materials in {"real opaque": {"opaque": real_summary}, **engine}.items():
         for material, s in materials.items():
+            if material == "background_missing":
+                print(f"{spec} background: {s:.0%} missing")
+                continue
             print(f"{spec} {material} ({s['objects']} objects): "
                   + " / ".join(f"{s[k]['mean']:.0%}" for k in ("inner_rim", "outer_rim", "interior") if k in s))
     publish(record("rim_holes", load, real=args.real, band_px_at_320=args.band, real_objects=real,
