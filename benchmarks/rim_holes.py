@@ -10,9 +10,9 @@ transparent objects. Engine side: every diffuse object (and, for comparison, eve
 `--min-object-pixels` on `--frames` evenly spaced frames of each data set. For each object: the share of pixels
 without raw depth in the band `--band` pixels wide inside its outline, in the band as wide outside it (other
 objects left out) and in the interior; the band is in pixels of a 320-pixel-wide frame, scaled to each frame's
-width. The segmenter read rim holes as glass on the real frames (filling the real rims' holes turns its false
-positives off, docs/training-log.md, session 37), so where the engine's opaque rims keep their depth and the real
-ones do not is the number this measures.
+width. The segmenter reads rim holes as glass on the real frames (filling the real rims' holes turns its false
+positives off: `dark_objects.py`, docs/training-log.md, session 37), so how much depth rims lose on each side of
+the outline, opaque against transparent and engine against real, is what this compares.
 """
 
 from __future__ import annotations
@@ -50,7 +50,8 @@ def bands(mask: np.ndarray, others: np.ndarray, width: int) -> tuple[np.ndarray,
     return mask & ~interior, grown & ~mask & ~others, interior
 
 
-def missing_shares(raw_depth: np.ndarray, mask: np.ndarray, others: np.ndarray, width: int) -> dict[str, float]:
+def missing_shares(raw_depth: np.ndarray, mask: np.ndarray, others: np.ndarray,
+                   width: int) -> dict[str, float | None]:
     """The share of pixels without raw depth in each of `bands` (None for an empty one)."""
     names = ("inner_rim", "outer_rim", "interior")
     return {name: float((raw_depth[part] <= 0).mean()) if part.any() else None
@@ -75,7 +76,10 @@ def real_objects(spec: str, band: float) -> list[dict]:
         boxes = OPAQUE_BOXES.get(str(frame.source["id"]), {})
         cut = {name: grabcut(frame.rgb, box) & ~frame.mask for name, box in boxes.items()}
         for name, mask in cut.items():
-            others = frame.mask | np.any([m for other, m in cut.items() if other != name] or [np.zeros_like(mask)], 0)
+            others = frame.mask.copy()  # the glass and the other opaque objects stay out of the outer band
+            for other, their_mask in cut.items():
+                if other != name:
+                    others |= their_mask
             rows.append({"frame": str(frame.source["id"]), "object": name, "pixels": int(mask.sum()),
                          **missing_shares(frame.raw_depth, mask, others, width)})
     return rows
@@ -125,18 +129,21 @@ def main(argv: list[str] | None = None) -> None:
         rows, background = engine_objects(spec, args.frames, args.band, args.min_object_pixels)
         engine[spec] = {**{material: summary(found) for material, found in rows.items()},
                         "background_missing": background}
+    parts = ("inner_rim", "outer_rim", "interior")
     print("missing raw depth: inner rim / outer rim / interior")
     for r in real:
         print(f"real {r['frame']} {r['object']} ({r['pixels']} px): "
-              + " / ".join("-" if r[k] is None else f"{r[k]:.0%}" for k in ("inner_rim", "outer_rim", "interior")))
+              + " / ".join("-" if r[k] is None else f"{r[k]:.0%}" for k in parts))
     real_summary = summary(real)
-    for spec, materials in {"real opaque": {"opaque": real_summary}, **engine}.items():
-        for material, s in materials.items():
-            if material == "background_missing":
-                print(f"{spec} background: {s:.0%} missing")
-                continue
-            print(f"{spec} {material} ({s['objects']} objects): "
-                  + " / ".join(f"{s[k]['mean']:.0%}" for k in ("inner_rim", "outer_rim", "interior") if k in s))
+
+    def means(s: dict) -> str:
+        return f"({s['objects']} objects): " + " / ".join(f"{s[k]['mean']:.0%}" for k in parts if k in s)
+
+    print("real opaque " + means(real_summary))
+    for spec, found in engine.items():
+        for material in ("diffuse", "transparent"):
+            print(f"{spec} {material} " + means(found[material]))
+        print(f"{spec} background: {found['background_missing']:.0%} missing")
     publish(record("rim_holes", load, real=args.real, band_px_at_320=args.band, real_objects=real,
                    real_summary=real_summary, engine=engine, frames=args.frames), args.json)
 

@@ -68,7 +68,7 @@ def test_exposure_is_shared_and_8_bit():
 
 def test_edge_holes_follow_depth_steps_only():
     """`discontinuity` marks a band `radius` wide along a disparity step larger than `jump`, nothing on the planes
-    either side nor at a smaller step; stereo_depth leaves those pixels empty when `edge_px` > 0."""
+    either side, nothing at a step below `jump`."""
     disparity = np.full((20, 40), 10.0, np.float32)
     disparity[:, 20:] = 11.5  # a 1.5-pixel step between columns 19 and 20
     valid = np.ones_like(disparity, bool)

@@ -98,8 +98,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar="PX[,JUMP]",
                         help="holes PX IR pixels wide along depth edges (disparity steps of more than JUMP IR pixels, "
                              f"default {stereo.edge_jump:g}), as camera firmware drops matches whose window straddles "
-                             "an edge; 8,1 gives opaque objects' rims the holes of the real D435 frames "
-                             "(docs/data-engine.md; default 0: off)")
+                             "an edge; at 8,1 opaque rims lose as much depth as on the real D435 frames or more "
+                             "(docs/data-engine.md, Rim holes; default 0: off)")
     parser.add_argument("--ir", action="store_true", help="also save the 8-bit IR stereo pair")
     parser.add_argument("--scenes", choices=sorted(RECIPES), default=run.scenes,
                         help="scene recipe: varied (training, default: 1-12 objects, 0.25-1.5 m, 25-90 degrees, "
