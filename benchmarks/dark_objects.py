@@ -31,6 +31,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from doc_sections import publish, record  # noqa: E402
 from rim_holes import bands  # noqa: E402
 
+from aispo.baselines.inpaint import inpaint_depth  # noqa: E402
 from aispo.data import open_data_spec  # noqa: E402
 from aispo.segment import MaskPredictor  # noqa: E402
 
@@ -95,15 +96,14 @@ def flattened(predictor: MaskPredictor, frame, region: np.ndarray) -> float:
 
 
 def holes_filled(predictor: MaskPredictor, frame, region: np.ndarray, part: str) -> float:
-    """Mean transparent probability over `region` with the raw depth's holes filled (OpenCV's Navier-Stokes
-    inpainting of the depth around them) in one part of it: "rim", the bands 5 pixels (at 320 wide) either side
+    """Mean transparent probability over `region` with the raw depth's holes filled (`inpaint_depth`, OpenCV's
+    Navier-Stokes inpainting) in one part of it: "rim", the bands 5 pixels (at 320 wide) either side
     of its outline, or "interior", the rest of it."""
     width = max(1, round(5 * frame.rgb.shape[1] / 320))
     inner, outer, interior = bands(region, frame.mask, width)
     holes = (inner | outer if part == "rim" else interior) & (frame.raw_depth <= 0)
-    millimetres = np.clip(frame.raw_depth * 1000, 0, 65535).astype(np.uint16)
-    filled = cv2.inpaint(millimetres, holes.astype(np.uint8), 5, cv2.INPAINT_NS).astype(np.float32) / 1000
-    raw = np.where(holes, filled, frame.raw_depth)
+    # every hole filled from the measured depth (the other holes are no source of zeros), then only this part's kept
+    raw = np.where(holes, inpaint_depth(frame.raw_depth), frame.raw_depth)
     return float(predictor.predict(frame.rgb, raw).transparent[region].mean())
 
 
