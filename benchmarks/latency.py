@@ -7,7 +7,8 @@ Each row: preset x backend x dtype at `--size` squared (the size the issue's tar
 torch backend, at the preset's own training size. Weights are the presets' initial ones (latency does not
 depend on their values). ONNX Runtime rows export the preset first (`aispo.export`, float32, CPU provider);
 the paper preset is skipped there unless named in --onnx-presets (its export takes minutes and ~1.3 GB).
-`--compile` adds bf16 rows through `torch.compile` for the presets it names, with the first call's compile time.
+`--compile` adds a row per dtype through `torch.compile` with frozen weights (`aispo.backends.compiled_inference`,
+as `aispo complete --compile` runs it) for the presets it names, at `--size`, with the first call's compile time.
 Records the machine, the load average before and after, torch/onnxruntime versions and the commit, and
 writes benchmarks/results/latency.json and the `latency` section of docs/status.md.
 """
@@ -31,6 +32,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
 
+from aispo.backends import compiled_inference  # noqa: E402
 from aispo.checkpoint import save_model  # noqa: E402
 from aispo.config import load_config  # noqa: E402
 from aispo.model.precision import cast_for_bf16  # noqa: E402
@@ -69,21 +71,23 @@ def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
     return 1000 * statistics.median(times), 1000 * min(times)
 
 
-def compiled_row(model, preset: str, size: tuple[int, int], device: str, runs: int, warmup: int,
+def compiled_row(model, preset: str, dtype: str, size: tuple[int, int], device: str, runs: int, warmup: int,
                  with_fill: bool) -> dict:
-    """bf16 through `torch.compile` (inductor, static shapes): the first call's compile time, then latency."""
+    """`dtype` through `aispo.backends.compiled_inference` (inductor, static shapes, frozen weights), as
+    `aispo complete --compile` runs it: the first call's compile time, then latency."""
     named = inputs_for(model, size, device, with_fill)
-    compiled = torch.compile(model.inference, dynamic=False)
+    compiled = compiled_inference(model)
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
-    with torch.inference_mode(), torch.autocast(device_type=device, dtype=torch.bfloat16):
+    autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
+    with torch.inference_mode(), autocast:
         start = time.perf_counter()
         compiled(**named)
         sync()
         compile_s = time.perf_counter() - start
         med, best = median_ms(partial(compiled, **named), runs, warmup, sync)
-    print(f"{preset:>14} torch       bf16+compile {size[0]}x{size[1]}: {med:7.1f} ms (compile {compile_s:.0f} s)",
+    print(f"{preset:>14} torch       {dtype}+compile {size[0]}x{size[1]}: {med:7.1f} ms (compile {compile_s:.0f} s)",
           flush=True)
-    return {"preset": preset, "backend": "torch", "device": device, "dtype": "bf16+compile", "size": list(size),
+    return {"preset": preset, "backend": "torch", "device": device, "dtype": f"{dtype}+compile", "size": list(size),
             "median_ms": round(med, 2), "min_ms": round(best, 2), "compile_s": round(compile_s, 1)}
 
 
@@ -105,8 +109,10 @@ def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int
             rows.append({"preset": preset, "backend": "torch", "device": device, "dtype": dtype,
                          "size": list(size), "median_ms": round(med, 2), "min_ms": round(best, 2)})
             print(f"{preset:>14} torch       {dtype} {size[0]}x{size[1]}: {med:7.1f} ms", flush=True)
-    if compile_:
-        rows += [compiled_row(model, preset, size, device, runs, warmup, with_fill) for size in sizes]
+        if compile_:
+            # Right after the eager rows of the same dtype (the weights are cast in place for bf16), at --size only:
+            # each size compiles anew, a minute or more.
+            rows.append(compiled_row(model, preset, dtype, sizes[0], device, runs, warmup, with_fill))
     return rows
 
 
@@ -155,8 +161,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="torch rows' dtypes (a CPU without amx_bf16 or avx512_bf16 emulates bf16 ~10x slower: "
                              "fp32 there)")
     parser.add_argument("--compile", default="", metavar="PRESETS",
-                        help="also time these presets in bf16 through torch.compile (comma-separated; the "
-                             "compile time is reported)")
+                        help="also time these presets through torch.compile, frozen weights, in each dtype "
+                             "(comma-separated; the compile time is reported)")
     parser.add_argument("--json", type=Path, default=RESULTS / "latency.json")
     parser.add_argument("--no-doc", action="store_true", help="do not update docs/status.md")
     args = parser.parse_args(argv)

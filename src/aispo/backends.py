@@ -27,9 +27,8 @@ ONNX_NAME = "model.onnx"
 class TorchNetwork:
     """An `nn.Module` (the AISPO network or a baseline) on `device`, under bf16 autocast when `bf16` (then its
     linear and convolution weights are stored in bf16, in place: `aispo.model.precision.cast_for_bf16`).
-    `compile`: run its forward through `torch.compile` (inductor, static shapes). The first call compiles for
-    about a minute on a 2-core CPU, and every new input size compiles again; after that the tiny preset runs
-    ~25-35 % faster (`benchmarks/latency.py --compile`): worth it for a stream of same-size frames only."""
+    `compile`: run its forward through `compiled_inference`. The first call compiles for one to three minutes
+    on a 2-core CPU, and every new input size compiles again: worth it for a stream of same-size frames only."""
 
     def __init__(self, model, device: str = "cpu", bf16: bool | None = None, compile: bool = False):
         import inspect
@@ -47,9 +46,7 @@ class TorchNetwork:
             cast_for_bf16(self.model)  # in place: the weights autocast would otherwise cast on every call
         self.forward = self.model.inference
         if compile:
-            import torch
-
-            self.forward = torch.compile(self.model.inference, dynamic=False)
+            self.forward = compiled_inference(self.model)
 
     def __call__(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         import torch
@@ -60,6 +57,18 @@ class TorchNetwork:
                                                     enabled=self.bf16):
             outputs = self.forward(**tensors)
         return {name: out.float().cpu().numpy() for name, out in zip(self.output_names, outputs)}
+
+
+def compiled_inference(model):
+    """`model.inference` through `torch.compile` (inductor, static shapes) with the weights frozen: inductor folds
+    them into the graph as constants and hands the linear and convolution layers to oneDNN with their weights
+    packed once. Without freezing the paper preset's bf16 forward gained nothing from compiling (765 against 773
+    ms eager, session 38's probe); with it 0.67x the time, the tiny preset 0.62x in float32
+    (`benchmarks/latency.py --compile`). Frozen means the weights the first call saw: a compiled network is for
+    inference, and a change to its weights afterwards does not reach it."""
+    import torch
+
+    return torch.compile(model.inference, dynamic=False, options={"freezing": True})
 
 
 class OnnxNetwork:

@@ -1,0 +1,108 @@
+"""Does torch.compile pay on this CPU, with and without frozen weights? Eager, compiled and compiled-frozen, in one run.
+
+    python benchmarks/compile_modes.py [--presets tiny,paper] [--dtypes fp32,bf16] [--size 256] [--runs 10]
+
+Per preset and dtype, batch 1 at `--size` squared: the eager forward, `torch.compile` as it comes (inductor, static
+shapes) and `aispo.backends.compiled_inference` (the same with `freezing`: weights folded in as constants, linear
+and convolution layers packed once for oneDNN), timed in rotation (one call of each per round), so that a host
+whose speed changes during the run (this project's do, by 2x) moves all three alike. Each row gives its first
+call's time (the compile) and the largest difference of its depth (or logits) from the eager output. Writes
+benchmarks/results/compile_modes.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from functools import partial
+from pathlib import Path
+
+import torch
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from doc_sections import publish, record  # noqa: E402
+from latency import inputs_for  # noqa: E402
+
+from aispo.backends import compiled_inference  # noqa: E402
+from aispo.config import load_config  # noqa: E402
+from aispo.model.precision import cast_for_bf16  # noqa: E402
+from aispo.registry import create_model  # noqa: E402
+
+MODES = ("eager", "compile", "compile-frozen")
+
+
+def forward_for(model, mode: str):
+    if mode == "eager":
+        return model.inference
+    if mode == "compile":
+        return torch.compile(model.inference, dynamic=False)
+    return compiled_inference(model)
+
+
+def mode_rows(preset: str, dtype: str, size: int, runs: int, warmup: int) -> list[dict]:
+    """Each mode's first call (the compile) in turn, then the modes timed in rotation, one call each per round: a
+    host that changes speed during the run moves all of them alike."""
+    torch.manual_seed(0)
+    model = create_model(preset).eval()
+    if dtype == "bf16":
+        cast_for_bf16(model)
+    named = inputs_for(model, (size, size), "cpu", load_config(preset).model.input.takes_fill)
+    autocast = partial(torch.autocast, device_type="cpu", dtype=torch.bfloat16, enabled=dtype == "bf16")
+    forwards, first_s, outputs = {}, {}, {}
+    with torch.inference_mode(), autocast():
+        for mode in MODES:
+            torch._dynamo.reset()  # each compiled mode compiles from scratch
+            forwards[mode] = forward_for(model, mode)
+            start = time.perf_counter()
+            outputs[mode] = forwards[mode](**named)[0].float()
+            first_s[mode] = time.perf_counter() - start
+        times = {mode: [] for mode in MODES}
+        for i in range(warmup + runs):
+            for mode in MODES:
+                start = time.perf_counter()
+                forwards[mode](**named)
+                if i >= warmup:
+                    times[mode].append(1000 * (time.perf_counter() - start))
+    rows = []
+    for mode in MODES:
+        row = {"preset": preset, "dtype": dtype, "mode": mode, "size": [size, size],
+               "median_ms": round(statistics.median(times[mode]), 2), "min_ms": round(min(times[mode]), 2),
+               "first_call_s": round(first_s[mode], 1),
+               "max_abs_diff": float((outputs[mode] - outputs["eager"]).abs().max())}
+        print(f"{preset:>10} {dtype} {mode:>14}: {row['median_ms']:8.1f} ms (first call {first_s[mode]:.1f} s, "
+              f"max |diff| from eager {row['max_abs_diff']:.2e})", flush=True)
+        rows.append(row)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--presets", default="tiny,paper")
+    parser.add_argument("--dtypes", default="fp32,bf16")
+    parser.add_argument("--size", type=int, default=256)
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--warmup", type=int, default=2)
+    parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "compile_modes.json")
+    args = parser.parse_args(argv)
+    if args.runs < 10:
+        parser.error("--runs must be >= 10 (the median of fewer runs is noise)")
+    dtypes = args.dtypes.split(",")
+    if not set(dtypes) <= {"fp32", "bf16"}:
+        parser.error(f"--dtypes {args.dtypes}: expected fp32 and/or bf16")
+    load_before = os.getloadavg()
+    rows = [row for preset in args.presets.split(",") for dtype in dtypes
+            for row in mode_rows(preset, dtype, args.size, args.runs, args.warmup)]
+    import importlib.metadata as md
+
+    publish(record("compile_modes", load_before, runs=args.runs, rows=rows, versions={"torch": md.version("torch")}),
+            args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
