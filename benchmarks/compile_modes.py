@@ -2,12 +2,12 @@
 
     python benchmarks/compile_modes.py [--presets tiny,paper] [--dtypes fp32,bf16] [--size 256] [--runs 10]
 
-Per preset and dtype, batch 1 at `--size` squared: the eager forward, `torch.compile` as it comes (inductor, static
-shapes) and `aispo.backends.compiled_inference` (the same with `freezing`: weights folded in as constants, linear
-and convolution layers packed once for oneDNN), timed in rotation (one call of each per round), so that a host
-whose speed changes during the run (this project's do, by 2x) moves all three alike. Each row gives its first
-call's time (the compile) and the largest difference of its depth (or logits) from the eager output. Writes
-benchmarks/results/compile_modes.json.
+Per preset and dtype, batch 1 at `--size` squared: the eager forward, `torch.compile` as it comes (inductor,
+static shapes; `aispo.backends.compiled_inference`, as `aispo complete --compile` runs it) and the same with
+inductor's `freezing` (weights folded in as constants, linear and convolution layers packed once for oneDNN),
+timed in rotation (one call of each per round), so that a host whose speed changes during the run (this
+project's do, by 2x) moves all three alike. Each row gives its first call's time (the compile) and the largest
+difference of its depth (or logits) from the eager output. Writes benchmarks/results/compile_modes.json.
 """
 
 from __future__ import annotations
@@ -40,8 +40,8 @@ def forward_for(model, mode: str):
     if mode == "eager":
         return model.inference
     if mode == "compile":
-        return torch.compile(model.inference, dynamic=False)
-    return compiled_inference(model)
+        return compiled_inference(model)
+    return torch.compile(model.inference, dynamic=False, options={"freezing": True})
 
 
 def mode_rows(preset: str, dtype: str, size: int, runs: int, warmup: int) -> list[dict]:

@@ -7,8 +7,8 @@ Each row: preset x backend x dtype at `--size` squared (the size the issue's tar
 torch backend, at the preset's own training size. Weights are the presets' initial ones (latency does not
 depend on their values). ONNX Runtime rows export the preset first (`aispo.export`, float32, CPU provider);
 the paper preset is skipped there unless named in --onnx-presets (its export takes minutes and ~1.3 GB).
-`--compile` adds a row per dtype through `torch.compile` with frozen weights (`aispo.backends.compiled_inference`,
-as `aispo complete --compile` runs it) for the presets it names, at `--size`, with the first call's compile time.
+`--compile` adds a row per dtype through `torch.compile` (`aispo.backends.compiled_inference`, as `aispo complete
+--compile` runs it) for the presets it names, at `--size`, with the first call's compile time.
 Records the machine, the load average before and after, torch/onnxruntime versions and the commit, and
 writes benchmarks/results/latency.json and the `latency` section of docs/status.md.
 """
@@ -73,8 +73,8 @@ def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
 
 def compiled_row(model, preset: str, dtype: str, size: tuple[int, int], device: str, runs: int, warmup: int,
                  with_fill: bool) -> dict:
-    """`dtype` through `aispo.backends.compiled_inference` (inductor, static shapes, frozen weights), as
-    `aispo complete --compile` runs it: the first call's compile time, then latency."""
+    """`dtype` through `aispo.backends.compiled_inference` (inductor, static shapes), as `aispo complete
+    --compile` runs it: the first call's compile time, then latency."""
     named = inputs_for(model, size, device, with_fill)
     compiled = compiled_inference(model)
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="torch rows' dtypes (a CPU without amx_bf16 or avx512_bf16 emulates bf16 ~10x slower: "
                              "fp32 there)")
     parser.add_argument("--compile", default="", metavar="PRESETS",
-                        help="also time these presets through torch.compile, frozen weights, in each dtype "
+                        help="also time these presets through torch.compile in each dtype "
                              "(comma-separated; the compile time is reported)")
     parser.add_argument("--json", type=Path, default=RESULTS / "latency.json")
     parser.add_argument("--no-doc", action="store_true", help="do not update docs/status.md")

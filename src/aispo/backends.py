@@ -60,15 +60,14 @@ class TorchNetwork:
 
 
 def compiled_inference(model):
-    """`model.inference` through `torch.compile` (inductor, static shapes) with the weights frozen: inductor folds
-    them into the graph as constants and hands the linear and convolution layers to oneDNN with their weights
-    packed once. Without freezing the paper preset's bf16 forward gained nothing from compiling (765 against 773
-    ms eager, session 38's probe); with it 0.67x the time, the tiny preset 0.62x in float32
-    (`benchmarks/latency.py --compile`). Frozen means the weights the first call saw: a compiled network is for
-    inference, and a change to its weights afterwards does not reach it."""
+    """`model.inference` through `torch.compile` (inductor, static shapes). Inductor's `freezing` (weights folded
+    in as constants, linear and convolution layers packed once for oneDNN) was measured against it and gave nothing
+    more on this CPU: 1512.6 against 1517.0 ms for the paper preset in float32, 665.6 against 651.4 in bf16, the
+    tiny one 65.9 / 65.7 and 37.5 / 37.9 (eager 1607.0 / 719.9 and 74.8 / 43.8; timed in rotation,
+    `benchmarks/results/session38/compile_modes_zen5_s38.json`), so the weights stay the module's own."""
     import torch
 
-    return torch.compile(model.inference, dynamic=False, options={"freezing": True})
+    return torch.compile(model.inference, dynamic=False)
 
 
 class OnnxNetwork:

@@ -33,8 +33,9 @@ def add_inference_arguments(parser: argparse.ArgumentParser, single_frames: bool
                              "at that plane; 10-50 ms a frame, lower object MAE on the real and synthetic sets "
                              "measured (docs/results.md; default: %(default)s)")
     parser.add_argument("--compile", action="store_true",
-                        help="PyTorch through torch.compile: about a minute of compiling on the first frame, then "
-                             "~25-35 %% faster per frame; for streams of one frame size (implies --backend torch)")
+                        help="PyTorch through torch.compile: one to two minutes of compiling on the first frame, "
+                             "then ~10-15 %% faster per frame on a 2-core CPU (benchmarks/compile_modes.py); for "
+                             "streams of one frame size (implies --backend torch)")
     parser.add_argument("--bf16", action="store_true",
                         help="PyTorch in bf16: ~1.4x faster on a CPU with native bf16 (amx_bf16, avx512_bf16), "
                              "~10x slower on one without; outputs differ by bf16 rounding (implies --backend torch)")
