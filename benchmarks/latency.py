@@ -9,19 +9,25 @@ depend on their values). ONNX Runtime rows export the preset first (`aispo.expor
 the paper preset is skipped there unless named in --onnx-presets (its export takes minutes and ~1.3 GB).
 `--compile` adds a row per dtype through `torch.compile` (`aispo.backends.compiled_inference`, as `aispo complete
 --compile` runs it) for the presets it names, at `--size`, with the first call's compile time.
-Records the machine, the load average before and after, torch/onnxruntime versions and the commit, and
-writes benchmarks/results/latency.json and the `latency` section of docs/status.md.
+A preset's rows of one backend are timed in rotation, one call of each per round after each was built, exported
+or compiled: these 2-core hosts change speed by up to 2x within minutes, which rows timed one block after
+another mistook for differences between them (session 38). Records the machine, the load average before and after,
+torch/onnxruntime versions and the commit, and writes benchmarks/results/latency.json and the `latency` section
+of docs/status.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import inspect
 import os
 import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
@@ -60,6 +66,8 @@ def inputs_for(model, size: tuple[int, int], device: str, with_fill: bool) -> di
 
 
 def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
+    """Median and best of `runs` timed calls after `warmup` (one call at a time: for the probes that time one
+    thing; the table itself times its rows in rotation, `time_in_rotation`)."""
     times = []
     for i in range(warmup + runs):
         sync()
@@ -71,52 +79,54 @@ def median_ms(call, runs: int, warmup: int, sync) -> tuple[float, float]:
     return 1000 * statistics.median(times), 1000 * min(times)
 
 
-def compiled_row(model, preset: str, dtype: str, size: tuple[int, int], device: str, runs: int, warmup: int,
-                 with_fill: bool) -> dict:
-    """`dtype` through `aispo.backends.compiled_inference` (inductor, static shapes), as `aispo complete
-    --compile` runs it: the first call's compile time, then latency."""
-    named = inputs_for(model, size, device, with_fill)
-    compiled = compiled_inference(model)
+@dataclass
+class Variant:
+    """One row of the table: what it is (preset, backend, dtype, size, any compile or export time) and a call
+    that runs one forward, ready (compiled or exported) before the timing starts."""
+
+    row: dict
+    call: Callable[[], object]
+
+
+def torch_call(forward, named: dict[str, torch.Tensor], device: str, dtype: str) -> Callable[[], object]:
     sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
-    autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
-    with torch.inference_mode(), autocast:
-        start = time.perf_counter()
-        compiled(**named)
+
+    def call():
+        with torch.inference_mode(), torch.autocast(device_type=device, dtype=torch.bfloat16,
+                                                    enabled=dtype == "bf16"):
+            out = forward(**named)
         sync()
-        compile_s = time.perf_counter() - start
-        med, best = median_ms(partial(compiled, **named), runs, warmup, sync)
-    print(f"{preset:>14} torch       {dtype}+compile {size[0]}x{size[1]}: {med:7.1f} ms (compile {compile_s:.0f} s)",
-          flush=True)
-    return {"preset": preset, "backend": "torch", "device": device, "dtype": f"{dtype}+compile", "size": list(size),
-            "median_ms": round(med, 2), "min_ms": round(best, 2), "compile_s": round(compile_s, 1)}
+        return out
+
+    return call
 
 
-def torch_rows(preset: str, sizes: list[tuple[int, int]], device: str, runs: int, warmup: int,
-               compile_: bool = False, dtypes: tuple[str, ...] = ("fp32", "bf16")) -> list[dict]:
+def torch_variants(preset: str, sizes: list[tuple[int, int]], device: str, compile_: bool = False,
+                   dtypes: tuple[str, ...] = ("fp32", "bf16")) -> list[Variant]:
     torch.manual_seed(0)
-    model = create_model(preset).eval().to(device)
+    base = create_model(preset).eval().to(device)
     with_fill = load_config(preset).model.input.takes_fill
-    sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
-    rows = []
+    variants = []
     for dtype in dtypes:
-        if dtype == "bf16":
-            cast_for_bf16(model)  # as DepthCompleter runs it: bf16 weights stored once, autocast around
-        for size in sizes:
-            named = inputs_for(model, size, device, with_fill)
-            autocast = torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=dtype == "bf16")
-            with torch.inference_mode(), autocast:
-                med, best = median_ms(partial(model.inference, **named), runs, warmup, sync)
-            rows.append({"preset": preset, "backend": "torch", "device": device, "dtype": dtype,
-                         "size": list(size), "median_ms": round(med, 2), "min_ms": round(best, 2)})
-            print(f"{preset:>14} torch       {dtype} {size[0]}x{size[1]}: {med:7.1f} ms", flush=True)
+        # as DepthCompleter runs it: bf16 weights stored once (a copy, cast in place), autocast around
+        model = cast_for_bf16(copy.deepcopy(base)) if dtype == "bf16" else base
+        row = {"preset": preset, "backend": "torch", "device": device, "dtype": dtype}
+        variants += [Variant(row | {"size": list(size)},
+                             torch_call(model.inference, inputs_for(model, size, device, with_fill), device, dtype))
+                     for size in sizes]
         if compile_:
-            # Right after the eager rows of the same dtype (the weights are cast in place for bf16), at --size only:
-            # each size compiles anew, a minute or more.
-            rows.append(compiled_row(model, preset, dtype, sizes[0], device, runs, warmup, with_fill))
-    return rows
+            # At --size only: each size compiles anew, a minute or more. The first call is the compile.
+            call = torch_call(compiled_inference(model), inputs_for(model, sizes[0], device, with_fill), device, dtype)
+            start = time.perf_counter()
+            call()
+            compile_s = time.perf_counter() - start
+            print(f"{preset:>14} torch       {dtype}+compile: compiled in {compile_s:.0f} s", flush=True)
+            variants.append(Variant(row | {"dtype": f"{dtype}+compile", "size": list(sizes[0]),
+                                           "compile_s": round(compile_s, 1)}, call))
+    return variants
 
 
-def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> list[dict]:
+def onnx_variant(preset: str, size: tuple[int, int]) -> Variant:
     from aispo.backends import ONNX_NAME, OnnxNetwork
     from aispo.export import export_onnx
 
@@ -128,12 +138,34 @@ def onnx_rows(preset: str, size: tuple[int, int], runs: int, warmup: int) -> lis
         start = time.perf_counter()
         export_onnx(checkpoint, Path(tmp) / "onnx")
         export_s = time.perf_counter() - start
-        network = OnnxNetwork(Path(tmp) / "onnx" / ONNX_NAME)
-        arrays = {name: t.numpy() for name, t in inputs(size, "cpu", config.model.input.takes_fill).items()}
-        med, best = median_ms(partial(network, arrays), runs, warmup, lambda: None)
-    print(f"{preset:>14} onnxruntime fp32 {size[0]}x{size[1]}: {med:7.1f} ms (export {export_s:.0f} s)", flush=True)
-    return [{"preset": preset, "backend": "onnxruntime", "device": "cpu", "dtype": "fp32", "size": list(size),
-             "median_ms": round(med, 2), "min_ms": round(best, 2), "export_s": round(export_s, 1)}]
+        network = OnnxNetwork(Path(tmp) / "onnx" / ONNX_NAME)  # the session holds the graph once built
+    print(f"{preset:>14} onnxruntime fp32: exported in {export_s:.0f} s", flush=True)
+    arrays = {name: t.numpy() for name, t in inputs(size, "cpu", config.model.input.takes_fill).items()}
+    return Variant({"preset": preset, "backend": "onnxruntime", "device": "cpu", "dtype": "fp32", "size": list(size),
+                    "export_s": round(export_s, 1)}, partial(network, arrays))
+
+
+def time_in_rotation(variants: list[Variant], runs: int, warmup: int) -> list[dict]:
+    """Each variant's latency, one call of each per round: these hosts change speed by up to 2x within minutes
+    (session 38), and a variant timed in a block of its own measured the host as much as itself. One backend's
+    variants only: ONNX Runtime's threads spin on after a run, and with both backends in one rotation the PyTorch
+    call after it was slowed by them (session 38)."""
+    if not variants:
+        return []
+    times: list[list[float]] = [[] for _ in variants]
+    for i in range(warmup + runs):
+        for variant, samples in zip(variants, times):
+            start = time.perf_counter()
+            variant.call()
+            if i >= warmup:
+                samples.append(1000 * (time.perf_counter() - start))
+    rows = []
+    for variant, samples in zip(variants, times):
+        row = variant.row | {"median_ms": round(statistics.median(samples), 2), "min_ms": round(min(samples), 2)}
+        print(f"{row['preset']:>14} {row['backend']:<11} {row['dtype']} {row['size'][0]}x{row['size'][1]}: "
+              f"{row['median_ms']:7.1f} ms", flush=True)
+        rows.append(row)
+    return rows
 
 
 def markdown(result: dict) -> str:
@@ -179,11 +211,15 @@ def main(argv: list[str] | None = None) -> int:
     for preset in presets:
         own = tuple(load_config(preset).model.input.size)
         sizes = [(args.size, args.size)] + ([own] if own != (args.size, args.size) else [])
+        variants = []
         if "torch" in backends:
-            rows += torch_rows(preset, sizes, args.device, args.runs, args.warmup,
-                               compile_=preset in args.compile.split(","), dtypes=dtypes)
+            variants += torch_variants(preset, sizes, args.device, compile_=preset in args.compile.split(","),
+                                       dtypes=dtypes)
         if "onnxruntime" in backends and preset in args.onnx_presets.split(","):
-            rows += onnx_rows(preset, (args.size, args.size), args.runs, args.warmup)
+            variants.append(onnx_variant(preset, (args.size, args.size)))
+        for backend in backends:  # one backend's rows in rotation, then the next's (`time_in_rotation`)
+            rows += time_in_rotation([v for v in variants if v.row["backend"] == backend], args.runs, args.warmup)
+        del variants  # the paper preset's copies (~2 GB) go before the next preset's
     import importlib.metadata as md
 
     versions = {name: md.version(name) for name in ("torch", "timm", "onnxruntime")
