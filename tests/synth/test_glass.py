@@ -210,3 +210,33 @@ def test_a_plastic_bottles_neck_finish_returns_its_own_depth_where_its_body_does
     assert stats["neck 1.0"][0] > stats[True][0]  # albedo 1 against the glass's 0.5: measured 0.45 against 0.43
     assert frame.neck_scatter(config, 3) is None
     assert 0.3 <= frame.neck_scatter(dataclasses.replace(config, neck_scatter=(0.3, 0.8)), 3) <= 0.8
+
+
+def test_a_tint_darkens_glass_at_every_refraction_and_the_clear_recipe_leaves_most_glass_untinted(glass_renderer):
+    """Mitsuba applies a dielectric's `specular_transmittance` at every refraction, four times through a tumbler's
+    two walls: tint 0.85 shows as ~0.85**4 of the light (0.52, sRGB ~0.74;
+    measured 0.80 here) where clear glass loses a few per cent.
+    The engine's glass rendered darker than what lay around it, real clear plastic brighter
+    (`benchmarks/glass_brightness.py`); `varied-pet-clear` draws 70 % of its transparent objects untinted."""
+    renderer, fixture_scene = glass_renderer
+    brightness = {}
+    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2)
+    with _restoring(renderer, fixture_scene):
+        for tint in (1.0, 0.85):
+            tumbler = dataclasses.replace(_tumbler(0.06, 0.002, 0.006), appearance={"tint": [tint] * 3})
+            sc = one_object_scene(tumbler, SIZE, 0.35, 55, 0.05, (0.3, 0.8), seed=3)
+            renderer.set_scene(sc)
+            fd = frame.render_frame(renderer, sc, 0, seed=11, config=config)
+            brightness[tint] = float(fd.rgb[fd.instances == 1].mean())
+    print(f"mean sRGB of the glass: clear {brightness[1.0]:.1f}, tint 0.85 {brightness[0.85]:.1f}")
+    assert brightness[0.85] < 0.9 * brightness[1.0]
+
+    def clear_share(recipe: str) -> float:
+        tints = [i.appearance["tint"] for seed in range(40)
+                 for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
+                 if i.material == "transparent"]
+        assert len(tints) > 60
+        return float(np.mean([t == [1.0, 1.0, 1.0] for t in tints]))
+
+    assert 0.55 < clear_share("varied-pet-clear") < 0.85
+    assert clear_share("varied-pet-plain") == 0.0

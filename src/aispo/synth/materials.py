@@ -92,16 +92,22 @@ def slot_parameters(name: str, material: str) -> dict[str, Any]:
 def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0.0,
                       glossy_p: float = 0.0, vivid_p: float = 0.0,
                       dark_brightness_max: tuple[float, float] | None = None,
-                      dark_ir_albedo: tuple[float, float] | None = None, plain_p: float = 0.0) -> dict[str, Any]:
+                      dark_ir_albedo: tuple[float, float] | None = None, plain_p: float = 0.0,
+                      clear_p: float = 0.0) -> dict[str, Any]:
     """Per-scene values of one object's material: tint, roughness or texture. A diffuse object is dark with
     chance `dark_p` (texture channels in DARK_BRIGHTNESS, or up to a top drawn from `dark_brightness_max`; with
     `dark_ir_albedo`, an `ir_albedo` drawn there that its surface adds for the projector's light,
     `ir_integrator`), else one vivid colour (`vivid_texture`) with chance `vivid_p`, else one unsaturated colour
     (`plain_texture`) with chance `plain_p`, and glossy with chance `glossy_p` (then `finish` and a roughness
-    `alpha`); at 0 and None none of them draws a number, so recipes without them sample exactly as before."""
+    `alpha`); a transparent object is clear (tint 1) with chance `clear_p`, else tinted; at 0 and None none of
+    them draws a number, so recipes without them sample exactly as before."""
     if material == "transparent":
         tint = 1.0 - rng.uniform(0.0, 0.12) * rng.dirichlet(np.ones(3)) * 3
-        return {"tint": np.clip(tint, 0.6, 1.0).round(4).tolist()}
+        # The tint is drawn either way: the scene's other draws do not depend on which objects came out clear.
+        # Mitsuba applies it at every refraction, four times through a bottle's two walls: a tint of 0.9 is 0.66
+        # there, where clear PET or glass loses a few per cent.
+        clear = clear_p > 0 and rng.uniform() < clear_p
+        return {"tint": [1.0, 1.0, 1.0] if clear else np.clip(tint, 0.6, 1.0).round(4).tolist()}
     if material == "specular":
         tint = rng.uniform(0.75, 1.0) * (1 - rng.uniform(0, 0.1, size=3))
         return {"alpha": round(float(rng.uniform(0.02, 0.15)), 4), "tint": tint.round(4).tolist()}

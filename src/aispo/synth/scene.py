@@ -76,6 +76,7 @@ class Recipe:
     vivid_diffuse_p: float = 0.0  # chance that a diffuse object that is not dark has one saturated colour
     plain_diffuse_p: float = 0.0  # chance that one neither dark nor vivid has one unsaturated colour
     thin_plastic_p: float = 0.0  # chance that a glassware object has clear plastic's thin walls (PET, PP)
+    clear_glass_p: float = 0.0  # chance that a transparent object is untinted (materials.sample_appearance)
     neck_finish: bool = False  # thin plastic bottles keep a thick neck finish, which scatters as glass does
     finish_shoulder: tuple[float, float] | None = None  # share of the shoulder the finish runs down (None: none)
 
@@ -162,6 +163,12 @@ RECIPES["varied-pet-dark"] = dataclasses.replace(RECIPES["varied-pet-vivid"], da
 # vivid, 24.5 % one unsaturated colour, the rest patterned.
 RECIPES["varied-pet-plain"] = dataclasses.replace(RECIPES["varied-pet-dark"], dark_diffuse_p=0.3, vivid_diffuse_p=0.3,
                                                   plain_diffuse_p=0.5)
+# The engine's transparent objects render darker than what lies around them (median CIELAB L* -6.5 to -9.3 in
+# the training recipes' frames) where the real D435 frames' clear objects are brighter (+5.6 and +25.2;
+# `benchmarks/glass_brightness.py`, session 38): the tint, which Mitsuba applies at every refraction, darkens them.
+# `varied-pet-plain` with 70 % of the transparent objects clear (-1.8 there); the rest keep a tint (tinted glass is
+# real too).
+RECIPES["varied-pet-clear"] = dataclasses.replace(RECIPES["varied-pet-plain"], clear_glass_p=0.7)
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
@@ -297,7 +304,8 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
                                   materials.sample_appearance(
                                       rng, material, dark_p=spec.dark_diffuse_p, glossy_p=spec.glossy_diffuse_p,
                                       vivid_p=spec.vivid_diffuse_p, dark_brightness_max=spec.dark_brightness_max,
-                                      dark_ir_albedo=spec.dark_ir_albedo, plain_p=spec.plain_diffuse_p),
+                                      dark_ir_albedo=spec.dark_ir_albedo, plain_p=spec.plain_diffuse_p,
+                                      clear_p=spec.clear_glass_p),
                                   pose))
     return instances
 
