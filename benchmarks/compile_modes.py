@@ -14,10 +14,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import sys
 import time
-from functools import partial
 from pathlib import Path
 
 import torch
@@ -26,7 +24,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from doc_sections import publish, record  # noqa: E402
-from latency import inputs_for  # noqa: E402
+from latency import Variant, inputs_for, time_in_rotation, torch_call  # noqa: E402
 
 from aispo.backends import compiled_inference  # noqa: E402
 from aispo.config import load_config  # noqa: E402
@@ -45,38 +43,27 @@ def forward_for(model, mode: str):
 
 
 def mode_rows(preset: str, dtype: str, size: int, runs: int, warmup: int) -> list[dict]:
-    """Each mode's first call (the compile) in turn, then the modes timed in rotation, one call each per round: a
-    host that changes speed during the run moves all of them alike."""
+    """Each mode's first call (the compile) in turn, then the modes timed in rotation (`latency.time_in_rotation`):
+    a host that changes speed during the run moves all of them alike."""
     torch.manual_seed(0)
     model = create_model(preset).eval()
     if dtype == "bf16":
         cast_for_bf16(model)
     named = inputs_for(model, (size, size), "cpu", load_config(preset).model.input.takes_fill)
-    autocast = partial(torch.autocast, device_type="cpu", dtype=torch.bfloat16, enabled=dtype == "bf16")
-    forwards, first_s, outputs = {}, {}, {}
-    with torch.inference_mode(), autocast():
-        for mode in MODES:
-            torch._dynamo.reset()  # each compiled mode compiles from scratch
-            forwards[mode] = forward_for(model, mode)
-            start = time.perf_counter()
-            outputs[mode] = forwards[mode](**named)[0].float()
-            first_s[mode] = time.perf_counter() - start
-        times = {mode: [] for mode in MODES}
-        for i in range(warmup + runs):
-            for mode in MODES:
-                start = time.perf_counter()
-                forwards[mode](**named)
-                if i >= warmup:
-                    times[mode].append(1000 * (time.perf_counter() - start))
-    rows = []
+    variants, outputs = [], {}
     for mode in MODES:
-        row = {"preset": preset, "dtype": dtype, "mode": mode, "size": [size, size],
-               "median_ms": round(statistics.median(times[mode]), 2), "min_ms": round(min(times[mode]), 2),
-               "first_call_s": round(first_s[mode], 1),
-               "max_abs_diff": float((outputs[mode] - outputs["eager"]).abs().max())}
-        print(f"{preset:>10} {dtype} {mode:>14}: {row['median_ms']:8.1f} ms (first call {first_s[mode]:.1f} s, "
-              f"max |diff| from eager {row['max_abs_diff']:.2e})", flush=True)
-        rows.append(row)
+        torch._dynamo.reset()  # each compiled mode compiles from scratch
+        call = torch_call(forward_for(model, mode), named, "cpu", dtype)
+        start = time.perf_counter()
+        outputs[mode] = call()[0].float()
+        first_s = time.perf_counter() - start
+        variants.append(Variant({"preset": preset, "dtype": dtype, "mode": mode, "size": [size, size],
+                                 "first_call_s": round(first_s, 1)}, call))
+    rows = time_in_rotation(variants, runs, warmup)
+    for row in rows:
+        row["max_abs_diff"] = float((outputs[row["mode"]] - outputs["eager"]).abs().max())
+        print(f"{preset:>10} {dtype} {row['mode']:>14}: {row['median_ms']:8.1f} ms (first call "
+              f"{row['first_call_s']:.1f} s, max |diff| from eager {row['max_abs_diff']:.2e})", flush=True)
     return rows
 
 

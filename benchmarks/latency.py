@@ -159,13 +159,8 @@ def time_in_rotation(variants: list[Variant], runs: int, warmup: int) -> list[di
             variant.call()
             if i >= warmup:
                 samples.append(1000 * (time.perf_counter() - start))
-    rows = []
-    for variant, samples in zip(variants, times):
-        row = variant.row | {"median_ms": round(statistics.median(samples), 2), "min_ms": round(min(samples), 2)}
-        print(f"{row['preset']:>14} {row['backend']:<11} {row['dtype']} {row['size'][0]}x{row['size'][1]}: "
-              f"{row['median_ms']:7.1f} ms", flush=True)
-        rows.append(row)
-    return rows
+    return [variant.row | {"median_ms": round(statistics.median(samples), 2), "min_ms": round(min(samples), 2)}
+            for variant, samples in zip(variants, times)]
 
 
 def markdown(result: dict) -> str:
@@ -218,7 +213,11 @@ def main(argv: list[str] | None = None) -> int:
         if "onnxruntime" in backends and preset in args.onnx_presets.split(","):
             variants.append(onnx_variant(preset, (args.size, args.size)))
         for backend in backends:  # one backend's rows in rotation, then the next's (`time_in_rotation`)
-            rows += time_in_rotation([v for v in variants if v.row["backend"] == backend], args.runs, args.warmup)
+            timed = time_in_rotation([v for v in variants if v.row["backend"] == backend], args.runs, args.warmup)
+            for row in timed:
+                print(f"{row['preset']:>14} {row['backend']:<11} {row['dtype']} {row['size'][0]}x{row['size'][1]}: "
+                      f"{row['median_ms']:7.1f} ms", flush=True)
+            rows += timed
         del variants  # the paper preset's copies (~2 GB) go before the next preset's
     import importlib.metadata as md
 
