@@ -240,3 +240,35 @@ def test_a_tint_darkens_glass_at_every_refraction_and_the_clear_recipe_leaves_mo
 
     assert 0.55 < clear_share("varied-pet-clear") < 0.85
     assert clear_share("varied-pet-plain") == 0.0
+
+
+def test_hazy_glass_whitens_in_colour_and_leaves_the_ir_as_it_was(glass_renderer):
+    """`varied-pet-haze`: a white scattering layer of weight `haze` on glass (`Renderer(hazy_glass=True)`) makes
+    clear glass on a dark table brighter than the table in colour, as real clear plastic is; the IR pair, and so
+    the raw depth, stay those of clear glass. At haze 0 the hazy renderer draws what the plain one does."""
+    plain, fixture_scene = glass_renderer
+    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2)
+    hazy = Renderer(SIZE, sensor.pattern_for(SIZE[1], config, 0), config.projector_fov_deg, rgb_spp=4,
+                    hazy_glass=True)
+    frames = {}
+    with _restoring(plain, fixture_scene):
+        for name, renderer, haze in (("plain", plain, None), ("haze 0", hazy, 0.0), ("haze 0.2", hazy, 0.2)):
+            appearance = {"tint": [1.0] * 3, **({} if haze is None else {"haze": haze})}
+            tumbler = dataclasses.replace(_tumbler(0.06, 0.002, 0.006), appearance=appearance)
+            sc = one_object_scene(tumbler, SIZE, 0.35, 55, 0.05, (0.05, 0.15), seed=3)
+            renderer.set_scene(sc)
+            frames[name] = frame.render_frame(renderer, sc, 0, seed=11, config=config)
+    glass = frames["plain"].instances == 1
+    contrast = {name: float(fd.rgb[glass].mean() - fd.rgb[~glass].mean()) for name, fd in frames.items()}
+    print(f"mean sRGB of the glass minus the rest: {contrast}")  # measured: -1.4, -1.4, +57.6
+    assert abs(contrast["haze 0"] - contrast["plain"]) < 0.5
+    assert contrast["haze 0.2"] > contrast["plain"] + 30
+    for name in ("haze 0", "haze 0.2"):
+        assert np.array_equal(frames[name].ir_left, frames["plain"].ir_left)
+        assert np.array_equal(frames[name].raw_depth, frames["plain"].raw_depth)
+    hazes = [i.appearance["haze"] for seed in range(30)
+             for i in scene.sample_scene(seed, "train", (64, 64), recipe="varied-pet-haze").instances
+             if i.material == "transparent"]
+    assert len(hazes) > 40 and min(hazes) >= 0.0 and max(hazes) <= 0.3 and np.std(hazes) > 0.06
+    assert all("haze" not in i.appearance for i in scene.sample_scene(3, "train", (64, 64),
+                                                                     recipe="varied-pet-clear").instances)

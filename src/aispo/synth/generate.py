@@ -177,7 +177,8 @@ def render_frames(out: Path, settings: RunSettings, indices: list[int], threads:
     config = settings.stereo
     renderer = Renderer(settings.size, pattern_for(settings.size[1], config, settings.seed),
                         config.projector_fov_deg, rgb_spp=settings.rgb_spp, threads=threads,
-                        denoise=settings.denoise)
+                        denoise=settings.denoise,
+                        hazy_glass=scene_module.recipe_of(settings.scenes).glass_haze is not None)
     generator = {"engine": "aispo.synth", "rgb_spp": settings.rgb_spp, "stereo": dataclasses.asdict(config),
                  "scenes": settings.scenes}
     loaded = None

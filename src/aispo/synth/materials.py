@@ -21,6 +21,9 @@ DREDS_MATERIAL_CODE = {"diffuse": 1, "transparent": 2, "specular": 3}
 # Slots per material class, and the baked value of each slot (cycled).
 SLOT_COUNT = {"transparent": 6, "specular": 3, "diffuse": 5}
 GLASS_IOR = (1.45, 1.5, 1.55)
+# Albedo of the scattering layer of hazy glass (`slot_bsdf`): what real clear plastics scatter (surface haze,
+# dust, scratches, mould marks) is close to white.
+HAZE_ALBEDO = 0.9
 METALS = ("Al", "Cr", "Ag")
 TEXTURE_SIZE = {"object": 64, "table": 256, "wall": 128}
 # Glossy diffuse objects: as many slots as matte ones (any diffuse object may be glossy), after all the others.
@@ -58,8 +61,10 @@ def slot_kind(material: str, appearance: dict[str, Any]) -> str:
     return GLOSSY_SLOT if material == "diffuse" and appearance.get("finish") == "glossy" else material
 
 
-def slot_bsdf(name: str, material: str) -> dict[str, Any]:
-    """The Mitsuba BSDF dict of one slot (its baked values depend only on the slot's index)."""
+def slot_bsdf(name: str, material: str, hazy_glass: bool = False) -> dict[str, Any]:
+    """The Mitsuba BSDF dict of one slot (its baked values depend only on the slot's index). With `hazy_glass`
+    a transparent slot is its dielectric blended with a white Lambertian layer of weight `haze` (0 until a
+    scene sets it, `Renderer._set_appearance`)."""
     kind, number = name.rsplit("_", 1)
     index = int(number)
     if kind == GLOSSY_SLOT:
@@ -67,8 +72,14 @@ def slot_bsdf(name: str, material: str) -> dict[str, Any]:
                 "diffuse_reflectance": {"type": "bitmap", "raw": False,
                                         "data": np.full((TEXTURE_SIZE["object"],) * 2 + (3,), 0.5, np.float32)}}
     if material == "transparent":
-        return {"type": "dielectric", "int_ior": GLASS_IOR[index % len(GLASS_IOR)], "ext_ior": 1.000277,
-                "specular_transmittance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+        glass = {"type": "dielectric", "int_ior": GLASS_IOR[index % len(GLASS_IOR)], "ext_ior": 1.000277,
+                 "specular_transmittance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+        if not hazy_glass:
+            return glass
+        return {"type": "blendbsdf", "weight": 0.0, "glass": glass,
+                # Two-sided: a mesh's normals may face into the glass, and its inner walls scatter too.
+                "haze": {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {
+                    "type": "rgb", "value": [HAZE_ALBEDO] * 3}}}}
     if material == "specular":
         return {"type": "roughconductor", "material": METALS[index % len(METALS)], "alpha": 0.05,
                 "specular_reflectance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
@@ -93,21 +104,25 @@ def sample_appearance(rng: np.random.Generator, material: str, dark_p: float = 0
                       glossy_p: float = 0.0, vivid_p: float = 0.0,
                       dark_brightness_max: tuple[float, float] | None = None,
                       dark_ir_albedo: tuple[float, float] | None = None, plain_p: float = 0.0,
-                      clear_p: float = 0.0) -> dict[str, Any]:
+                      clear_p: float = 0.0, haze: tuple[float, float] | None = None) -> dict[str, Any]:
     """Per-scene values of one object's material: tint, roughness or texture. A diffuse object is dark with
     chance `dark_p` (texture channels in DARK_BRIGHTNESS, or up to a top drawn from `dark_brightness_max`; with
     `dark_ir_albedo`, an `ir_albedo` drawn there that its surface adds for the projector's light,
     `ir_integrator`), else one vivid colour (`vivid_texture`) with chance `vivid_p`, else one unsaturated colour
     (`plain_texture`) with chance `plain_p`, and glossy with chance `glossy_p` (then `finish` and a roughness
     `alpha`); a transparent object is clear (tint 1) with chance `clear_p`, else tinted; at 0 and None none of
-    them draws a number, so recipes without them sample exactly as before."""
+    them draws a number, so recipes without them sample exactly as before. A transparent object gets a `haze`
+    drawn from `haze` (the weight of its white scattering layer, `slot_bsdf`) when that is given."""
     if material == "transparent":
         tint = 1.0 - rng.uniform(0.0, 0.12) * rng.dirichlet(np.ones(3)) * 3
         # The tint is drawn either way: the scene's other draws do not depend on which objects came out clear.
         # Mitsuba applies it at every refraction, four times through a bottle's two walls: a tint of 0.9 is 0.66
         # there, where clear PET or glass loses a few per cent.
         clear = clear_p > 0 and rng.uniform() < clear_p
-        return {"tint": [1.0, 1.0, 1.0] if clear else np.clip(tint, 0.6, 1.0).round(4).tolist()}
+        appearance = {"tint": [1.0, 1.0, 1.0] if clear else np.clip(tint, 0.6, 1.0).round(4).tolist()}
+        if haze is not None:
+            appearance["haze"] = round(float(rng.uniform(*haze)), 4)
+        return appearance
     if material == "specular":
         tint = rng.uniform(0.75, 1.0) * (1 - rng.uniform(0, 0.1, size=3))
         return {"alpha": round(float(rng.uniform(0.02, 0.15)), 4), "tint": tint.round(4).tolist()}

@@ -13,6 +13,8 @@ glossy bounces; diffuse surfaces end a path after the projector and ambient term
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 
 from . import materials
@@ -32,14 +34,18 @@ class Renderer:
     rgb_spp: samples per pixel of the RGB path tracer (then OIDN); max_depth: its path length.
     pattern: (P, P) float32 projector irradiance pattern; projector_fov_deg: its horizontal field of view.
     threads: Dr.Jit threads for this process (None = all cores).
+    hazy_glass: transparent slots get a white scattering layer whose weight is each object's `haze` (recipes
+    with `glass_haze`); off, they are plain dielectrics and render as before.
     """
 
     def __init__(self, size: tuple[int, int], pattern: np.ndarray, projector_fov_deg: float = 90.0,
-                 rgb_spp: int = 16, max_depth: int = 16, threads: int | None = None, denoise: str = "high"):
+                 rgb_spp: int = 16, max_depth: int = 16, threads: int | None = None, denoise: str = "high",
+                 hazy_glass: bool = False):
         self.mi = mi = load_mitsuba(threads)
         import drjit as dr
 
         self.dr = dr
+        self.hazy_glass = bool(hazy_glass)
         self.size = (int(size[0]), int(size[1]))
         self.rgb_spp, self.max_depth = int(rgb_spp), int(max_depth)
         self.denoise = denoise  # OIDN quality: high | balanced | fast
@@ -70,6 +76,7 @@ class Renderer:
         self._thin_plastic_shape = np.zeros(table_size, bool)  # shapes that hold a thin-walled plastic object
         self._neck_plane = _no_necks(table_size)  # per shape: (n, d) of its neck finish's half-space
         self._ir_albedo = np.zeros(table_size, np.float32)  # per shape: the near-IR albedo its object adds
+        self._haze: dict[str, float] = {}  # transparent slot -> the haze weight of its object (hazy_glass)
         self.slot_of_instance: dict[int, str] = {}
 
     # ---- scene construction -------------------------------------------------------------------------
@@ -78,8 +85,8 @@ class Renderer:
         h, w = self.size
         scene: dict = {"type": "scene"}
         for name, material in self.slots:
-            scene[name] = self._mesh(name, self._bsdf(materials.slot_bsdf(name, material)), HIDDEN_TRIANGLE,
-                                     np.array([[0, 1, 2]], np.int32))
+            bsdf = self._bsdf(materials.slot_bsdf(name, material, self.hazy_glass))
+            scene[name] = self._mesh(name, bsdf, HIDDEN_TRIANGLE, np.array([[0, 1, 2]], np.int32))
         table = self._bsdf({"type": "diffuse", "reflectance": {
             "type": "bitmap", "data": np.full((materials.TEXTURE_SIZE["table"],) * 2 + (3,), 0.5, np.float32)}})
         scene["table"] = self._mesh("table", table, *_quad(np.zeros(3), np.array([0, 0, 1.0]),
@@ -131,6 +138,7 @@ class Renderer:
         for name, _ in self.slots:
             free.setdefault(name.rsplit("_", 1)[0], []).append(name)
         self.slot_of_instance = {}
+        self._haze = {}
         filled = set()
         for inst in scene.instances:
             kind = materials.slot_kind(inst.material, inst.appearance)
@@ -189,7 +197,11 @@ class Renderer:
 
     def _set_appearance(self, name: str, material: str, appearance: dict) -> None:
         mi, dr, p = self.mi, self.dr, self.params
-        if material == "transparent":
+        if material == "transparent" and self.hazy_glass:
+            p[f"{name}.bsdf.bsdf_0.specular_transmittance.value"] = _opaque_color(mi, dr, appearance["tint"])
+            self._haze[name] = float(appearance.get("haze", 0.0))
+            p[f"{name}.bsdf.weight.value"] = dr.opaque(mi.Float, self._haze[name])
+        elif material == "transparent":
             p[f"{name}.bsdf.specular_transmittance.value"] = _opaque_color(mi, dr, appearance["tint"])
         elif material == "specular":
             p[f"{name}.bsdf.alpha.value"] = dr.opaque(mi.Float, appearance["alpha"])
@@ -291,10 +303,28 @@ class Renderer:
         self._ir_integrator.neck_plane = mi.Float(self._neck_plane.ravel())
         self._ir_integrator.neck_scatter = dr.opaque(mi.Float, glass_scatter if neck_scatter is None else neck_scatter)
         self._ir_integrator.ir_albedo = mi.Float(self._ir_albedo)
-        image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
-                          seed=int(seed) & 0x7FFFFFFF)
+        with self._haze_off():
+            image = mi.render(self.scene, sensor=sensor, integrator=self._ir_integrator, spp=int(spp),
+                              seed=int(seed) & 0x7FFFFFFF)
         image = np.array(image, np.float32)[..., 0]
         return np.ascontiguousarray(image[:, :w]), np.ascontiguousarray(image[:, w:])
+
+    @contextlib.contextmanager
+    def _haze_off(self):
+        """Hazy glass renders as clear glass inside: the haze stands for what brightens clear plastic in colour
+        (surface scatter, reflections of a bright room), and the IR camera keeps the glass's measured returns
+        (`glass_scatter`; the real PET bottles' bodies return almost nothing)."""
+        hazy = [name for name, weight in self._haze.items() if weight > 0]
+        p = self.params
+        for name in hazy:
+            p[f"{name}.bsdf.weight.value"] = self.dr.opaque(self.mi.Float, 0.0)
+        p.update()
+        try:
+            yield
+        finally:
+            for name in hazy:
+                p[f"{name}.bsdf.weight.value"] = self.dr.opaque(self.mi.Float, self._haze[name])
+            p.update()
 
     def _ir_sensors(self, w: int, h: int):
         """The two IR cameras as one `batch` sensor: their images side by side in one (h, 2w) film."""

@@ -77,6 +77,7 @@ class Recipe:
     plain_diffuse_p: float = 0.0  # chance that one neither dark nor vivid has one unsaturated colour
     thin_plastic_p: float = 0.0  # chance that a glassware object has clear plastic's thin walls (PET, PP)
     clear_glass_p: float = 0.0  # chance that a transparent object is untinted (materials.sample_appearance)
+    glass_haze: tuple[float, float] | None = None  # weight of a transparent object's white scattering layer
     neck_finish: bool = False  # thin plastic bottles keep a thick neck finish, which scatters as glass does
     finish_shoulder: tuple[float, float] | None = None  # share of the shoulder the finish runs down (None: none)
 
@@ -169,6 +170,12 @@ RECIPES["varied-pet-plain"] = dataclasses.replace(RECIPES["varied-pet-dark"], da
 # `varied-pet-plain` with 70 % of the transparent objects clear (-1.8 there); the rest keep a tint (tinted glass is
 # real too).
 RECIPES["varied-pet-clear"] = dataclasses.replace(RECIPES["varied-pet-plain"], clear_glass_p=0.7)
+# Clear glass there is still darker than its surroundings (median L* -1.8) and real clear plastic brighter: what
+# whitens it (surface haze, dust, reflections of a bright room) the engine lacked. `varied-pet-clear` with a white
+# scattering layer on each transparent object (`materials.slot_bsdf`), its weight drawn per object from 0 (clear)
+# to 0.3 (milky), so that glass ranges from darker to brighter than what lies around it in colour; the IR render
+# leaves the layer out (`Renderer._haze_off`).
+RECIPES["varied-pet-haze"] = dataclasses.replace(RECIPES["varied-pet-clear"], glass_haze=(0.0, 0.3))
 # Kept as names for the grasp recipe's bounds (tests and docs refer to them).
 GRASP_OBJECT_COUNT = RECIPES["grasp"].object_count
 OBJECT_COUNT = RECIPES["tabletop"].object_count
@@ -305,7 +312,7 @@ def _place_objects(rng: np.random.Generator, split: str, spec: Recipe) -> list[I
                                       rng, material, dark_p=spec.dark_diffuse_p, glossy_p=spec.glossy_diffuse_p,
                                       vivid_p=spec.vivid_diffuse_p, dark_brightness_max=spec.dark_brightness_max,
                                       dark_ir_albedo=spec.dark_ir_albedo, plain_p=spec.plain_diffuse_p,
-                                      clear_p=spec.clear_glass_p),
+                                      clear_p=spec.clear_glass_p, haze=spec.glass_haze),
                                   pose))
     return instances
 
