@@ -24,3 +24,9 @@ def one_object_scene(instance: scene.Instance, size: tuple[int, int], distance_m
         table_tile_m=0.4, wall=None, environment=materials.environment(rng), environment_scale=1.0,
         light={"center": [0.3, 0.3, 1.5], "size": 0.5, "radiance": [10.0, 10.0, 10.0]},
         ir={"projector_power": 1.0, "ambient": 0.05, "read_noise": 1.0, "gain": 1.0})
+
+
+def recipe_instances(recipe: str, scenes: int, material: str | None = None) -> list[scene.Instance]:
+    """The instances (of `material`, or all) of the first `scenes` training scenes of `recipe`, sampled at 64x64."""
+    drawn = (scene.sample_scene(seed, "train", (64, 64), recipe=recipe) for seed in range(scenes))
+    return [inst for sc in drawn for inst in sc.instances if material is None or inst.material == material]

@@ -11,7 +11,7 @@ import pytest
 
 from aispo.synth import frame, meshes, objects, scene, sensor
 from aispo.synth.render import Renderer
-from tests.synth.scenes import one_object_scene
+from tests.synth.scenes import one_object_scene, recipe_instances
 
 
 def _tumbler(radius_m: float, wall_m: float, base_m: float) -> scene.Instance:
@@ -232,9 +232,7 @@ def test_a_tint_darkens_glass_at_every_refraction_and_the_clear_recipe_leaves_mo
     assert brightness[0.85] < 0.9 * brightness[1.0]
 
     def clear_share(recipe: str) -> float:
-        tints = [i.appearance["tint"] for seed in range(40)
-                 for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
-                 if i.material == "transparent"]
+        tints = [i.appearance["tint"] for i in recipe_instances(recipe, 40, "transparent")]
         assert len(tints) > 60
         return float(np.mean([t == [1.0, 1.0, 1.0] for t in tints]))
 
@@ -266,9 +264,6 @@ def test_hazy_glass_whitens_in_colour_and_leaves_the_ir_as_it_was(glass_renderer
     for name in ("haze 0", "haze 0.2"):
         assert np.array_equal(frames[name].ir_left, frames["plain"].ir_left)
         assert np.array_equal(frames[name].raw_depth, frames["plain"].raw_depth)
-    hazes = [i.appearance["haze"] for seed in range(30)
-             for i in scene.sample_scene(seed, "train", (64, 64), recipe="varied-pet-haze").instances
-             if i.material == "transparent"]
+    hazes = [i.appearance["haze"] for i in recipe_instances("varied-pet-haze", 30, "transparent")]
     assert len(hazes) > 40 and min(hazes) >= 0.0 and max(hazes) <= 0.3 and np.std(hazes) > 0.06
-    assert all("haze" not in i.appearance for i in scene.sample_scene(3, "train", (64, 64),
-                                                                     recipe="varied-pet-clear").instances)
+    assert all("haze" not in i.appearance for i in recipe_instances("varied-pet-clear", 3))

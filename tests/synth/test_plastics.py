@@ -10,7 +10,7 @@ import pytest
 
 from aispo.synth import frame, materials, meshes, objects, scene, sensor
 from aispo.synth.render import Renderer
-from tests.synth.scenes import one_object_scene
+from tests.synth.scenes import one_object_scene, recipe_instances
 
 SIZE = (96, 128)
 
@@ -69,8 +69,7 @@ def test_a_black_dye_bright_in_near_ir_keeps_its_depth_and_its_colour(box_frames
 
 def _diffuse_objects(recipe: str, scenes: int) -> list[scene.Instance]:
     """The diffuse instances of the first `scenes` training scenes of `recipe`."""
-    return [i for seed in range(scenes) for i in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances
-            if i.material == "diffuse"]
+    return recipe_instances(recipe, scenes, "diffuse")
 
 
 def test_the_dark_recipe_draws_dark_grey_objects_with_a_near_ir_albedo():

@@ -7,6 +7,7 @@ import numpy as np
 from aispo.synth import materials, scene
 from aispo.synth.objects import grasp_width
 from aispo.synth.render import world_vertices
+from tests.synth.scenes import recipe_instances
 
 
 def test_same_seed_same_scene():
@@ -106,11 +107,9 @@ def test_unknown_recipe_and_foreign_category_are_refused():
 def test_upright_recipe_holds_more_standing_bottles_jars_cups_and_tumblers():
     def share(recipe: str) -> float:
         upright = glass = 0
-        for seed in range(60):
-            for inst in scene.sample_scene(seed, "train", (64, 64), recipe=recipe).instances:
-                if inst.material == "transparent":
-                    glass += 1
-                    upright += inst.shape.category in ("bottle", "jar", "cup", "tumbler") and not inst.shape.lying
+        for inst in recipe_instances(recipe, 60, "transparent"):
+            glass += 1
+            upright += inst.shape.category in ("bottle", "jar", "cup", "tumbler") and not inst.shape.lying
         return upright / glass
 
     varied, upright = share("varied"), share("varied-upright")
@@ -119,8 +118,7 @@ def test_upright_recipe_holds_more_standing_bottles_jars_cups_and_tumblers():
 
 def test_pet_recipe_makes_half_the_glassware_thin_plastic_and_leaves_the_others_glass():
     def thin_share(recipe: str) -> float:
-        scenes = [scene.sample_scene(seed, "train", (64, 64), recipe=recipe) for seed in range(40)]
-        glass = [inst for sc in scenes for inst in sc.instances if inst.shape.family == "glassware"]
+        glass = [inst for inst in recipe_instances(recipe, 40) if inst.shape.family == "glassware"]
         return float(np.mean([inst.shape.params.get("thin_plastic", False) for inst in glass]))
 
     assert 0.35 < thin_share("varied-pet") < 0.65  # measured 0.48 over 40 scenes
