@@ -100,6 +100,34 @@ def test_scattering_glass_shows_the_dots_on_its_surface(glass_renderer, glass_fr
     assert abs(_bad_fraction(scattering, table) - _bad_fraction(glass_frame, table)) < 0.05  # the table as before
 
 
+def test_a_lamp_in_view_leaves_the_table_its_depth(glass_renderer):
+    """A low lamp behind the scene, seen by the IR camera: its pixels (and the sky's) are found by ray casting and
+    left out of the auto-exposure, so the table keeps its depth; metered on them too, the projector's dots sink
+    toward the noise and most of the table loses its depth (frames without depth in the engine's data before)."""
+    renderer, fixture_scene = glass_renderer
+    camera = scene.Camera(scene.look_at(np.array([-1.2, 0, 0.7]), np.zeros(3)), fixture_scene.cameras[0].K, SIZE)
+    sc = dataclasses.replace(fixture_scene, cameras=[camera], ir={**fixture_scene.ir, "lamp_ir": 0.2},
+                             light={"center": [1.0, 0.0, 0.45], "size": 0.5, "radiance": [16.0] * 3})
+    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2)
+    rig = sensor.ir_rig(camera, config)
+    with _restoring(renderer, fixture_scene):
+        renderer.set_scene(sc)
+        lamps = renderer.lamp_pixels(rig)
+        fd = frame.render_frame(renderer, sc, 0, seed=11, config=config)
+        ir = renderer.render_ir_pair(rig, sc.ir["projector_power"], sc.ir["ambient"], config.ir_spp, 23, 0.2)
+    table = (fd.instances == 0) & (fd.gt_depth > 0) & (fd.gt_depth < 2.5)  # not the lamp
+    assert 0.1 < lamps.mean() < 0.5 and table.mean() > 0.5
+    shares = {}
+    for name, metering in (("without lamps", lamps), ("on everything", None)):
+        left, right = sensor.expose(ir[0], ir[1], np.random.default_rng(3), 1.0, 1.0, config, metering)
+        raw = sensor.stereo_depth(left, right, rig, config, SIZE)
+        shares[name] = float((raw[table] > 0).mean())
+    shares["render_frame"] = float((fd.raw_depth[table] > 0).mean())
+    print(f"table pixels with depth: {shares}")  # measured: 0.80 / 0.40 / 0.81
+    assert shares["render_frame"] > 0.7 and shares["without lamps"] > 0.7
+    assert shares["on everything"] < shares["without lamps"] - 0.2
+
+
 def test_scatter_range_is_drawn_per_frame_and_recorded():
     config = dataclasses.replace(sensor.StereoConfig(), glass_scatter=(0.1, 0.4))
     draws = {frame.glass_scatter(config, seed) for seed in range(20)}

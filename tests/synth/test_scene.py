@@ -129,3 +129,19 @@ def test_narrow_object_recipes_never_run_out_of_draws():
     """Only ~14 % of glassware draws are narrow enough for the gripper; seed 12 of `grasp-hard` once failed."""
     sc = scene.sample_scene(12, "train", (64, 64), recipe="grasp-hard")
     assert all(grasp_width(inst.shape) <= scene.GRASP_MAX_WIDTH_M for inst in sc.instances)
+
+
+def test_every_view_stands_in_front_of_the_wall():
+    """The wall faces a scene's first view; the others, drawn around the objects, are drawn again where they would
+    stand behind it or straddle it with the IR rig (7 % of the walled views before: frames of a wall's back or
+    without depth)."""
+    walled = 0
+    for seed in range(60):
+        sc = scene.sample_scene(seed, "train", (60, 80), views=4, recipe="varied")
+        if sc.wall is None:
+            continue
+        walled += 1
+        for camera in sc.cameras:
+            in_front = float(np.dot(camera.pose[:3, 3] - sc.wall["center"], sc.wall["normal"]))
+            assert in_front >= scene.WALL_CLEARANCE_M, (seed, in_front)
+    assert walled > 25

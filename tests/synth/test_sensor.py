@@ -66,6 +66,26 @@ def test_exposure_is_shared_and_8_bit():
     assert abs(b.mean() / a.mean() - 0.5) < 0.05  # one exposure for both images
 
 
+def test_exposure_is_metered_on_what_is_not_a_lamp():
+    """A lamp seen directly on 5 % of the image, 100 times brighter than the projector's dots: metered with it,
+    the dots fall to a few DN (no match anywhere, a frame without depth); metered without it, the dots sit near
+    the top of the range and the lamp saturates, as on a real sensor."""
+    rng = np.random.default_rng(0)
+    left = (rng.uniform(0, 1, (40, 50)) < 0.3).astype(np.float32)  # dots of 1, dark between
+    lamps = np.zeros(left.shape, bool)
+    lamps[:10, :10] = True
+    left[lamps] = 100.0
+    config = sensor.StereoConfig()
+    blind, _ = sensor.expose(left, left, np.random.default_rng(1), 1.0, 0.0, config)
+    metered, _ = sensor.expose(left, left, np.random.default_rng(1), 1.0, 0.0, config, lamps)
+    dots = (left == 1.0) & ~lamps
+    assert blind[dots].mean() < 5
+    assert 200 < metered[dots].mean() < 256 and (metered[lamps] == 255).all()
+    everything = np.ones(left.shape, bool)  # nothing left to meter on: the whole image as before
+    np.testing.assert_array_equal(sensor.expose(left, left, np.random.default_rng(1), 1.0, 0.0, config,
+                                                everything)[0], blind)
+
+
 def test_edge_holes_follow_depth_steps_only():
     """`discontinuity` marks a band `radius` wide along a disparity step larger than `jump`, nothing on the planes
     either side, nothing at a step below `jump`."""

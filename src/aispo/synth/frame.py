@@ -57,7 +57,8 @@ def render_frame(renderer: Renderer, scene: Scene, view: int, seed: int,
                                  scene.ir.get("lamp_ir", 0.0), scatter, thin_scatter, neck)
     times["ir"] = time.perf_counter() - t
     t = time.perf_counter()
-    ir_left, ir_right = sensor.expose(ir[0], ir[1], rng, scene.ir["gain"], scene.ir["read_noise"], config)
+    ir_left, ir_right = sensor.expose(ir[0], ir[1], rng, scene.ir["gain"], scene.ir["read_noise"], config,
+                                      renderer.lamp_pixels(rig))
     raw = sensor.stereo_depth(ir_left, ir_right, rig, config, camera.size)
     times["stereo"] = time.perf_counter() - t
     return FrameData(scene, view, seed, rgb, gt_depth, raw, instances, ir_left, ir_right, rig, times, scatter,

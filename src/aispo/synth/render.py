@@ -62,6 +62,7 @@ class Renderer:
         for shape in self.scene.shapes():
             names[int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape))[0])] = shape.id()
         self.shape_names = names
+        self._light_index = next(index for index, name in names.items() if name == "light")
         table_size = max(names) + 1
         eta = np.ones(table_size, np.float32)
         for index, name in names.items():
@@ -264,6 +265,17 @@ class Renderer:
         instances = self._instance_of_shape[shape].reshape(h, w)
         instances[depth <= 0] = 0
         return depth, instances
+
+    def lamp_pixels(self, rig) -> np.ndarray:
+        """(H, W) bool at `rig`'s IR size: the left IR camera's pixels that see the area light or the environment
+        directly (the sensor's auto-exposure leaves them out, `sensor.expose`)."""
+        mi, dr = self.mi, self.dr
+        h, w = rig.size
+        ray, _ = self._pixel_rays(rig.left_pose, rig.K, rig.size)
+        hit = self.scene.ray_intersect_preliminary(ray)
+        shape = np.array(dr.reinterpret_array(mi.UInt32, hit.shape)).astype(np.int64)
+        valid = np.array(hit.is_valid())
+        return (~valid | (shape == self._light_index)).reshape(h, w)
 
     def render_ir_pair(self, rig, power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0,
                        glass_scatter: float = 0.0,

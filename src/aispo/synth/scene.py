@@ -16,6 +16,7 @@ import numpy as np
 from . import materials, objects
 
 LIFT_M = 0.0005  # objects float 0.5 mm above the table so their base never z-fights with it
+WALL_CLEARANCE_M = 0.15  # a camera stands at least this far in front of the wall (its IR rig is ~5 cm wide)
 
 # Colour-camera models the intrinsics are sampled around: horizontal field of view (degrees) of the colour
 # stream that depth is aligned to, from the makers' data sheets. A frame draws one model, then +-2 degrees.
@@ -241,6 +242,11 @@ def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1, r
         wall = {"texture": materials.procedural_texture(rng, materials.TEXTURE_SIZE["wall"], (0.1, 0.8)),
                 "center": centroid + forward * rng.uniform(*spec.wall_distance_m), "normal": -forward,
                 "tile_m": float(rng.uniform(0.3, 1.5))}
+        in_front = _views_in_front_of(wall, cameras, seed, centroid, size, points, spec)
+        if in_front is None:  # a view with no place in front of this wall: the scene goes without it
+            wall = None
+        else:
+            cameras = in_front
     light_dir = rng.normal(size=3)
     light_dir[2] = abs(light_dir[2]) + 0.8
     light_dir /= np.linalg.norm(light_dir)
@@ -345,6 +351,30 @@ def _rest_rotation(rng: np.random.Generator, lying: bool) -> np.ndarray:
         return rz
     rx = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)  # z axis -> y axis
     return rz @ rx
+
+
+def _views_in_front_of(wall: dict[str, Any], cameras: list[Camera], seed: int, centroid: np.ndarray,
+                       size: tuple[int, int], points: np.ndarray, spec: Recipe) -> list[Camera] | None:
+    """`cameras` with each view that stands behind `wall`'s plane, or nearer it than WALL_CLEARANCE_M, drawn
+    again (its own random stream, so that the scene's other draws stay as they were); None when one cannot be.
+
+    The wall faces the first view only; another view drawn around the objects could stand behind it and see
+    its back, or straddle it with its IR rig (the projector behind the wall: a frame without depth).
+    """
+    def clear(camera: Camera) -> bool:
+        return float(np.dot(camera.pose[:3, 3] - wall["center"], wall["normal"])) >= WALL_CLEARANCE_M
+
+    out = []
+    for view, camera in enumerate(cameras):
+        redraw = np.random.default_rng([seed, 31, view])
+        for _ in range(50):
+            if clear(camera):
+                break
+            camera = _sample_camera(redraw, centroid, size, points, spec)
+        if not clear(camera):
+            return None
+        out.append(camera)
+    return out
 
 
 def _sample_camera(rng: np.random.Generator, centroid: np.ndarray, size: tuple[int, int],

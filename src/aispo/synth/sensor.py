@@ -114,10 +114,15 @@ def ir_rig(camera: Camera, config: StereoConfig) -> IRRig:
 
 
 def expose(left: np.ndarray, right: np.ndarray, rng: np.random.Generator, gain: float, read_noise: float,
-           config: StereoConfig) -> tuple[np.ndarray, np.ndarray]:
+           config: StereoConfig, lamps: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Auto-exposure shared by both images (99.5th percentile of the left one at ~230 DN), shot and read
-    noise, 8-bit quantisation. Inputs (H, W) float32 linear; outputs (H, W) uint8."""
-    level = float(np.percentile(left, 99.5))
+    noise, 8-bit quantisation. Inputs (H, W) float32 linear; outputs (H, W) uint8.
+
+    lamps: (H, W) bool, pixels of the left image that see a lamp or the sky directly; the exposure is set on the
+    rest (when at least 5 % of the image), so that a lamp in view saturates where a real sensor's would instead of
+    darkening the projector's dots below the noise (frames without depth)."""
+    metered = left if lamps is None or (~lamps).mean() < 0.05 else left[~lamps]
+    level = float(np.percentile(metered, 99.5))
     scale = 230.0 * gain / max(level, 1e-9)
     out = []
     for image in (left, right):
