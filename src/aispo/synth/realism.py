@@ -21,13 +21,19 @@ from aispo.data.record import Frame
 from aispo.data.stats import CLASSES, Counts, frame_counts, pixel_classes, summarise
 
 BAND_M = (0.5, 1.0)
+# A frame whose raw depth covers less than this share of the pixels with ground truth has, for a network, no
+# depth at all: no real RealSense frame of a lit table does that (the engine's did, from a wall between the IR
+# cameras or a lamp that set the IR exposure; docs/data-engine.md).
+DEPTHLESS_BELOW = 0.1
 DISTANCE_EDGES_M = (0.3, 0.5, 0.75, 1.0, 1.5, 3.0)
 
 
 def dataset_statistics(frames: list[Frame]) -> dict:
-    """Pooled per-class stats, per-frame transparent spread, and diffuse stats inside BAND_M."""
+    """Pooled per-class stats, per-frame transparent spread, diffuse stats inside BAND_M, and the frames whose
+    raw depth covers less than DEPTHLESS_BELOW of their pixels with ground truth (`depthless_frames`, ids)."""
     total = {name: Counts() for name in CLASSES}
     per_frame = []
+    depthless = []
     band = {"diffuse_objects": Counts(), "diffuse_objects_and_background": Counts()}
     edges = DISTANCE_EDGES_M
     ranges = [f"{lo}-{hi} m" for lo, hi in pairwise(edges)]
@@ -38,6 +44,9 @@ def dataset_statistics(frames: list[Frame]) -> dict:
             total[name].merge(counts[name])
         if counts["transparent"].n:
             per_frame.append(counts["transparent"].summary())
+        seen = frame.gt_depth > 0
+        if seen.any() and (frame.raw_depth[seen] > 0).mean() < DEPTHLESS_BELOW:
+            depthless.append(str(frame.source.get("id", len(depthless))))
         classes = pixel_classes(frame)
         for name, pixels in classes.items():
             for r, (lo, hi) in zip(ranges, pairwise(edges)):
@@ -55,7 +64,7 @@ def dataset_statistics(frames: list[Frame]) -> dict:
             spread[key] = {"p10": float(np.percentile(values, 10)), "median": float(np.median(values)),
                            "p90": float(np.percentile(values, 90)), "min": float(values.min()),
                            "max": float(values.max())}
-    return {"frames": len(frames), "pooled": summarise(total),
+    return {"frames": len(frames), "depthless_frames": depthless, "pooled": summarise(total),
             "transparent_per_frame": {"frames_with_transparent": len(per_frame), **spread},
             "diffuse_0.5_to_1m": {k: v.summary() for k, v in band.items()},
             "by_distance": {name: {r: c.summary() for r, c in rows.items()} for name, rows in by_distance.items()}}
