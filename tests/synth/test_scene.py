@@ -145,3 +145,18 @@ def test_every_view_stands_in_front_of_the_wall():
             in_front = float(np.dot(camera.pose[:3, 3] - sc.wall["center"], sc.wall["normal"]))
             assert in_front >= scene.WALL_CLEARANCE_M, (seed, in_front)
     assert walled > 25
+
+
+def test_the_area_light_keeps_out_of_every_views_line_of_sight():
+    """The light is drawn 1-2 m from the objects, a camera up to 1.5 m from them: in ~10 % of the scenes it hung
+    between a view and the table or around the camera (a frame of the lamp's back). It is drawn again there."""
+    for seed in range(80):
+        sc = scene.sample_scene(seed, "train", (60, 80), views=4, recipe="varied")
+        centroid = np.mean([inst.pose[:3, 3] for inst in sc.instances], axis=0)
+        center = np.asarray(sc.light["center"])
+        for camera in sc.cameras:
+            eye = camera.pose[:3, 3]
+            sight = centroid - eye
+            along = np.clip(np.dot(center - eye, sight) / np.dot(sight, sight), 0, 1)
+            gap = np.linalg.norm(eye + along * sight - center) - sc.light["size"] / np.sqrt(2)
+            assert gap >= scene.LIGHT_CLEARANCE_M, (seed, gap)

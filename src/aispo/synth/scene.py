@@ -17,6 +17,7 @@ from . import materials, objects
 
 LIFT_M = 0.0005  # objects float 0.5 mm above the table so their base never z-fights with it
 WALL_CLEARANCE_M = 0.15  # a camera stands at least this far in front of the wall (its IR rig is ~5 cm wide)
+LIGHT_CLEARANCE_M = 0.1  # and the area light's edge at least this far from its line of sight to the objects
 
 # Colour-camera models the intrinsics are sampled around: horizontal field of view (degrees) of the colour
 # stream that depth is aligned to, from the makers' data sheets. A frame draws one model, then +-2 degrees.
@@ -247,11 +248,12 @@ def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1, r
             wall = None
         else:
             cameras = in_front
-    light_dir = rng.normal(size=3)
-    light_dir[2] = abs(light_dir[2]) + 0.8
-    light_dir /= np.linalg.norm(light_dir)
-    light = {"center": centroid + light_dir * rng.uniform(1.0, 2.0), "size": float(rng.uniform(0.2, 0.7)),
-             "radiance": (rng.uniform(3, 25) * rng.uniform(0.85, 1.0, size=3)).tolist()}
+    light = _sample_light(rng, centroid)
+    redraw = np.random.default_rng([seed, 37])  # its own stream: the scene's other draws stay as they were
+    for _ in range(50):
+        if not _light_in_the_way(light, cameras, centroid):
+            break
+        light = _sample_light(redraw, centroid)
     ir = {"projector_power": float(rng.uniform(0.6, 1.4)), "ambient": float(rng.uniform(0.02, 0.12)),
           "read_noise": float(rng.uniform(0.8, 2.0)), "gain": float(rng.uniform(0.8, 1.2)),
           "lamp_ir": float(rng.uniform(0.03, 0.25))}
@@ -351,6 +353,29 @@ def _rest_rotation(rng: np.random.Generator, lying: bool) -> np.ndarray:
         return rz
     rx = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)  # z axis -> y axis
     return rz @ rx
+
+
+def _sample_light(rng: np.random.Generator, centroid: np.ndarray) -> dict[str, Any]:
+    """The area light: a square 0.2-0.7 m wide, 1-2 m from the objects' centroid, above the table."""
+    direction = rng.normal(size=3)
+    direction[2] = abs(direction[2]) + 0.8
+    direction /= np.linalg.norm(direction)
+    return {"center": centroid + direction * rng.uniform(1.0, 2.0), "size": float(rng.uniform(0.2, 0.7)),
+            "radiance": (rng.uniform(3, 25) * rng.uniform(0.85, 1.0, size=3)).tolist()}
+
+
+def _light_in_the_way(light: dict[str, Any], cameras: list[Camera], centroid: np.ndarray) -> bool:
+    """Whether the area light comes within LIGHT_CLEARANCE_M of a view's line of sight to the objects (a lamp
+    between a camera and the table, or around the camera: a frame of the lamp's back, without depth)."""
+    center = np.asarray(light["center"])
+    reach = light["size"] / np.sqrt(2) + LIGHT_CLEARANCE_M
+    for camera in cameras:
+        eye = camera.pose[:3, 3]
+        sight = centroid - eye
+        along = np.clip(np.dot(center - eye, sight) / np.dot(sight, sight), 0.0, 1.0)
+        if np.linalg.norm(eye + along * sight - center) < reach:
+            return True
+    return False
 
 
 def _views_in_front_of(wall: dict[str, Any], cameras: list[Camera], seed: int, centroid: np.ndarray,
