@@ -100,6 +100,29 @@ def test_scattering_glass_shows_the_dots_on_its_surface(glass_renderer, glass_fr
     assert abs(_bad_fraction(scattering, table) - _bad_fraction(glass_frame, table)) < 0.05  # the table as before
 
 
+def _table_depth_by_metering(renderer: Renderer, fixture_scene: scene.Scene, sc: scene.Scene
+                             ) -> tuple[np.ndarray, dict[str, float]]:
+    """The left IR camera's lamp pixels for `sc`'s view, and the share of its table pixels with raw depth when
+    the exposure is metered without them, on everything, and as `render_frame` does."""
+    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2)
+    rig = sensor.ir_rig(sc.cameras[0], config)
+    with _restoring(renderer, fixture_scene):
+        renderer.set_scene(sc)
+        lamps = renderer.lamp_pixels(rig)
+        fd = frame.render_frame(renderer, sc, 0, seed=11, config=config)
+        ir = renderer.render_ir_pair(rig, sc.ir["projector_power"], sc.ir["ambient"], config.ir_spp, 23,
+                                     sc.ir["lamp_ir"])
+    table = (fd.instances == 0) & (fd.gt_depth > 0) & (fd.gt_depth < 2.5)  # not the lamp
+    assert table.mean() > 0.5
+    shares = {}
+    for name, metering in (("without lamps", lamps), ("on everything", None)):
+        left, right = sensor.expose(ir[0], ir[1], np.random.default_rng(3), 1.0, 1.0, config, metering)
+        shares[name] = float((sensor.stereo_depth(left, right, rig, config, SIZE)[table] > 0).mean())
+    shares["render_frame"] = float((fd.raw_depth[table] > 0).mean())
+    print(f"table pixels with depth: {shares}")
+    return lamps, shares
+
+
 def test_a_lamp_in_view_leaves_the_table_its_depth(glass_renderer):
     """A low lamp behind the scene, seen by the IR camera: its pixels (and the sky's) are found by ray casting and
     left out of the auto-exposure, so the table keeps its depth; metered on them too, the projector's dots sink
@@ -108,22 +131,27 @@ def test_a_lamp_in_view_leaves_the_table_its_depth(glass_renderer):
     camera = scene.Camera(scene.look_at(np.array([-1.2, 0, 0.7]), np.zeros(3)), fixture_scene.cameras[0].K, SIZE)
     sc = dataclasses.replace(fixture_scene, cameras=[camera], ir={**fixture_scene.ir, "lamp_ir": 0.2},
                              light={"center": [1.0, 0.0, 0.45], "size": 0.5, "radiance": [16.0] * 3})
-    config = dataclasses.replace(sensor.StereoConfig(), ir_spp=2)
-    rig = sensor.ir_rig(camera, config)
-    with _restoring(renderer, fixture_scene):
-        renderer.set_scene(sc)
-        lamps = renderer.lamp_pixels(rig)
-        fd = frame.render_frame(renderer, sc, 0, seed=11, config=config)
-        ir = renderer.render_ir_pair(rig, sc.ir["projector_power"], sc.ir["ambient"], config.ir_spp, 23, 0.2)
-    table = (fd.instances == 0) & (fd.gt_depth > 0) & (fd.gt_depth < 2.5)  # not the lamp
-    assert 0.1 < lamps.mean() < 0.5 and table.mean() > 0.5
-    shares = {}
-    for name, metering in (("without lamps", lamps), ("on everything", None)):
-        left, right = sensor.expose(ir[0], ir[1], np.random.default_rng(3), 1.0, 1.0, config, metering)
-        raw = sensor.stereo_depth(left, right, rig, config, SIZE)
-        shares[name] = float((raw[table] > 0).mean())
-    shares["render_frame"] = float((fd.raw_depth[table] > 0).mean())
-    print(f"table pixels with depth: {shares}")  # measured: 0.80 / 0.40 / 0.81
+    lamps, shares = _table_depth_by_metering(renderer, fixture_scene, sc)  # measured: 0.80 / 0.40 / 0.81
+    assert 0.1 < lamps.mean() < 0.5
+    assert shares["render_frame"] > 0.7 and shares["without lamps"] > 0.7
+    assert shares["on everything"] < shares["without lamps"] - 0.2
+
+
+def test_a_lamps_glint_on_metal_is_left_out_of_the_exposure(glass_renderer):
+    """A polished metal plate on the table seen from above, the lamp mirrored in it: the plate's pixels that mirror
+    the lamp are lamp pixels too (one mirror bounce), so the glint does not set the IR exposure."""
+    renderer, fixture_scene = glass_renderer
+    profile = np.array([[0.0, 0.0], [0.15, 0.0], [0.15, 0.004], [0.0, 0.004]])
+    vertices, faces = meshes.revolve(profile, 48)
+    plate = scene.Instance(1, objects.ObjectShape("plate", "metal", vertices, faces, {"height": 0.004}),
+                           "specular", {"alpha": 0.02, "tint": [1.0, 1.0, 1.0]}, np.eye(4))
+    camera = scene.Camera(scene.look_at(np.array([0.05, 0.0, 1.2]), np.zeros(3)), fixture_scene.cameras[0].K,
+                          SIZE)
+    sc = dataclasses.replace(fixture_scene, instances=[plate], cameras=[camera],
+                             ir={**fixture_scene.ir, "lamp_ir": 0.2},
+                             light={"center": [-0.08, 0.0, 2.0], "size": 0.7, "radiance": [25.0] * 3})
+    lamps, shares = _table_depth_by_metering(renderer, fixture_scene, sc)  # measured: 1.00 / 0.05 / 1.00
+    assert lamps.mean() > 0.01
     assert shares["render_frame"] > 0.7 and shares["without lamps"] > 0.7
     assert shares["on everything"] < shares["without lamps"] - 0.2
 

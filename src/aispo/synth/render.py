@@ -63,6 +63,7 @@ class Renderer:
             names[int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(shape))[0])] = shape.id()
         self.shape_names = names
         self._light_index = next(index for index, name in names.items() if name == "light")
+        self._metal_indices = [index for index, name in names.items() if name.startswith("specular_")]
         table_size = max(names) + 1
         eta = np.ones(table_size, np.float32)
         for index, name in names.items():
@@ -267,15 +268,23 @@ class Renderer:
         return depth, instances
 
     def lamp_pixels(self, rig) -> np.ndarray:
-        """(H, W) bool at `rig`'s IR size: the left IR camera's pixels that see the area light or the environment
-        directly (the sensor's auto-exposure leaves them out, `sensor.expose`)."""
-        mi, dr = self.mi, self.dr
+        """(H, W) bool at `rig`'s IR size: the left IR camera's pixels that see the area light or the environment,
+        directly or mirrored in metal (the sensor's auto-exposure leaves them out, `sensor.expose`: a lamp's glint
+        on a metal bowl seen from above set the exposure as a lamp in view did)."""
+        mi = self.mi
         h, w = rig.size
         ray, _ = self._pixel_rays(rig.left_pose, rig.K, rig.size)
-        hit = self.scene.ray_intersect_preliminary(ray)
-        shape = np.array(dr.reinterpret_array(mi.UInt32, hit.shape)).astype(np.int64)
-        valid = np.array(hit.is_valid())
-        return (~valid | (shape == self._light_index)).reshape(h, w)
+        hit = self.scene.ray_intersect(ray)
+        lamp = self._lamp_or_sky(hit)
+        on_metal = np.isin(self._shape_index(hit), self._metal_indices) & ~lamp
+        mirrored = self.scene.ray_intersect(hit.spawn_ray(mi.reflect(-ray.d, hit.n)))
+        return (lamp | (on_metal & self._lamp_or_sky(mirrored))).reshape(h, w)
+
+    def _shape_index(self, hit) -> np.ndarray:
+        return np.array(self.dr.reinterpret_array(self.mi.UInt32, hit.shape)).astype(np.int64)
+
+    def _lamp_or_sky(self, hit) -> np.ndarray:
+        return ~np.array(hit.is_valid()) | (self._shape_index(hit) == self._light_index)
 
     def render_ir_pair(self, rig, power: float, ambient: float, spp: int, seed: int, lamp_ir: float = 0.0,
                        glass_scatter: float = 0.0,
