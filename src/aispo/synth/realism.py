@@ -38,7 +38,7 @@ def dataset_statistics(frames: list[Frame]) -> dict:
     edges = DISTANCE_EDGES_M
     ranges = [f"{lo}-{hi} m" for lo, hi in pairwise(edges)]
     by_distance = {name: {r: Counts() for r in ranges} for name in CLASSES}
-    for frame in frames:
+    for index, frame in enumerate(frames):
         counts = frame_counts(frame)
         for name in CLASSES:
             total[name].merge(counts[name])
@@ -46,7 +46,7 @@ def dataset_statistics(frames: list[Frame]) -> dict:
             per_frame.append(counts["transparent"].summary())
         seen = frame.gt_depth > 0
         if seen.any() and (frame.raw_depth[seen] > 0).mean() < DEPTHLESS_BELOW:
-            depthless.append(str(frame.source.get("id", len(depthless))))
+            depthless.append(str(frame.source.get("id", index)))
         classes = pixel_classes(frame)
         for name, pixels in classes.items():
             for r, (lo, hi) in zip(ranges, pairwise(edges)):

@@ -250,7 +250,7 @@ def sample_scene(seed: int, split: str, size: tuple[int, int], views: int = 1, r
             cameras = in_front
     light = _sample_light(rng, centroid)
     redraw = np.random.default_rng([seed, 37])  # its own stream: the scene's other draws stay as they were
-    for _ in range(50):
+    for _ in range(50):  # (1,200 scenes of three recipes needed at most 4 draws; after 50 the last stands)
         if not _light_in_the_way(light, cameras, centroid):
             break
         light = _sample_light(redraw, centroid)
