@@ -123,14 +123,18 @@ def test_a_run_recorded_before_the_scene_recipe_existed_still_resumes(tiny_run):
 
 
 def test_a_run_recorded_before_a_recipe_field_existed_still_resumes(tiny_run):
-    """Recipe fields added later (thin plastics, neck finishes) take their defaults in an older run's record."""
+    """Recipe fields added later (thin plastics, neck finishes, dark objects, clear and hazy glass: every field with
+    a default) take their defaults in an older run's record."""
     import json
 
     from aispo.synth.generate import RECIPE_ADDED_LATER, RUN_FILE, generate
 
     run_file = tiny_run / TINY.split / RUN_FILE
     recorded = json.loads(run_file.read_text())
-    old = {**recorded, "recipe": {k: v for k, v in recorded["recipe"].items() if k not in RECIPE_ADDED_LATER}}
+    # Fields at their default are what a record from before they existed lacks.
+    at_default = {k for k, v in recorded["recipe"].items() if RECIPE_ADDED_LATER.get(k, object()) == v}
+    assert {"thin_plastic_p", "neck_finish", "clear_glass_p", "glass_haze"} <= at_default
+    old = {**recorded, "recipe": {k: v for k, v in recorded["recipe"].items() if k not in at_default}}
     old["stereo"] = {k: v for k, v in old["stereo"].items() if k != "thin_plastic_scatter"}
     run_file.write_text(json.dumps(old))
     try:

@@ -32,7 +32,10 @@ SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
 SETTINGS_ADDED_LATER = {"scenes": "tabletop", "denoise": "high"}
 STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_plastic_scatter": None,
                       "neck_scatter": None}
-RECIPE_ADDED_LATER = {"thin_plastic_p": 0.0, "neck_finish": False, "finish_shoulder": None}
+# Recipe fields are added with a default that draws as before (dark objects, clear glass, haze, ...): a field that
+# a run's record lacks takes its default there, so that the run still resumes when the recipe has it at that value.
+RECIPE_ADDED_LATER = {f.name: scene_module.json_ready(f.default) for f in dataclasses.fields(scene_module.Recipe)
+                      if f.default is not dataclasses.MISSING}
 SCATTER_RANGES = ("glass_scatter", "thin_plastic_scatter", "neck_scatter")  # StereoConfig's albedo ranges
 DENOISE_QUALITIES = ("high", "balanced", "fast")
 
