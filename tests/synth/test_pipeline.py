@@ -127,12 +127,12 @@ def test_a_run_recorded_before_a_recipe_field_existed_still_resumes(tiny_run):
     a default) take their defaults in an older run's record."""
     import json
 
-    from aispo.synth.generate import RECIPE_ADDED_LATER, RUN_FILE, generate
+    from aispo.synth.generate import RECIPE_DEFAULTS, RUN_FILE, generate
 
     run_file = tiny_run / TINY.split / RUN_FILE
     recorded = json.loads(run_file.read_text())
     # Fields at their default are what a record from before they existed lacks.
-    at_default = {k for k, v in recorded["recipe"].items() if RECIPE_ADDED_LATER.get(k, object()) == v}
+    at_default = {k for k, v in recorded["recipe"].items() if RECIPE_DEFAULTS.get(k, object()) == v}
     assert {"thin_plastic_p", "neck_finish", "clear_glass_p", "glass_haze"} <= at_default
     old = {**recorded, "recipe": {k: v for k, v in recorded["recipe"].items() if k not in at_default}}
     old["stereo"] = {k: v for k, v in old["stereo"].items() if k != "thin_plastic_scatter"}

@@ -34,7 +34,7 @@ STEREO_ADDED_LATER = {"sgbm_mode": "sgbm", "glass_scatter": [0.0, 0.0], "thin_pl
                       "neck_scatter": None}
 # Recipe fields are added with a default that draws as before (dark objects, clear glass, haze, ...): a field that
 # a run's record lacks takes its default there, so that the run still resumes when the recipe has it at that value.
-RECIPE_ADDED_LATER = {f.name: scene_module.json_ready(f.default) for f in dataclasses.fields(scene_module.Recipe)
+RECIPE_DEFAULTS = {f.name: scene_module.json_ready(f.default) for f in dataclasses.fields(scene_module.Recipe)
                       if f.default is not dataclasses.MISSING}
 SCATTER_RANGES = ("glass_scatter", "thin_plastic_scatter", "neck_scatter")  # StereoConfig's albedo ranges
 DENOISE_QUALITIES = ("high", "balanced", "fast")
@@ -153,7 +153,7 @@ def prepare_output(out: Path, settings: RunSettings) -> Path:
         if "recipe" not in existing and existing["scenes"] in scene_module.RECIPES:
             existing["recipe"] = scene_module.RECIPES[existing["scenes"]].as_json()
         if isinstance(existing.get("recipe"), dict):
-            existing["recipe"] = {**RECIPE_ADDED_LATER, **existing["recipe"]}
+            existing["recipe"] = {**RECIPE_DEFAULTS, **existing["recipe"]}
         if existing != wanted:
             diff = sorted(k for k in set(existing) | set(wanted) if existing.get(k) != wanted.get(k))
             raise ValueError(f"{split_dir} holds frames made with other settings (differs in: "

@@ -255,12 +255,12 @@ class Renderer:
         Returns depth (H, W) float32 metres along the optical axis (0 where nothing is hit) and instance ids
         (H, W) int32 (0 = table, wall, light or nothing).
         """
-        mi, dr = self.mi, self.dr
+        dr = self.dr
         h, w = camera.size
         ray, cos_axis = self._pixel_rays(camera.pose, camera.K, camera.size)
         hit = self.scene.ray_intersect_preliminary(ray)
         depth = dr.select(hit.is_valid(), hit.t * cos_axis, 0.0)
-        shape = np.array(dr.reinterpret_array(mi.UInt32, hit.shape)).astype(np.int64)
+        shape = self._shape_index(hit)
         depth = np.array(depth, np.float32).reshape(h, w)
         shape = np.clip(shape, 0, len(self._instance_of_shape) - 1)
         instances = self._instance_of_shape[shape].reshape(h, w)
@@ -336,6 +336,9 @@ class Renderer:
         (surface scatter, reflections of a bright room), and the IR camera keeps the glass's measured returns
         (`glass_scatter`; the real PET bottles' bodies return almost nothing)."""
         hazy = [name for name, weight in self._haze.items() if weight > 0]
+        if not hazy:
+            yield
+            return
         p = self.params
         for name in hazy:
             p[f"{name}.bsdf.weight.value"] = self.dr.opaque(self.mi.Float, 0.0)
