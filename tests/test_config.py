@@ -56,6 +56,7 @@ def test_ablation_presets_inherit_from_tiny():
         ("colour: red\n", r"unknown config key 'colour'"),
         ("train:\n  colour_jitter:\n    hue: 0.7\n", r"'train.colour_jitter.hue': expected turns in \[0, 0.5\]"),
         ("train:\n  colour_jitter:\n    brightness: 1.0\n", r"'train.colour_jitter.brightness'"),
+        ("train:\n  depth_dropout: 1.0\n", r"'train.depth_dropout': expected a chance in \[0, 1\)"),
         ("model:\n  depth_encoder:\n    inputs: [fill, raw]\n", r"'model.depth_encoder.inputs': expected 'raw' first"),
         ("model:\n  depth_encoder:\n    inputs: [raw, normals]\n", r"got \['raw', 'normals'\]"),
         ("model:\n  depth_encoder:\n    inputs: [raw, mask, mask]\n", r"'mask' once each"),

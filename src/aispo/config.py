@@ -251,6 +251,9 @@ class TrainConfig:
     # When > 0, the weights validated and exported are an exponential moving average of the trained ones
     # (timm's ModelEmaV3, updated after every step; 0.998 averages over about the last 500 steps). Not in the paper.
     ema_decay: float = 0.0
+    # Chance that a training frame's raw depth is dropped whole (every pixel missing), so that a segmenter learns
+    # the colour image's evidence beside the holes' (modality dropout; not in the paper). 0 changes nothing.
+    depth_dropout: float = 0.0
     glass_returns: GlassReturnsConfig = dataclasses.field(default_factory=GlassReturnsConfig)
     opaque_holes: OpaqueHolesConfig = dataclasses.field(default_factory=OpaqueHolesConfig)
     true_returns: TrueReturnsConfig = dataclasses.field(default_factory=TrueReturnsConfig)
@@ -442,6 +445,9 @@ def _check_choices(config: Config) -> None:
     if not 0.0 <= config.train.ema_decay < 1.0:
         raise ConfigError(f"config key 'train.ema_decay': expected a decay in [0, 1) (0: no moving average), got "
                           f"{config.train.ema_decay}")
+    if not 0.0 <= config.train.depth_dropout < 1.0:
+        raise ConfigError(f"config key 'train.depth_dropout': expected a chance in [0, 1), got "
+                          f"{config.train.depth_dropout}")
     _check_patches("train.opaque_holes", config.train.opaque_holes)
     _check_patches("train.true_returns", config.train.true_returns)
     if not 0.0 <= config.train.true_returns.noise < 0.5:

@@ -100,3 +100,24 @@ def test_clip_and_jitter():
     np.testing.assert_array_equal(j1.gt_depth, frame.gt_depth)
     dark = jitter_colour(frame, np.random.default_rng(0), brightness=0.0, contrast=0.0, saturation=0.0, hue=0.0)
     np.testing.assert_array_equal(dark.rgb, frame.rgb)  # zero strengths change nothing
+
+
+def test_depth_dropout_drops_the_raw_depth_whole_and_only_in_training():
+    frame = tilted_plane_frame()
+    dropping = FrameTransform(size=(45, 60), train=True, crop_min=1.0, flip_p=0.0, depth_dropout=0.5)
+    outs = [dropping(frame, np.random.default_rng(seed)) for seed in range(40)]
+    dropped = [not (out.raw_depth > 0).any() for out in outs]
+    assert 8 <= sum(dropped) <= 32  # about half of 40 draws
+    kept = next(out for out, gone in zip(outs, dropped) if not gone)
+    assert (kept.raw_depth > 0).all()  # a frame it keeps keeps every measured pixel
+    for out in outs:  # the labels stay
+        np.testing.assert_array_equal(out.mask, resize(frame, (45, 60)).mask)
+        assert (out.gt_depth > 0).all()
+    evaluating = FrameTransform(size=(45, 60), train=False, depth_dropout=0.99)
+    assert (evaluating(frame).raw_depth > 0).all()
+    # off, it draws nothing: a run without it keeps its random stream
+    plain = FrameTransform(size=(45, 60), train=True, crop_min=0.5)
+    a, b = np.random.default_rng(7), np.random.default_rng(7)
+    np.testing.assert_array_equal(plain(frame, a).rgb, FrameTransform(size=(45, 60), train=True, crop_min=0.5,
+                                                                      depth_dropout=0.0)(frame, b).rgb)
+    assert a.random() == b.random()

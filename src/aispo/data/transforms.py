@@ -154,7 +154,8 @@ class FrameTransform:
     changes a frame's aspect; "squeeze" resizes whatever the aspect (the first bundled models). `glass_returns`
     (training only) redraws the sensor's returns on glass first, at the frame's own resolution and pose, and
     `opaque_holes` (training only) then removes some of the raw depth on opaque objects, and `true_returns`
-    (training only) gives some of the transparent and specular objects' pixels their true depth."""
+    (training only) gives some of the transparent and specular objects' pixels their true depth; with chance
+    `depth_dropout` (training only) the raw depth is then dropped whole."""
 
     size: Size | None = (256, 256)
     fit: str = "aspect"
@@ -169,6 +170,7 @@ class FrameTransform:
     glass_returns: GlassReturnsConfig | None = None
     opaque_holes: OpaqueHolesConfig | None = None
     true_returns: TrueReturnsConfig | None = None
+    depth_dropout: float = 0.0
 
     def __call__(self, frame: Frame, rng: np.random.Generator | None = None) -> Frame:
         if self.train and rng is None:
@@ -179,6 +181,9 @@ class FrameTransform:
             frame = punch_opaque_holes(frame, rng, self.opaque_holes)
         if self.train and self.true_returns is not None:
             frame = return_true_depth(frame, rng, self.true_returns)
+        # Drawn only when enabled, so that runs without it keep their random stream frame for frame.
+        if self.train and self.depth_dropout > 0 and rng.random() < self.depth_dropout:
+            frame = replace(frame, raw_depth=np.zeros_like(frame.raw_depth))
         if self.size is not None and self.fit == "aspect":
             frame = crop_to_aspect(frame, self.size[1] / self.size[0], rng if self.train else None)
         if self.train and self.crop_min < 1.0:

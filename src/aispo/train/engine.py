@@ -426,7 +426,7 @@ def train_transform(config: Config) -> FrameTransform:
     return FrameTransform(size=spec.size, fit=spec.fit, train=True, brightness=jitter.brightness,
                           contrast=jitter.contrast, saturation=jitter.saturation, hue=jitter.hue,
                           glass_returns=config.train.glass_returns, opaque_holes=config.train.opaque_holes,
-                          true_returns=config.train.true_returns)
+                          true_returns=config.train.true_returns, depth_dropout=config.train.depth_dropout)
 
 
 def _amp_enabled(amp: str, device: torch.device) -> bool:
