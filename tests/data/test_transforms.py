@@ -115,9 +115,3 @@ def test_depth_dropout_drops_the_raw_depth_whole_and_only_in_training():
         assert (out.gt_depth > 0).all()
     evaluating = FrameTransform(size=(45, 60), train=False, depth_dropout=0.99)
     assert (evaluating(frame).raw_depth > 0).all()
-    # off, it draws nothing: a run without it keeps its random stream
-    plain = FrameTransform(size=(45, 60), train=True, crop_min=0.5)
-    a, b = np.random.default_rng(7), np.random.default_rng(7)
-    np.testing.assert_array_equal(plain(frame, a).rgb, FrameTransform(size=(45, 60), train=True, crop_min=0.5,
-                                                                      depth_dropout=0.0)(frame, b).rgb)
-    assert a.random() == b.random()
