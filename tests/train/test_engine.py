@@ -166,6 +166,31 @@ def test_an_explicit_prior_replaces_the_shape_encoder_of_init(dataset, prior_run
         assert torch.equal(after[key], new_prior["encoder." + key.removeprefix("shape_encoder.")]), key
 
 
+def test_a_stage2_model_serves_as_the_prior_of_a_wider_preset(dataset, prior_run, tmp_path):
+    narrow = tmp_path / "narrow"
+    Trainer(_opts("completion", dataset, narrow, prior=prior_run, max_steps=2, lr=2e-3)).fit()
+    wider = tmp_path / "wider.yaml"  # the fusion and decoder wider, the shape encoder the same: small beside tiny
+    wider.write_text(f"base: {MICRO}\nmodel:\n  fusion:\n    dim: 64\n  decoder:\n    features: 32\n")
+    out = tmp_path / "wide"
+    Trainer(_opts("completion", dataset, out, config=str(wider), prior=narrow, max_steps=2, lr=2e-3)).fit()
+    source = load_tensors(narrow / "model" / "model.safetensors")
+    grown = load_tensors(out / "model" / "model.safetensors")
+    assert grown["fusion.proj_rgb.0.weight"].shape != source["fusion.proj_rgb.0.weight"].shape
+    shape_keys = [k for k in grown if k.startswith("shape_encoder.")]
+    assert shape_keys
+    for key in shape_keys:
+        assert torch.equal(grown[key], source[key]), key
+
+
+def test_a_prior_without_a_shape_encoder_is_refused(dataset, tmp_path):
+    blind = tmp_path / "blind.yaml"
+    blind.write_text(f"base: {MICRO}\nmodel:\n  use_shape_prior: false\n")
+    no_prior = tmp_path / "no-prior"
+    Trainer(_opts("completion", dataset, no_prior, config=str(blind), max_steps=1, lr=1e-3)).fit()
+    with pytest.raises(TrainingError, match="trained without a shape prior"):
+        Trainer(_opts("completion", dataset, tmp_path / "next", prior=no_prior, max_steps=1)).fit()
+
+
 def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "aispo.cli", *args]
 
@@ -318,7 +343,7 @@ def test_a_stage_and_an_architecture_that_do_not_match_are_refused(dataset, tmp_
 def test_missing_prior_is_a_clear_error(dataset, tmp_path):
     with pytest.raises(TrainingError, match="needs --prior"):
         Trainer(_opts("completion", dataset, tmp_path / "a", max_steps=1)).fit()
-    with pytest.raises(TrainingError, match="no stage-1 model found"):
+    with pytest.raises(TrainingError, match="no stage-1 or stage-2 model found"):
         Trainer(_opts("completion", dataset, tmp_path / "b", max_steps=1, prior=tmp_path)).fit()
 
 

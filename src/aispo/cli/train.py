@@ -35,8 +35,9 @@ def add_prior_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_completion_arguments(parser: argparse.ArgumentParser) -> None:
     _common(parser)
-    parser.add_argument("--prior", type=Path, help="stage-1 run folder (from `aispo train-prior`); with --init it "
-                                                   "replaces the initial model's shape encoder")
+    parser.add_argument("--prior", type=Path, help="stage-1 run folder (from `aispo train-prior`), or a stage-2 "
+                                                   "model whose shape encoder is taken (a tiny model for a small "
+                                                   "run); with --init it replaces the initial model's shape encoder")
 
 
 def _run(stage: str, args: argparse.Namespace) -> int:

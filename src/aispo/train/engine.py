@@ -89,10 +89,6 @@ def _model_folder(path: Path, flag: str, what: str, hint: str) -> Path:
     raise TrainingError(f"{flag} {path}: no {what} found (expected {path / 'model' / 'config.json'}); {hint}")
 
 
-def _prior_folder(prior: Path) -> Path:
-    return _model_folder(prior, "--prior", "stage-1 model", "run `aispo train-prior` first")
-
-
 def initialise_from(model: nn.Module, init: Path, stage: str) -> list[str]:
     """Load the weights of the model `init` names into `model` (a run or checkpoint folder of the same stage);
     weights this config adds (a new head) keep their initial values. Returns their names."""
@@ -149,15 +145,31 @@ def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path
         raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
     if came_with_init:  # a new stage-1 model under a fine-tuned network: the rest of it adapts to the new features
         print(f"--prior {prior} replaces the shape encoder of --init {init}", file=sys.stderr)
-    folder = _prior_folder(Path(prior))
-    _, prior_cfg, _ = read_checkpoint_config(folder)
+    model.load_shape_prior(prior_encoder_state(Path(prior), config))
+    return model
+
+
+def prior_encoder_state(prior: Path, config: Config) -> dict[str, torch.Tensor]:
+    """The stage-1 encoder weights (`encoder.*`) that `--prior` names: a stage-1 run or model, or a stage-2
+    model (`aispo` kind) whose frozen shape encoder is taken, so that a larger preset with the same shape encoder
+    (small beside tiny) trains on the prior a tiny model already carries."""
+    folder = _model_folder(prior, "--prior", "stage-1 or stage-2 model", "run `aispo train-prior` first")
+    found, prior_cfg, _ = read_checkpoint_config(folder)
+    if found not in ("shape_prior", "aispo"):
+        raise TrainingError(f"--prior {prior}: a '{found}' model; expected a stage-1 (shape_prior) or stage-2 "
+                            f"(aispo) model")
     for key in ("shape_encoder", "input"):
         mine, theirs = getattr(config.model, key), getattr(prior_cfg.model, key)
         if mine != theirs:
             raise TrainingError(f"--prior {prior}: its model.{key} is {theirs}, this config has {mine}")
-    autoencoder, _ = load_model(folder, kind="shape_prior")
-    model.load_shape_prior(autoencoder)
-    return model
+    if found == "shape_prior":
+        return load_model(folder, kind="shape_prior")[0].state_dict()
+    if not prior_cfg.model.use_shape_prior:
+        raise TrainingError(f"--prior {prior}: this stage-2 model was trained without a shape prior "
+                            f"(model.use_shape_prior: false)")
+    weights = load_tensors(folder / WEIGHTS_NAME)
+    return {"encoder." + k.removeprefix("shape_encoder."): v for k, v in weights.items()
+            if k.startswith("shape_encoder.")}
 
 
 def stage_fill(stage: str, config: Config) -> str:
