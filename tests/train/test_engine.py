@@ -191,6 +191,20 @@ def test_a_prior_without_a_shape_encoder_is_refused(dataset, tmp_path):
         Trainer(_opts("completion", dataset, tmp_path / "next", prior=no_prior, max_steps=1)).fit()
 
 
+def test_val_data_names_the_split_validated(dataset, prior_run, tmp_path):
+    other = tmp_path / "other"
+    for i in range(3):
+        _frame(other, "val", 200 + i)
+    out = tmp_path / "run"
+    result = Trainer(_opts("completion", dataset, out, prior=prior_run, max_steps=1, lr=1e-3, max_val_frames=5,
+                           val_data=f"synthetic:{other}")).fit()
+    assert result["history"][-1]["val"]["n_frames"] == 3  # the other set's 3 frames, not the train set's 2
+    assert json.loads((out / "run.json").read_text())["val_data"] == f"synthetic:{other}"
+    with pytest.raises(TrainingError, match="--val-data synthetic:.*no 'test' split"):
+        Trainer(_opts("completion", dataset, tmp_path / "x", prior=prior_run, max_steps=1, val_split="test",
+                      val_data=f"synthetic:{other}")).fit()
+
+
 def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "aispo.cli", *args]
 

@@ -10,7 +10,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", required=True, help="preset name (paper, tiny, ablation-*) or YAML file")
     parser.add_argument("--data", required=True, help="FORMAT:PATH, e.g. synthetic:data/synth or dreds:/data/DREDS; "
                                                      "several separated by commas train together (validation "
-                                                     "on the first one's val split)")
+                                                     "on the first one's val split unless --val-data names one)")
     parser.add_argument("--out", required=True, type=Path, help="run folder (created)")
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     parser.add_argument("--init", type=Path, help="start from this model's weights (a run or checkpoint folder, e.g. "
@@ -26,6 +26,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
                              "transformer weights that were wrong in float32; validation always runs in float32)")
     parser.add_argument("--checkpoint-every", type=int, default=200, help="steps between checkpoints")
     parser.add_argument("--val-split", default="val", help="split validated each epoch ('' for none)")
+    parser.add_argument("--val-data", help="FORMAT:PATH whose --val-split is validated (default: the first --data "
+                                           "source's; named, a missing split is an error)")
     parser.add_argument("--max-val-frames", type=int, default=64)
 
 
@@ -51,7 +53,7 @@ def _run(stage: str, args: argparse.Namespace) -> int:
         stage=stage, config=args.config, data=args.data, out=args.out, prior=getattr(args, "prior", None),
         init=args.init, resume=args.resume, epochs=args.epochs, max_steps=args.max_steps, batch_size=args.batch_size,
         lr=args.lr, workers=args.workers, device=args.device, amp=args.amp,
-        checkpoint_every=args.checkpoint_every, val_split=args.val_split or None,
+        checkpoint_every=args.checkpoint_every, val_split=args.val_split or None, val_data=args.val_data,
         max_val_frames=args.max_val_frames,
     )
     result = Trainer(opts).fit()

@@ -71,6 +71,7 @@ class TrainOptions:
     checkpoint_every: int = 200  # steps
     log_every: int = 10
     val_split: str | None = "val"
+    val_data: str | None = None  # "FORMAT:PATH" whose val_split is validated; None: the first --data source's
     max_val_frames: int | None = 64
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -242,16 +243,24 @@ class Trainer:
         if len(train) < self.batch_size:
             raise TrainingError(f"--data {self.opts.data}: {len(train)} train frames, fewer than one batch of "
                                 f"{self.batch_size}; lower --batch-size")
-        val = None
-        if self.opts.val_split:
+        if not self.opts.val_split:
+            return train, None
+        if self.opts.val_data:  # named on purpose: a split that is not there is an error, not a silent skip
             try:
-                # the first source's: validation numbers stay comparable when more data is added
-                val = open_data_spec(data_sources(self.opts.data)[0], self.opts.val_split)
-            except (FileNotFoundError, ValueError):
-                val = None
-            if val is not None and len(val) == 0:
-                val = None
-        return train, val
+                val = open_data_spec(self.opts.val_data, self.opts.val_split)
+            except (FileNotFoundError, ValueError) as err:
+                raise TrainingError(f"--val-data {self.opts.val_data}: no {self.opts.val_split!r} split to "
+                                    f"validate on ({err})") from None
+            if len(val) == 0:
+                raise TrainingError(f"--val-data {self.opts.val_data}: the {self.opts.val_split!r} split has no "
+                                    f"frames")
+            return train, val
+        try:
+            # the first source's: validation numbers stay comparable when more data is added
+            val = open_data_spec(data_sources(self.opts.data)[0], self.opts.val_split)
+        except (FileNotFoundError, ValueError):
+            return train, None
+        return train, val if len(val) else None
 
     def _check_or_write_run_files(self) -> None:
         resolved = self.config.to_dict()
@@ -272,6 +281,7 @@ class Trainer:
         atomic.write_text(cfg_path, yaml.safe_dump(resolved, sort_keys=False))
         info = {
             "stage": self.opts.stage, "data": self.opts.data, "prior": str(self.opts.prior or ""),
+            "val_data": self.opts.val_data or data_sources(self.opts.data)[0],
             "init": str(self.opts.init or ""),
             "command": " ".join(sys.argv), "commit": git_commit(), "world_size": self.dist.world_size,
             "device": str(self.device), "amp_bf16": self.amp, "global_batch": self.batch_size, "lr": self.lr,
