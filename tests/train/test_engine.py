@@ -19,10 +19,11 @@ import pytest
 import torch
 
 from aispo.checkpoint import CheckpointError, load_model, load_tensors
+from aispo.cli import main
 from aispo.config import ConfigError, load_config
 from aispo.data.io import read_depth, write_depth
 from aispo.train import Trainer, TrainingError, TrainOptions
-from aispo.train.engine import build_stage_model, train_transform
+from aispo.train.engine import build_stage_model, snapshot, train_transform
 from aispo.train.state import latest_checkpoint
 from tests.data.layouts import write_synthetic_frame
 from tests.data.test_transforms import tilted_plane_frame
@@ -203,6 +204,26 @@ def test_val_data_names_the_split_validated(dataset, prior_run, tmp_path):
     with pytest.raises(TrainingError, match="--val-data synthetic:.*no 'test' split"):
         Trainer(_opts("completion", dataset, tmp_path / "x", prior=prior_run, max_steps=1, val_split="test",
                       val_data=f"synthetic:{other}")).fit()
+
+
+def test_a_snapshot_is_the_model_the_run_exports_at_that_checkpoint(dataset, prior_run, tmp_path):
+    averaged = tmp_path / "ema.yaml"
+    averaged.write_text(f"base: {MICRO}\ntrain:\n  ema_decay: 0.9\n")
+    run = tmp_path / "run"
+    Trainer(_opts("completion", dataset, run, config=str(averaged), prior=prior_run, max_steps=3, checkpoint_every=1,
+                  lr=1e-3)).fit()
+    assert main(["snapshot", "--run", str(run), "--out", str(tmp_path / "newest")]) == 0
+    newest = load_tensors(tmp_path / "newest" / "model.safetensors")
+    exported = load_tensors(run / "model" / "model.safetensors")
+    assert newest.keys() == exported.keys() and all(torch.equal(newest[k], exported[k]) for k in exported)
+    info = json.loads((tmp_path / "newest" / "config.json").read_text())["info"]
+    assert (info["steps"], info["weights"]) == (3, "moving average")
+    earlier = load_tensors(snapshot(run, tmp_path / "earlier", step=2) / "model.safetensors")
+    assert any(not torch.equal(earlier[k], exported[k]) for k in exported if k.startswith("depth_encoder."))
+    model, _ = load_model(tmp_path / "earlier", kind="aispo")
+    assert sum(p.numel() for p in model.parameters()) > 0
+    with pytest.raises(CheckpointError, match=r"no complete checkpoint of step 1; on disk: \[2, 3\]"):
+        snapshot(run, tmp_path / "x", step=1)
 
 
 def _cli(*args: str) -> list[str]:

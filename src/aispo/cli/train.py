@@ -1,4 +1,5 @@
-"""`aispo train-prior`, `aispo train`, `aispo train-segmenter` (and `torchrun -m aispo.train ...`, the same flags)."""
+"""`aispo train-prior`, `aispo train`, `aispo train-segmenter` (and `torchrun -m aispo.train ...`, the same flags);
+`aispo snapshot`: a model folder from a run's checkpoint."""
 
 from __future__ import annotations
 
@@ -73,6 +74,14 @@ def run_segmentation(args: argparse.Namespace) -> int:
     return _run("segmentation", args)
 
 
+def run_snapshot(args: argparse.Namespace) -> int:
+    from ..train.engine import snapshot
+
+    out = snapshot(args.run_folder, args.out, args.step)
+    print(f"wrote {out} from {args.run_folder} (step {args.step if args.step is not None else 'latest'})")
+    return 0
+
+
 def register(commands, common) -> None:
     prior = commands.add_parser("train-prior", parents=[common], help="stage 1: train the shape-prior autoencoder",
                                 description="stage 1: train the shape-prior autoencoder")
@@ -88,3 +97,11 @@ def register(commands, common) -> None:
                                     description="train the transparent/specular mask predictor (config: segmenter)")
     _common(segmenter)
     segmenter.set_defaults(run=run_segmentation)
+    about = ("a model folder from a run's checkpoint (its moving average, when the run keeps one), "
+             "while the run goes on")
+    snap = commands.add_parser("snapshot", parents=[common], help=about, description=about)
+    snap.add_argument("--run", dest="run_folder", required=True, type=Path,
+                      help="run folder (from aispo train, train-prior, train-segmenter)")
+    snap.add_argument("--out", required=True, type=Path, help="model folder to write (for --checkpoint)")
+    snap.add_argument("--step", type=int, help="the checkpoint's step (default: the newest)")
+    snap.set_defaults(run=run_snapshot)

@@ -14,7 +14,7 @@ import math
 import random
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +46,7 @@ from ..registry import create_model, create_shape_prior
 from ..runtime import git_commit
 from ..segmenter import material_targets, segmentation_loss
 from .distributed import Distributed, init_distributed
-from .state import latest_checkpoint, load_training_state, save_training_state
+from .state import checkpoint_at, latest_checkpoint, load_training_state, save_training_state, snapshot_weights
 
 STAGES = ("prior", "completion", "segmentation")
 KINDS = {"prior": "shape_prior", "completion": "aispo", "segmentation": "segmenter"}
@@ -393,6 +393,31 @@ class Trainer:
         self.dist.barrier()
         self.dist.shutdown()
         return {"steps": step, "final_loss": last_loss, "history": history, "model": str(self.run / "model")}
+
+
+def snapshot(run: Path, out: Path, step: int | None = None) -> Path:
+    """A model folder (`load_model`, `aispo eval --checkpoint`) from the checkpoint of `step` (default: the newest)
+    of a run that may still be training: the weights it would export there (its moving average, when it keeps
+    one) and its config. A long run is judged on the way without stopping it."""
+    run, out = Path(run), Path(out)
+    folder = checkpoint_at(run, step)
+    if not (run / "config.yaml").is_file() or not (run / "run.json").is_file():
+        raise TrainingError(f"{run}: not a run folder (no config.yaml and run.json)")
+    config = load_config(run / "config.yaml")
+    info = json.loads((run / "run.json").read_text())
+    state = json.loads((folder / "state.json").read_text())
+    weights, which = snapshot_weights(folder)
+    stage = info["stage"]
+    # The weights come from the checkpoint: never ask timm for pretrained encoders on the way (as load_model).
+    spec = replace(config.model, pretrained=False, rgb_weights=None, depth_weights=None) \
+        if config.model.arch == "aispo" else config.model
+    model = create_shape_prior(spec) if stage == "prior" else create_model(spec)
+    load_state(model, weights, str(folder))
+    return save_model(out, model, config, kind=KINDS[stage], info={
+        "steps": state["step"], "weights": which, "snapshot_of": str(folder), "data": info["data"],
+        "init": info.get("init", ""), "prior": info.get("prior", ""), "stage": stage,
+        "wall_time_s": state.get("wall_time_s"), "global_batch": info.get("global_batch"), "lr": info.get("lr"),
+        "device": info.get("device"), "commit": info.get("commit")})
 
 
 def weight_average(model: nn.Module, decay: float) -> ModelEmaV3 | None:

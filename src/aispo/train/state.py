@@ -106,6 +106,30 @@ def latest_checkpoint(run: Path) -> Path | None:
     return folder
 
 
+def checkpoint_at(run: Path, step: int | None = None) -> Path:
+    """The run's checkpoint folder of `step` (None: the newest complete one), with an error that lists the steps
+    on disk (only the last few are kept)."""
+    if step is None:
+        folder = latest_checkpoint(run)
+        if folder is None:
+            raise CheckpointError(f"{run}: no checkpoint yet (expected {run / 'checkpoints' / 'latest'})")
+        return folder
+    folder = run / "checkpoints" / f"step-{step:08d}"
+    if not (folder / "state.json").is_file():
+        kept = sorted(int(f.name.removeprefix("step-")) for f in (run / "checkpoints").glob("step-*")
+                      if (f / "state.json").is_file())
+        raise CheckpointError(f"{run}: no complete checkpoint of step {step}; on disk: {kept or 'none'}")
+    return folder
+
+
+def snapshot_weights(folder: Path) -> tuple[dict[str, torch.Tensor], str]:
+    """The weights a run exports, as its checkpoint `folder` holds them: the moving average when the run keeps
+    one, else the trained weights; and which of the two."""
+    if (folder / EMA_NAME).is_file():
+        return load_tensors(folder / EMA_NAME), "moving average"
+    return load_tensors(folder / "model.safetensors"), "trained"
+
+
 def load_training_state(folder: Path, model: nn.Module, optimizer: torch.optim.Optimizer,
                         scheduler: torch.optim.lr_scheduler.LRScheduler,
                         ema: nn.Module | None = None) -> dict[str, Any]:
