@@ -15,7 +15,7 @@ import sys
 # command -> the module that registers it (a test checks this against what the modules register)
 COMMANDS = {"demo": "demo", "complete": "complete", "segment": "segment", "live": "live", "serve": "serve",
             "eval": "evaluate", "synth": "synth", "data": "data", "train-prior": "train", "train": "train",
-            "train-segmenter": "train", "grasp-bench": "grasp", "export": "export"}
+            "train-segmenter": "train", "snapshot": "train", "grasp-bench": "grasp", "export": "export"}
 COMMAND_MODULES = tuple(dict.fromkeys(COMMANDS.values()))
 
 

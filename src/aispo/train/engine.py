@@ -143,7 +143,8 @@ def build_stage_model(stage: str, config: Config, prior: Path | None, init: Path
     if prior is None:
         if came_with_init or resuming:
             return model  # the shape encoder came with the initial weights (frozen, as they were trained)
-        raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run)")
+        raise TrainingError("stage 2 with use_shape_prior=true needs --prior RUN1 (a stage-1 run, or a stage-2 model "
+                            "with this config's shape encoder)")
     if came_with_init:  # a new stage-1 model under a fine-tuned network: the rest of it adapts to the new features
         print(f"--prior {prior} replaces the shape encoder of --init {init}", file=sys.stderr)
     model.load_shape_prior(prior_encoder_state(Path(prior), config))
