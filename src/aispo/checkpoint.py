@@ -106,21 +106,26 @@ def load_state(model: nn.Module, state: dict[str, torch.Tensor], source: str,
     return fresh
 
 
-def load_model(folder: str | Path, kind: str | None = None) -> tuple[nn.Module, Config]:
-    """Build the network a checkpoint folder describes and load its weights (never unpickles)."""
+def build_untrained(kind: str, config: Config) -> nn.Module:
+    """The network of a checkpoint `kind` and `config`, for weights that come from a file: timm is never asked for
+    pretrained encoders (or a local file) on the way."""
     from .registry import (  # imported here: the networks import torch and timm
         create_model,
         create_shape_prior,
     )
 
+    model_cfg = config.model
+    if model_cfg.arch == "aispo":
+        model_cfg = replace(model_cfg, pretrained=False, rgb_weights=None, depth_weights=None)
+    return create_shape_prior(model_cfg) if kind == "shape_prior" else create_model(model_cfg)
+
+
+def load_model(folder: str | Path, kind: str | None = None) -> tuple[nn.Module, Config]:
+    """Build the network a checkpoint folder describes and load its weights (never unpickles)."""
     folder = Path(folder)
     found, config, _ = read_checkpoint_config(folder)
     if kind is not None and found != kind:
         raise CheckpointError(f"{folder}: expected a '{kind}' checkpoint, found '{found}'")
-    # The weights come from the file: never ask timm for pretrained encoders (or a local file) on the way.
-    model_cfg = config.model
-    if model_cfg.arch == "aispo":
-        model_cfg = replace(model_cfg, pretrained=False, rgb_weights=None, depth_weights=None)
-    model = create_shape_prior(model_cfg) if found == "shape_prior" else create_model(model_cfg)
+    model = build_untrained(found, config)
     load_state(model, load_tensors(folder / WEIGHTS_NAME), str(folder / WEIGHTS_NAME))
     return model, config

@@ -14,7 +14,7 @@ import math
 import random
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +30,7 @@ from .. import atomic
 from ..checkpoint import (
     WEIGHTS_NAME,
     CheckpointError,
+    build_untrained,
     load_model,
     load_state,
     load_tensors,
@@ -409,10 +410,7 @@ def snapshot(run: Path, out: Path, step: int | None = None) -> Path:
     state = json.loads((folder / "state.json").read_text())
     weights, which = snapshot_weights(folder)
     stage = info["stage"]
-    # The weights come from the checkpoint: never ask timm for pretrained encoders on the way (as load_model).
-    spec = replace(config.model, pretrained=False, rgb_weights=None, depth_weights=None) \
-        if config.model.arch == "aispo" else config.model
-    model = create_shape_prior(spec) if stage == "prior" else create_model(spec)
+    model = build_untrained(KINDS[stage], config)
     load_state(model, weights, str(folder))
     return save_model(out, model, config, kind=KINDS[stage], info={
         "steps": state["step"], "weights": which, "snapshot_of": str(folder), "data": info["data"],
