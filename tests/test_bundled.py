@@ -1,5 +1,6 @@
-"""The bundled model: it loads offline, fits its config, and on the real ClearGrasp D435 frames (never seen in
-training) it completes the glass better than OpenCV inpainting, as its model card reports."""
+"""The bundled models: each loads offline (by folder or by name), fits its config, and on the real ClearGrasp
+D435 frames (never seen in training) completes the glass better than OpenCV inpainting, as its model card
+reports."""
 
 from __future__ import annotations
 
@@ -12,13 +13,18 @@ from aispo.data import open_dataset
 from aispo.infer import DepthCompleter
 from aispo.metrics import frame_metrics, mean_over_images
 
-BUNDLED = Path(__file__).resolve().parents[1] / "checkpoints" / "aispo-tiny-synth"
+CHECKPOINTS = Path(__file__).resolve().parents[1] / "checkpoints"
+BUNDLED = CHECKPOINTS / "aispo-tiny-synth"
+# name -> the most its weights file may weigh (the small preset's are stored in float16)
+BUNDLED_MODELS = {"aispo-tiny-synth": 25 * 2**20, "aispo-small-synth": 50 * 2**20}
 
 
-@pytest.mark.skipif(not (BUNDLED / "config.json").is_file(), reason="no bundled model in this checkout")
-def test_bundled_model_beats_inpainting_on_real_glass(testdata_dir):
-    assert (BUNDLED / "model.safetensors").stat().st_size < 25 * 2**20
-    completer = DepthCompleter.from_pretrained(BUNDLED)
+@pytest.mark.parametrize("name", sorted(BUNDLED_MODELS))
+def test_bundled_model_beats_inpainting_on_real_glass(testdata_dir, name):
+    if not (CHECKPOINTS / name / "config.json").is_file():
+        pytest.skip(f"no bundled {name} in this checkout")
+    assert (CHECKPOINTS / name / "model.safetensors").stat().st_size < BUNDLED_MODELS[name]
+    completer = DepthCompleter.from_pretrained(name)  # by name: looked up as `aispo.bundled.bundled` does
     frames = open_dataset(testdata_dir / "cleargrasp-real-d435", format="cleargrasp")
     ours, inpainted = [], []
     for frame in frames:
@@ -51,3 +57,10 @@ def test_a_16_9_frame_and_its_4_3_centre_crop_get_the_same_depth_on_the_shared_g
         assert np.median(np.abs(full - crop)[glass]) < 0.015
         assert np.array_equal(full[~glass & (frame.raw_depth[:, columns] > 0)],
                               crop[~glass & (frame.raw_depth[:, columns] > 0)])  # measured depth is kept in both
+
+
+def test_a_name_that_is_no_bundled_model_is_a_missing_folder():
+    from aispo.checkpoint import CheckpointError
+
+    with pytest.raises(CheckpointError, match="checkpoint folder not found: aispo-huge-synth"):
+        DepthCompleter.from_pretrained("aispo-huge-synth")

@@ -15,6 +15,7 @@ import numpy as np
 
 from . import preprocess
 from .backends import ONNX_NAME, OnnxNetwork, TorchNetwork
+from .bundled import bundled
 from .checkpoint import CheckpointError, load_model, read_checkpoint_config
 from .config import InputConfig
 from .geometry import backproject
@@ -36,11 +37,17 @@ class Completion:
 
 
 def _resolve(dir_or_hub_id: str | Path) -> Path:
-    """A local checkpoint folder, or a Hugging Face Hub repo id downloaded through huggingface_hub."""
+    """A local checkpoint folder, a bundled model's name ("aispo-small-synth"), or a Hugging Face Hub repo id
+    downloaded through huggingface_hub."""
     path = Path(dir_or_hub_id)
     if path.is_dir():
         return path
     text = str(dir_or_hub_id)
+    if "/" not in text and not path.exists():
+        try:
+            return bundled(text)
+        except FileNotFoundError:
+            pass  # not a bundled name either: the error below says what was looked for
     if path.exists() or text.startswith((".", "/")) or text.count("/") != 1:
         raise CheckpointError(f"checkpoint folder not found: {path}")
     from huggingface_hub import snapshot_download
@@ -67,7 +74,6 @@ def load_segmenter(segmenter, device: str = "cpu", backend: str = "torch", flip_
     `aispo.sam2_adapter.Sam2MaskRefiner`) is used as it is."""
     if segmenter is None or hasattr(segmenter, "predict"):
         return segmenter
-    from .bundled import bundled
     from .segment import LazyMaskPredictor
 
     if segmenter == "bundled":

@@ -51,7 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="camera intrinsics: ClearGrasp/OpenCV/ROS camera_info YAML, rs-enumerate-devices txt, "
                              "npy or json")
     parser.add_argument("--checkpoint", default=None,
-                        help="checkpoint folder or Hugging Face Hub id (default: the bundled model)")
+                        help="checkpoint folder, a bundled model's name (aispo-small-synth: more accurate, "
+                             "slower) or a Hugging Face Hub id (default: the bundled aispo-tiny-synth)")
     add_output_arguments(parser)
     parser.add_argument("--segmenter", default="bundled",
                         help="mask predictor for frames without --mask: bundled (default), a segmenter folder, "

@@ -14,7 +14,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a registered method (gt, raw, inpaint, inpaint-near, aispo, aispo-flip, unet, ...: "
                              "aispo.methods.available()) or module:factory")
     parser.add_argument("--checkpoint", type=Path, default=None,
-                        help="model folder for learned methods (default for aispo: the bundled model)")
+                        help="model folder or bundled model name for learned methods (default for aispo: "
+                             "aispo-tiny-synth)")
     parser.add_argument("--protocol", required=True,
                         help="metric protocol: transcg, cleargrasp, dreds or native (see aispo.metrics)")
     parser.add_argument("--json", type=Path, default=None, help="also write the result as JSON here")
