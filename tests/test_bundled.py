@@ -62,5 +62,5 @@ def test_a_16_9_frame_and_its_4_3_centre_crop_get_the_same_depth_on_the_shared_g
 def test_a_name_that_is_no_bundled_model_is_a_missing_folder():
     from aispo.checkpoint import CheckpointError
 
-    with pytest.raises(CheckpointError, match="checkpoint folder not found: aispo-huge-synth"):
+    with pytest.raises(CheckpointError, match="checkpoint folder not found: aispo-huge-synth .*aispo-tiny-synth"):
         DepthCompleter.from_pretrained("aispo-huge-synth")

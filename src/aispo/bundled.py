@@ -17,6 +17,12 @@ def search_path() -> list[Path]:
     return folders + [PACKAGE_CHECKPOINTS]
 
 
+def names() -> list[str]:
+    """The names of the bundled models on the search path ("aispo-tiny-synth", ...)."""
+    return sorted({model.name for folder in search_path() if folder.is_dir()
+                   for model in folder.iterdir() if (model / "config.json").is_file()})
+
+
 def bundled(name: str) -> Path:
     """The folder of bundled model `name` (the first one on the search path that holds a config.json)."""
     for folder in search_path():

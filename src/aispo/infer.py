@@ -16,6 +16,7 @@ import numpy as np
 from . import preprocess
 from .backends import ONNX_NAME, OnnxNetwork, TorchNetwork
 from .bundled import bundled
+from .bundled import names as bundled_names
 from .checkpoint import CheckpointError, load_model, read_checkpoint_config
 from .config import InputConfig
 from .geometry import backproject
@@ -43,11 +44,12 @@ def _resolve(dir_or_hub_id: str | Path) -> Path:
     if path.is_dir():
         return path
     text = str(dir_or_hub_id)
-    if "/" not in text and not path.exists():
+    if "/" not in text and not path.exists():  # a Hub id has a slash: this can only be a bundled model's name
         try:
             return bundled(text)
         except FileNotFoundError:
-            pass  # not a bundled name either: the error below says what was looked for
+            raise CheckpointError(f"checkpoint folder not found: {path} (nor is it the name of a bundled model: "
+                                  f"{', '.join(bundled_names())})") from None
     if path.exists() or text.startswith((".", "/")) or text.count("/") != 1:
         raise CheckpointError(f"checkpoint folder not found: {path}")
     from huggingface_hub import snapshot_download
