@@ -197,3 +197,12 @@ def test_the_bundled_onnx_files_are_exports_of_the_bundled_weights(testdata_dir)
     by_onnx = MaskPredictor.from_pretrained(folder, backend="onnxruntime").predict(frame.rgb, frame.raw_depth)
     assert np.abs(by_onnx.transparent - by_torch.transparent).max() < 1e-3  # measured 7e-5
     assert (by_onnx.mask != by_torch.mask).mean() < 1e-4
+
+
+def test_aispo_export_names_the_bundled_models_when_the_checkpoint_is_none_of_them(tmp_path, capsys):
+    from aispo.cli import main
+
+    assert main(["export", "--checkpoint", "aispo-huge-synth", "--out", str(tmp_path / "onnx")]) == 2
+    err = capsys.readouterr().err
+    assert "checkpoint folder not found: aispo-huge-synth (nor is it the name of a bundled model:" in err, err
+    assert not (tmp_path / "onnx").exists()

@@ -37,7 +37,7 @@ class Completion:
     colors: np.ndarray | None = None  # (N, 3) uint8
 
 
-def _resolve(dir_or_hub_id: str | Path) -> Path:
+def resolve_checkpoint(dir_or_hub_id: str | Path) -> Path:
     """A local checkpoint folder, a bundled model's name ("aispo-small-synth"), or a Hugging Face Hub repo id
     downloaded through huggingface_hub."""
     path = Path(dir_or_hub_id)
@@ -134,7 +134,7 @@ class DepthCompleter:
         widen a predicted mask where the sensor saw through the glass (both: `__init__`)."""
         if backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
-        folder = _resolve(dir_or_hub_id)
+        folder = resolve_checkpoint(dir_or_hub_id)
         masks = load_segmenter(segmenter, device, backend, flip_average)
         if backend == "onnxruntime":
             kind, config, _ = read_checkpoint_config(folder)

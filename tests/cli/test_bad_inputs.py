@@ -83,6 +83,8 @@ CATALOGUE = [  # (what, argument overrides (None = drop the argument), extra fla
     ("json list", {"--intrinsics": "K_list.json"}, [], "expected a JSON object"),
     ("intrinsics of another aspect", {"--intrinsics": "K_other_aspect.json"}, [], "another aspect ratio"),
     ("checkpoint missing", {}, ["--checkpoint", "/nowhere/model"], "checkpoint folder not found"),
+    ("checkpoint name misspelt", {}, ["--checkpoint", "aispo-tiny-synht"],
+     "nor is it the name of a bundled model: aispo-small-synth, aispo-tiny-synth"),
     ("missing --depth", {"--depth": None}, [], "give --rgb and --depth (files, folders or globs), or --bag"),
     ("compile on ONNX Runtime", {}, ["--compile", "--backend", "onnxruntime"],
      "--compile runs PyTorch; it cannot be combined with --backend onnxruntime"),

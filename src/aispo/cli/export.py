@@ -11,7 +11,8 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--checkpoint", type=Path, default=None, help="model folder (default: the bundled model)")
+    parser.add_argument("--checkpoint", default=None,
+                        help="model folder, bundled model name or Hugging Face Hub id (default: aispo-tiny-synth)")
     parser.add_argument("--out", required=True, type=Path, help="folder for model.onnx and its config.json")
     parser.add_argument("--opset", type=int, default=18, help="ONNX opset (default 18)")
 
@@ -21,8 +22,9 @@ def run(args: argparse.Namespace) -> int:
 
     from ..bundled import bundled
     from ..export import export_onnx
+    from ..infer import resolve_checkpoint
 
-    checkpoint = args.checkpoint or bundled("aispo-tiny-synth")
+    checkpoint = resolve_checkpoint(args.checkpoint) if args.checkpoint else bundled("aispo-tiny-synth")
     start = time.perf_counter()
     path = export_onnx(checkpoint, args.out, opset=args.opset)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB) from {checkpoint} in {time.perf_counter() - start:.0f} s")
